@@ -1,0 +1,76 @@
+"""The one small interface between the simulation loop and a carrier.
+
+The load-and-cable integrator only ever sees this: it reads each carrier's tow-hook position
+and velocity, computes the cable force, and hands the force on the carrier back in step().
+Implementations: the paper's ideal point-mass carrier and the JSBSim aircraft with its
+autopilot. Positions refer to the tow hook, the point where the cable ends.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A position target as SET_POSITION_TARGET_LOCAL_NED carries it, in SI and local NED.
+
+    Any of the three may be None (not commanded; MAVLink's type_mask). time_s is the
+    simulation time the target refers to, so a carrier can tell a stale target.
+    """
+
+    time_s: float
+    pos_ned_m: np.ndarray | None = None
+    vel_ned_mps: np.ndarray | None = None
+    acc_ned_mps2: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class CarrierState:
+    """What a carrier reports after each step.
+
+    hook_pos_ned_m / hook_vel_ned_mps: the tow hook (cable end) in local NED (m, m/s).
+    vel_ned_mps: velocity of the aircraft reference point over ground; airspeed_mps: true
+    airspeed; roll/pitch/yaw_rad: attitude of the body FRD frame in NED (3-2-1 Euler).
+    mode: the autopilot's flight mode ("OFFBOARD", "LOITER", ...).
+    """
+
+    time_s: float
+    hook_pos_ned_m: np.ndarray
+    hook_vel_ned_mps: np.ndarray
+    vel_ned_mps: np.ndarray
+    airspeed_mps: float
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    yaw_rad: float = 0.0
+    throttle: float = 0.0
+    mode: str = "OFFBOARD"
+    extra: dict = field(default_factory=dict)
+
+
+class Carrier(ABC):
+    """A vehicle at the top end of one cable, stepped at its own fixed rate dt_s."""
+
+    dt_s: float
+
+    @abstractmethod
+    def reset(self, pos_ned_m: np.ndarray, vel_ned_mps: np.ndarray, acc_ned_mps2: np.ndarray,
+              hook_force_ned_n: np.ndarray, time_s: float = 0.0) -> CarrierState:
+        """Start at a hook position and velocity, already in the state that flies the given
+        acceleration against the given cable force (N, NED, the force ON the carrier)."""
+
+    @abstractmethod
+    def set_setpoint(self, sp: Setpoint | None) -> None:
+        """The latest target; None means none arrives (the carrier must keep flying)."""
+
+    @abstractmethod
+    def step(self, hook_force_ned_n: np.ndarray) -> CarrierState:
+        """Advance dt_s with the cable force on the carrier held at hook_force_ned_n (N, NED)."""
+
+    @property
+    @abstractmethod
+    def state(self) -> CarrierState:
+        """The state after the last reset or step."""
