@@ -70,6 +70,15 @@ def geodetic_to_ned(origin: GeodeticOrigin, lat_deg, lon_deg, alt_m) -> np.ndarr
     return d @ R
 
 
+def ecef_to_ned_transform(origin: GeodeticOrigin) -> tuple[np.ndarray, np.ndarray]:
+    """(origin_ecef_m, R_ned_from_ecef): pos_ned_m = R_ned_from_ecef @ (xyz_ecef_m - origin_ecef_m).
+
+    Exact (a rigid transform), so a simulator that reports ECEF can be read in local NED with
+    one matrix product per step.
+    """
+    return geodetic_to_ecef(origin.lat_deg, origin.lon_deg, origin.alt_m), _R_ecef_from_ned(origin.lat_deg, origin.lon_deg).T
+
+
 def rot_x(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
