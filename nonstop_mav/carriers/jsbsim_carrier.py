@@ -98,6 +98,21 @@ def default_autopilot_config(fig: ModelFigures) -> AutopilotConfig:
 
 
 @dataclass(frozen=True)
+class TrimPoint:
+    """A trimmed flight state: commands (normalised), attitude rpy_rad, alpha_rad, beta_rad,
+    thrust_n, current_a, elevon_rad (left, right) and the force/moment residual."""
+
+    commands: Commands
+    rpy_rad: tuple[float, float, float]
+    alpha_rad: float
+    beta_rad: float
+    thrust_n: float
+    current_a: float
+    elevon_rad: tuple[float, float]
+    residual: float
+
+
+@dataclass(frozen=True)
 class TrackingRun:
     """A flown target: per step time_s (n,), hook position error err_ned_m (n, 3) (flown minus
     target), the same split into err_path_m (n, 3) = (along-track, cross-track right, vertical
@@ -192,10 +207,7 @@ class JSBSimCarrier(Carrier):
     # --- interface ---
 
     def reset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0) -> CarrierState:
-        self._hook_force = tuple(float(v) for v in hook_force_ned_n)
-        self.aircraft.set_hook_force_ned_n(self._hook_force)
-        self._commands = self._trim(np.asarray(pos_ned_m, float), np.asarray(vel_ned_mps, float),
-                                    np.asarray(acc_ned_mps2, float), time_s)
+        self._commands = self.trim(pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s).commands
         self.autopilot = FixedWingAutopilot(self.airframe, self.config)
         # hold the planned state as the target until the first setpoint arrives
         self.autopilot.set_setpoint(time_s, pos_ned_m, vel_ned_mps, acc_ned_mps2, arrival_time_s=time_s)
@@ -263,14 +275,20 @@ class JSBSimCarrier(Carrier):
                    "target_pos_ned_m": dbg.get("target_pos"), "target_vel_ned_mps": dbg.get("target_vel")},
         )
 
-    def _trim(self, hook_pos, hook_vel, acc, time_s: float, iterations: int = 8) -> Commands:
-        """Attitude, surfaces and throttle for the planned state, solved on JSBSim itself.
+    def trim(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0,
+             iterations: int = 8) -> "TrimPoint":
+        """Put the aircraft in the state that flies acc_ned_mps2 at the given hook position and
+        velocity against hook_force_ned_n, solved on JSBSim itself; the aircraft is left there.
 
         Unknowns: roll, pitch, yaw, elevator, aileron, throttle. Equations: the body-axis specific
         force JSBSim computes (aerodynamics, thrust and the cable force) equals a - g, and its
         angular accelerations vanish (the body rates are those of the flight-path rotation). Start: the autopilot's own inversion.
-        Returns the trimmed commands; self.trim_residual is the final residual norm.
+        Raises JSBSimModelError when no trim exists (e.g. below the stall speed or beyond full
+        throttle); self.trim_residual is the final residual norm.
         """
+        hook_pos, hook_vel, acc = (np.asarray(v, float) for v in (pos_ned_m, vel_ned_mps, acc_ned_mps2))
+        self._hook_force = tuple(float(v) for v in hook_force_ned_n)
+        self.aircraft.set_hook_force_ned_n(self._hook_force)
         ac, am, cfg = self.aircraft, self.airframe, self.config
         m = am.mass_kg
         F = self._hook_force
@@ -322,4 +340,6 @@ class JSBSimCarrier(Carrier):
             raise JSBSimModelError(f"cannot trim for the planned state (residual {self.trim_residual:.3g}): "
                                    f"airspeed, load factor or cable force beyond the aircraft's envelope")
         ac.time_s = float(time_s)
-        return Commands(aileron=float(x[4]), elevator=float(x[3]), rudder=0.0, throttle=float(x[5]))
+        s = ac.read()
+        return TrimPoint(Commands(aileron=float(x[4]), elevator=float(x[3]), rudder=0.0, throttle=float(x[5])),
+                         s.rpy_rad, s.alpha_rad, s.beta_rad, s.thrust_n, s.current_a, s.elevon_rad, self.trim_residual)
