@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 G_MPS2 = 9.80665
 
@@ -208,6 +209,7 @@ class AutopilotConfig:
     kd_path: tuple[float, float, float] = (1.10, 1.10, 1.10)
     ki_path: tuple[float, float, float] = (0.04, 0.04, 0.04)
     integral_limit_m: float = 25.0
+    integral_zone_m: float = 3.0
     accel_limit_mps2: float = 12.0
     # attitude (wind-axis bank, angle of attack) and body rates
     k_bank: float = 3.0
@@ -235,8 +237,7 @@ class AutopilotConfig:
     min_target_speed_mps: float = 8.0
 
 
-@dataclass(frozen=True)
-class Measurement:
+class Measurement(NamedTuple):
     """The controller's inputs (an estimator's output on a real aircraft; truth in simulation).
 
     hook_pos_ned_m, hook_vel_ned_mps: the tow hook; vel_ned_mps: CG over ground; rpy_rad,
@@ -259,8 +260,7 @@ class Measurement:
     hook_force_ned_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class Commands:
+class Commands(NamedTuple):
     """Normalised surface and throttle commands (JSBSim conventions, see module docstring)."""
 
     aileron: float
@@ -269,8 +269,7 @@ class Commands:
     throttle: float
 
 
-@dataclass(frozen=True)
-class Target:
+class Target(NamedTuple):
     """A target point at one instant (NED)."""
 
     pos_ned_m: tuple[float, float, float] | None
@@ -278,8 +277,7 @@ class Target:
     acc_ned_mps2: tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class Demand:
+class Demand(NamedTuple):
     """The flight state that realises a specific-force demand (used by the controller and by a
     carrier's reset): wind-axis bank, angle of attack, thrust, and the feed-forward body rates."""
 
@@ -368,8 +366,7 @@ class _State:
     sp_acc: tuple | None = None
     sp_time: float = 0.0
     sp_arrival: float = -1e9
-    prev_sp_pos: tuple | None = None
-    prev_sp_time: float = 0.0
+    hist: list = field(default_factory=list)  # last three setpoints (time, pos, vel), for estimates
     loiter_center: tuple | None = None
     loiter_dir: float = 1.0
     int_path: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -411,11 +408,16 @@ class FixedWingAutopilot:
         arrival_time_s: when it was received (defaults to time_s); the timeout counts from it.
         """
         s = self._s
-        if pos_ned_m is not None:
-            s.prev_sp_pos, s.prev_sp_time = s.sp_pos, s.sp_time
+        if s.hist and time_s <= s.hist[-1][0]:
+            s.hist = []  # time went back (a reset): the stream's history no longer applies
+        s.hist = (s.hist + [(float(time_s), pos_ned_m, vel_ned_mps)])[-3:]
         s.sp_pos = tuple(float(v) for v in pos_ned_m) if pos_ned_m is not None else None
         s.sp_vel = tuple(float(v) for v in vel_ned_mps) if vel_ned_mps is not None else None
         s.sp_acc = tuple(float(v) for v in acc_ned_mps2) if acc_ned_mps2 is not None else None
+        if s.sp_vel is None or s.sp_acc is None:  # fields the type_mask leaves out: from the stream
+            v_est, a_est = _stream_motion(s.hist)
+            s.sp_vel = s.sp_vel or v_est
+            s.sp_acc = s.sp_acc or a_est
         s.sp_time = float(time_s)
         s.sp_arrival = float(time_s if arrival_time_s is None else arrival_time_s)
         if s.mode != "OFFBOARD":
@@ -425,13 +427,7 @@ class FixedWingAutopilot:
     def target(self, t: float, meas: Measurement | None = None) -> Target:
         """The target at time t in OFFBOARD mode: the setpoint extrapolated along its motion."""
         s = self._s
-        acc = s.sp_acc or (0.0, 0.0, 0.0)
-        vel = s.sp_vel
-        if vel is None:
-            if s.sp_pos is not None and s.prev_sp_pos is not None and s.sp_time > s.prev_sp_time:
-                vel = _scale(_add(s.sp_pos, s.prev_sp_pos, -1.0), 1.0 / (s.sp_time - s.prev_sp_time))
-            else:
-                vel = (0.0, 0.0, 0.0)
+        vel, acc = s.sp_vel, s.sp_acc
         dt = t - s.sp_time
         v_t = _add(vel, acc, dt)
         if s.sp_pos is None:
@@ -455,8 +451,7 @@ class FixedWingAutopilot:
 
     def _enter_loiter(self, meas: Measurement) -> None:
         s = self._s
-        last = self.target(meas.time_s) if s.mode == "OFFBOARD" else None
-        center = last.pos_ned_m if (last is not None and last.pos_ned_m is not None) else meas.hook_pos_ned_m
+        center = s.sp_pos if (s.mode == "OFFBOARD" and s.sp_pos is not None) else meas.hook_pos_ned_m
         rel = _add(meas.hook_pos_ned_m, center, -1.0)
         turn = rel[0] * meas.vel_ned_mps[1] - rel[1] * meas.vel_ned_mps[0]
         s.loiter_dir = 1.0 if turn >= 0.0 else -1.0
@@ -491,7 +486,8 @@ class FixedWingAutopilot:
         for i in range(3):
             ep, ev = _dot(e_p, ax[i]), _dot(e_v, ax[i])
             e_path.append(ep)
-            if tgt.pos_ned_m is not None and s.mode == "OFFBOARD":
+            if tgt.pos_ned_m is not None and s.mode == "OFFBOARD" and abs(ep) < cfg.integral_zone_m:
+                # integrate only near the target: a large capture error must not wind it up
                 s.int_path[i] = _clip(s.int_path[i] + ep * dt, -lim, lim)
             a_i = cfg.kp_path[i] * ep + cfg.kd_path[i] * ev + cfg.ki_path[i] * s.int_path[i]
             a_cmd = _add(a_cmd, ax[i], a_i)
@@ -564,7 +560,9 @@ class FixedWingAutopilot:
         de = _clip(de, -(dmax - cfg.roll_reserve_frac * dmax), dmax - cfg.roll_reserve_frac * dmax)
         room = dmax - abs(de)
         da = _clip(da, -room, room)
-        rudder = _clip(cfg.k_rudder_beta * (-meas.beta_rad) + 0.1 * (r_c - r), -1.0, 1.0)
+        # turn coordination for airframes with a rudder (positive = right pedal): yaw into the
+        # sideslip (beta > 0: air from the right) and make up the commanded yaw rate
+        rudder = _clip(cfg.k_rudder_beta * meas.beta_rad + 0.1 * (r_c - r), -1.0, 1.0)
         self.last_debug = {"a_cmd": a_cmd, "e_path": tuple(e_path), "bank_cmd": d.bank_rad, "bank": mu_meas,
                            "alpha_cmd": d.alpha_rad, "thrust_cmd": d.thrust_n, "mode": s.mode,
                            "target_pos": tgt.pos_ned_m, "target_vel": tgt.vel_ned_mps}
@@ -592,6 +590,30 @@ class FixedWingAutopilot:
         s.int_rate = [_clip((commands.aileron - c.aileron) * dmax, -il, il), _clip((commands.elevator - c.elevator) * dmax, -il, il)]
         s.throttle_offset = commands.throttle - c.throttle
         s.last_time = None
+
+
+def _stream_motion(hist):
+    """Velocity and acceleration at the newest setpoint, from the stream itself: for fields the
+    type_mask leaves out. Velocities difference to an acceleration; positions fit a parabola."""
+    zero = (0.0, 0.0, 0.0)
+    vels = [(t, v) for t, _, v in hist if v is not None]
+    poss = [(t, p) for t, p, _ in hist if p is not None]
+    acc = zero
+    if len(vels) >= 2 and vels[-1][0] > vels[-2][0]:
+        (t1, v1), (t2, v2) = vels[-2:]
+        acc = _scale(_add(v2, v1, -1.0), 1.0 / (t2 - t1))
+    vel = vels[-1][1] if vels and vels[-1][0] == hist[-1][0] else None
+    if vel is None and len(poss) >= 2 and poss[-1][0] > poss[-2][0]:
+        (t1, p1), (t2, p2) = poss[-2:]
+        vel = _scale(_add(p2, p1, -1.0), 1.0 / (t2 - t1))  # chord velocity, at the midpoint
+        if len(poss) == 3 and poss[0][0] < t1:
+            t0, p0 = poss[0]
+            v01 = _scale(_add(p1, p0, -1.0), 1.0 / (t1 - t0))
+            a = _scale(_add(vel, v01, -1.0), 2.0 / (t2 - t0))
+            if not vels:
+                acc = a
+            vel = _add(vel, a, 0.5 * (t2 - t1))  # parabola slope at the newest point
+    return (vel if vel is not None else zero), acc
 
 
 def _wrap(a: float) -> float:

@@ -15,6 +15,7 @@ import math
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 import xml.etree.ElementTree as ET
 
 import jsbsim
@@ -260,8 +261,7 @@ def aero_coefficients(model: str, aircraft_dir: str | Path | None = None) -> dic
 # --- one aircraft in SI -------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class AircraftState:
+class AircraftState(NamedTuple):
     """One JSBSim sample in SI.
 
     pos_ned_m / vel_ned_mps: CG in local NED at the origin (m, m/s over ground);
@@ -336,6 +336,7 @@ class JSBSimAircraft:
         self.fdm, self.load_warnings = make_fdm(model, aircraft_dir, dt_s)
         pm = self.fdm.get_property_manager()
         self._r = {k: pm.get_node(p) for k, p in _READ.items()}
+        self._getters = [n.get_double_value for n in self._r.values()]  # in _READ's order (see read)
         self._w = {k: pm.get_node(p) for k, p in _WRITE.items()}
         missing = [p for k, p in {**_READ, **_WRITE}.items() if not ({**self._r, **self._w}[k])]
         if missing:
@@ -451,31 +452,31 @@ class JSBSimAircraft:
         self.time_s += self.dt_s
 
     def read(self) -> AircraftState:
-        r = {k: n.get_double_value() for k, n in self._r.items()}
-        dx, dy, dz = r["ex"] - self._ecef0_ft[0], r["ey"] - self._ecef0_ft[1], r["ez"] - self._ecef0_ft[2]
+        (ex, ey, ez, vn, ve, vd, phi, theta, psi, p, q, r, vt, alpha, beta, fx, fy, fz, pd, qd, rd,
+         hx, hy, hz, hl, hm, hn, rpm, thrust, amps, el, er, m_slug, qbar) = [g() for g in self._getters]
+        dx, dy, dz = ex - self._ecef0_ft[0], ey - self._ecef0_ft[1], ez - self._ecef0_ft[2]
         R = self._R
-        pos = tuple(FT_M * (R[i][0] * dx + R[i][1] * dy + R[i][2] * dz) for i in range(3))
-        m_slug = r["mass"]
         return AircraftState(
             time_s=self.time_s,
-            pos_ned_m=pos,
+            pos_ned_m=(FT_M * (R[0][0] * dx + R[0][1] * dy + R[0][2] * dz), FT_M * (R[1][0] * dx + R[1][1] * dy + R[1][2] * dz),
+                       FT_M * (R[2][0] * dx + R[2][1] * dy + R[2][2] * dz)),
             # Local NED at the aircraft; it differs from the origin's by ~1e-5 rad per 60 m.
-            vel_ned_mps=(r["vn"] * FT_M, r["ve"] * FT_M, r["vd"] * FT_M),
-            rpy_rad=(r["phi"], r["theta"], r["psi"]),
-            pqr_rps=(r["p"], r["q"], r["r"]),
-            airspeed_mps=r["vt"] * FT_M,
-            qbar_pa=r["qbar"] * PSF_PA,
-            alpha_rad=r["alpha"],
-            beta_rad=r["beta"],
+            vel_ned_mps=(vn * FT_M, ve * FT_M, vd * FT_M),
+            rpy_rad=(phi, theta, psi),
+            pqr_rps=(p, q, r),
+            airspeed_mps=vt * FT_M,
+            qbar_pa=qbar * PSF_PA,
+            alpha_rad=alpha,
+            beta_rad=beta,
             # forces/fb*-total-lbs holds every force but weight: what an accelerometer measures
-            specific_force_frd_mps2=(r["fx"] / m_slug * FT_M, r["fy"] / m_slug * FT_M, r["fz"] / m_slug * FT_M),
-            pqr_dot_rps2=(r["pd"], r["qd"], r["rd"]),
-            hook_force_frd_n=(r["hx"] * LBF_N, r["hy"] * LBF_N, r["hz"] * LBF_N),
-            hook_moment_frd_nm=(r["hl"] * LBFFT_NM, r["hm"] * LBFFT_NM, r["hn"] * LBFFT_NM),
-            rpm=r["rpm"],
-            thrust_n=r["thrust"] * LBF_N,
-            current_a=r["amps"],
-            elevon_rad=(r["el"], r["er"]),
+            specific_force_frd_mps2=(fx / m_slug * FT_M, fy / m_slug * FT_M, fz / m_slug * FT_M),
+            pqr_dot_rps2=(pd, qd, rd),
+            hook_force_frd_n=(hx * LBF_N, hy * LBF_N, hz * LBF_N),
+            hook_moment_frd_nm=(hl * LBFFT_NM, hm * LBFFT_NM, hn * LBFFT_NM),
+            rpm=rpm,
+            thrust_n=thrust * LBF_N,
+            current_a=amps,
+            elevon_rad=(el, er),
         )
 
     def get(self, prop: str) -> float:

@@ -172,14 +172,15 @@ def test_trims_level_at_min_cruise_and_max_speed(figures):
 # --- flight tests: simple loops, steady states measured --------------------------------------------------
 
 
-def _fly(car, seconds, law, pull_ned_n=(0.0, 0.0, 0.0), tail_s=10.0):
-    """Fly `law(state, t) -> (aileron, elevator, throttle)`; return the states of the last tail_s."""
+def _fly(car, seconds, law, pull=None, tail_s=10.0):
+    """Fly `law(state, t) -> (aileron, elevator, throttle)` with the hook force pull(state) (N,
+    NED; default none); return the states of the last tail_s."""
     ac = car.aircraft
-    ac.set_hook_force_ned_n(pull_ned_n)
     n = int(seconds / ac.dt_s)
     tail = []
     for k in range(n):
         s = ac.read()
+        ac.set_hook_force_ned_n(pull(s) if pull else (0.0, 0.0, 0.0))
         a, e, t = law(s, k * ac.dt_s)
         ac.set_controls(a, e, 0.0, t)
         ac.step()
@@ -242,11 +243,10 @@ def test_max_level_speed_matches_the_stated_figure(figures):
     assert v == pytest.approx(figures.max_level_speed_mps, rel=0.10)
 
 
-def test_climb_rate_with_a_quarter_weight_pull_matches_the_stated_figure(figures):
-    """Full throttle at 16 m/s airspeed (held with the elevator) with W/4 pulling straight down."""
+def _climb(pull):
+    """Full throttle at 16 m/s airspeed, held with the elevator; (climb rate, airspeed) in m/s."""
     car = _carrier()
     car.trim(*_level(16.0))
-    pull = (0.0, 0.0, 0.25 * figures.mass_kg * G)
     st = {"theta": 0.05}
     dt = car.aircraft.dt_s
 
@@ -256,8 +256,21 @@ def test_climb_rate_with_a_quarter_weight_pull_matches_the_stated_figure(figures
         return _wings_level(s), _pitch_hold(s, theta_ref), 1.0
 
     tail = _fly(car, 60.0, law, pull)
-    climb = -np.mean([s.vel_ned_mps[2] for s in tail])
-    v = np.mean([s.airspeed_mps for s in tail])
+    return -np.mean([s.vel_ned_mps[2] for s in tail]), np.mean([s.airspeed_mps for s in tail])
+
+
+def test_climb_rate_with_a_quarter_weight_pull_matches_the_stated_figure(figures):
+    """W/4 pulling straight down (the stated case); then pulling 45 deg down and aft, which also
+    costs thrust: the X8 must still climb."""
+    quarter = 0.25 * figures.mass_kg * G
+    climb, v = _climb(lambda s: (0.0, 0.0, quarter))
     print(f"measured climb rate with W/4 pulling down {climb:.2f} m/s at {v:.2f} m/s; stated {figures.climb_rate_quarter_weight_pull_mps}")
     assert v == pytest.approx(16.0, abs=0.1)
     assert climb == pytest.approx(figures.climb_rate_quarter_weight_pull_mps, rel=0.10)
+    def aft_down(s):  # 45 deg below the horizontal, against the horizontal flight direction
+        vh = np.array([s.vel_ned_mps[0], s.vel_ned_mps[1], 0.0])
+        return quarter / math.sqrt(2.0) * (np.array([0.0, 0.0, 1.0]) - vh / np.linalg.norm(vh))
+
+    climb_aft, v = _climb(aft_down)
+    print(f"measured climb rate with W/4 pulling 45 deg down and aft {climb_aft:.2f} m/s at {v:.2f} m/s")
+    assert climb_aft > 1.0

@@ -211,9 +211,9 @@ class JSBSimCarrier(Carrier):
         self.autopilot = FixedWingAutopilot(self.airframe, self.config)
         # hold the planned state as the target until the first setpoint arrives
         self.autopilot.set_setpoint(time_s, pos_ned_m, vel_ned_mps, acc_ned_mps2, arrival_time_s=time_s)
-        s = self.aircraft.read()
-        self.autopilot.preload(self._commands, self._measurement(s))
-        self._state = self._carrier_state(s)
+        self._observe()
+        self.autopilot.preload(self._commands, self._measurement())
+        self._state = self._carrier_state()
         return self._state
 
     def set_setpoint(self, sp: Setpoint | None) -> None:
@@ -223,16 +223,18 @@ class JSBSimCarrier(Carrier):
                                     arrival_time_s=self.aircraft.time_s)
 
     def step(self, hook_force_ned_n) -> CarrierState:
+        if self._state is None:
+            raise RuntimeError("reset() the carrier first")
         f = (float(hook_force_ned_n[0]), float(hook_force_ned_n[1]), float(hook_force_ned_n[2]))
         if f != self._hook_force:
             self._hook_force = f
             self.aircraft.set_hook_force_ned_n(f)
-        s = self.aircraft.read() if self._state is None else self._last
-        c = self.autopilot.update(self._measurement(s))
+        c = self.autopilot.update(self._measurement())  # the load cell reads this step's force
         self._commands = c
         self.aircraft.set_controls(c.aileron, c.elevator, c.rudder, c.throttle)
         self.aircraft.step()
-        self._state = self._carrier_state(self.aircraft.read())
+        self._observe()
+        self._state = self._carrier_state()
         return self._state
 
     @property
@@ -243,26 +245,26 @@ class JSBSimCarrier(Carrier):
 
     # --- internals ---
 
-    def _hook(self, s):
-        """Hook position and velocity (NED) from the CG state."""
+    def _observe(self) -> None:
+        """Read JSBSim once and place the hook (NED position and velocity) from the CG state."""
+        s = self.aircraft.read()
         R = rotation_ned_from_frd(*s.rpy_rad)
         r = self.airframe.hook_frd_m
         w = s.pqr_rps
         wxr = (w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0])
         pos = tuple(s.pos_ned_m[i] + R[i][0] * r[0] + R[i][1] * r[1] + R[i][2] * r[2] for i in range(3))
         vel = tuple(s.vel_ned_mps[i] + R[i][0] * wxr[0] + R[i][1] * wxr[1] + R[i][2] * wxr[2] for i in range(3))
-        return pos, vel
+        self._obs = (s, pos, vel)
 
-    def _measurement(self, s) -> Measurement:
-        pos, vel = self._hook(s)
+    def _measurement(self) -> Measurement:
+        s, pos, vel = self._obs
         return Measurement(time_s=s.time_s, hook_pos_ned_m=pos, hook_vel_ned_mps=vel, vel_ned_mps=s.vel_ned_mps,
                            rpy_rad=s.rpy_rad, pqr_rps=s.pqr_rps, airspeed_mps=s.airspeed_mps, qbar_pa=s.qbar_pa,
                            alpha_rad=s.alpha_rad, beta_rad=s.beta_rad, wind_ned_mps=self.wind_ned_mps,
                            hook_force_ned_n=self._hook_force)
 
-    def _carrier_state(self, s) -> CarrierState:
-        self._last = s
-        pos, vel = self._hook(s)
+    def _carrier_state(self) -> CarrierState:
+        s, pos, vel = self._obs
         c = self._commands
         dbg = self.autopilot.last_debug
         return CarrierState(
@@ -282,7 +284,8 @@ class JSBSimCarrier(Carrier):
 
         Unknowns: roll, pitch, yaw, elevator, aileron, throttle. Equations: the body-axis specific
         force JSBSim computes (aerodynamics, thrust and the cable force) equals a - g, and its
-        angular accelerations vanish (the body rates are those of the flight-path rotation). Start: the autopilot's own inversion.
+        angular accelerations vanish (the body rates are those of the flight-path rotation).
+        Start: the autopilot's own inversion.
         Raises JSBSimModelError when no trim exists (e.g. below the stall speed or beyond full
         throttle); self.trim_residual is the final residual norm.
         """

@@ -1,0 +1,296 @@
+"""The carrier autopilot on the JSBSim X8: tracking a target that moves in time (phase matters),
+with and without a cable pull and wind, the fallback when targets stop, and the type_mask cases.
+
+The tracking error is the 3-D distance of the tow hook from the time-parametrised target, also
+split into along-track, cross-track and vertical parts; measured figures are printed (pytest -s).
+A sandbox (tmp cwd) per test checks that nothing is written into the working directory.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from nonstop_mav.autopilot import (
+    AutopilotConfig,
+    FixedWingAutopilot,
+    Measurement,
+    Table1D,
+    ThrustMap,
+    solve_demand,
+)
+from nonstop_mav.carriers.base import Carrier, Setpoint
+from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, fly_target
+
+G = 9.80665
+
+
+@pytest.fixture(autouse=True)
+def sandbox(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    yield
+    assert list(tmp_path.iterdir()) == []
+
+
+def circle(radius_m=60.0, speed_mps=16.0, alt_m=100.0):
+    """A horizontal circle flown clockwise (seen from above) at constant speed; period."""
+    w = speed_mps / radius_m
+
+    def target(t):
+        c, s = math.cos(w * t), math.sin(w * t)
+        return (np.array([radius_m * c, radius_m * s, -alt_m]), np.array([-speed_mps * s, speed_mps * c, 0.0]),
+                np.array([-speed_mps * w * c, -speed_mps * w * s, 0.0]))
+    return target, 2.0 * math.pi / w
+
+
+def inclined_orbit(a_m=56.0, b_m=50.0, inclination_deg=8.0, mean_speed_mps=16.8, speed_swing_mps=2.6, alt_m=100.0):
+    """An ellipse in a plane tilted by inclination_deg (climb and descent within +-8 deg), flown
+    with a periodic time law that is slowest at the top: speed 15.0 to 20.5 m/s, bank up to 35
+    deg, roughly trading speed for height as a good designer's orbit would. Returns (target, period).
+    """
+    i = math.radians(inclination_deg)
+    e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, math.cos(i), -math.sin(i)])
+    c = np.array([0.0, 0.0, -alt_m])
+    om = mean_speed_mps / math.sqrt(a_m * b_m)
+    eps = speed_swing_mps / mean_speed_mps
+
+    def target(t):
+        tau = om * t
+        s, sd, sdd = tau + eps * math.cos(tau), om * (1.0 - eps * math.sin(tau)), -om * om * eps * math.cos(tau)
+        p = a_m * math.cos(s) * e1 + b_m * math.sin(s) * e2
+        dp = -a_m * math.sin(s) * e1 + b_m * math.cos(s) * e2
+        ddp = -a_m * math.cos(s) * e1 - b_m * math.sin(s) * e2
+        return c + p, dp * sd, ddp * sd * sd + dp * sdd
+    return target, 2.0 * math.pi / om
+
+
+def pull_towards(point_ned_m, tension_n):
+    """A cable of constant tension pulling the hook towards a point (the load below the orbit)."""
+    point = np.asarray(point_ned_m, float)
+
+    def force(t, hook_pos_ned_m):
+        d = point - hook_pos_ned_m
+        return tension_n * d / np.linalg.norm(d)
+    return force
+
+
+def _report(name, run, t0, t1):
+    st = run.stats(t0, t1)
+    print(f"{name}: 3-D RMS {st['rms_m']:.3f} m, max {st['max_m']:.3f} m | along RMS {st['along_rms_m']:.3f} "
+          f"max {st['along_max_m']:.3f} | cross RMS {st['cross_rms_m']:.3f} max {st['cross_max_m']:.3f} | "
+          f"vertical RMS {st['vertical_rms_m']:.3f} max {st['vertical_max_m']:.3f} | airspeed "
+          f"{st['airspeed_min_mps']:.2f}-{st['airspeed_max_mps']:.2f} m/s")
+    return st
+
+
+def test_the_jsbsim_carrier_implements_the_interface():
+    car = JSBSimCarrier()
+    assert isinstance(car, Carrier) and car.dt_s == pytest.approx(1.0 / 120.0)
+    target, _ = circle()
+    st = car.reset(*target(0.0), np.zeros(3), 5.0)
+    assert st.time_s == 5.0 and st.mode == "OFFBOARD"
+    np.testing.assert_allclose(st.hook_pos_ned_m, target(0.0)[0], atol=1e-6)
+    np.testing.assert_allclose(st.hook_vel_ned_mps, target(0.0)[1], atol=1e-6)
+    st = car.step(np.zeros(3))
+    assert st.time_s == pytest.approx(5.0 + car.dt_s) and car.state is st
+
+
+def test_circle_60m_16mps_five_laps_after_one_to_converge():
+    """Started 28 m off the target and flying the wrong way; one lap to converge, then five laps
+    measured: RMS <= 1.0 m, max <= 2.5 m."""
+    target, T = circle()
+    car = JSBSimCarrier()
+    car.reset(np.array([40.0, -20.0, -95.0]), np.array([18.0, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)
+    run = fly_target(car, target, 6.0 * T, reset=False)
+    st = _report("circle 60 m / 16 m/s, laps 2-6", run, T, 6 * T)
+    assert st["rms_m"] <= 1.0 and st["max_m"] <= 2.5
+    assert all(m == "OFFBOARD" for m in run.modes)
+
+
+def test_reset_starts_in_the_planned_state_without_a_transient():
+    """Reset onto the circle (and onto the loaded inclined orbit): the carrier is already flying the
+    planned acceleration, so the error stays at centimetres from the first step."""
+    target, T = circle()
+    car = JSBSimCarrier()
+    circ = fly_target(car, target, 2.0)
+    assert car.trim_residual < 1e-4
+    assert circ.stats()["max_m"] < 0.02
+    orbit, _ = inclined_orbit()
+    force = pull_towards((0.0, 0.0, -60.0), 6.0)
+    run = fly_target(car, orbit, 2.0, force)
+    print(f"start transient, first 2 s: circle max {circ.stats()['max_m']:.4f} m; loaded orbit max {run.stats()['max_m']:.3f} m "
+          "(the trim holds the planned acceleration; the orbit's changing bank is not in it)")
+    assert run.stats()["max_m"] < 0.2
+
+
+def test_setpoints_at_10_hz_stay_phase_locked():
+    """The autopilot extrapolates each setpoint along its velocity and acceleration, so a 10 Hz
+    stream tracks as well as one per control step."""
+    target, T = circle()
+    run = fly_target(JSBSimCarrier(), target, 2.0 * T, setpoint_period_s=0.1)
+    st = _report("circle, setpoints at 10 Hz", run, 0.0, 2 * T)
+    assert st["rms_m"] < 0.1 and abs(st["along_mean_m"]) < 0.05
+
+
+def test_circle_in_a_steady_5mps_crosswind():
+    target, T = circle()
+    car = JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0))  # air moving east across the circle
+    run = fly_target(car, target, 6.0 * T)
+    st = _report("circle in a 5 m/s crosswind, laps 2-6", run, T, 6 * T)
+    assert st["rms_m"] <= 1.5
+    assert st["airspeed_min_mps"] > car.figures.stall_speed_mps * 1.1
+
+
+def test_inclined_elliptic_orbit_with_a_6N_pull_down_and_inwards():
+    """The designer-like orbit: speed 15 to 20.5 m/s, climb and descent to 8 deg, a 6 N cable
+    pulling towards a load 40 m below the centre (down and inwards), fed forward from the hook's
+    load cell. RMS <= 1.5 m, max <= 4 m, airspeed never below 14 m/s."""
+    orbit, T = inclined_orbit()
+    force = pull_towards((0.0, 0.0, -60.0), 6.0)
+    car = JSBSimCarrier()
+    run = fly_target(car, orbit, 6.0 * T, force)
+    st = _report("inclined elliptic orbit, 6 N pull, laps 2-6", run, T, 6 * T)
+    assert st["rms_m"] <= 1.5 and st["max_m"] <= 4.0
+    assert run.airspeed_mps.min() >= 14.0
+
+
+def test_tracking_survives_a_wrong_airframe_model():
+    """The controller's model off by what a real identification might miss (lift -10 %, drag
+    +25 %, pitch stiffness +20 %, control power -20 %, inertia +25 %, thrust -15 %, mass +5 %):
+    the integrators take it up and the loaded orbit still meets its bounds."""
+    car = JSBSimCarrier()
+    am = car.airframe
+    car.airframe = dataclasses.replace(
+        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
+        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
+        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
+        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
+        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
+        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
+                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
+    orbit, T = inclined_orbit()
+    run = fly_target(car, orbit, 4.0 * T, pull_towards((0.0, 0.0, -60.0), 6.0))
+    st = _report("inclined orbit, 6 N pull, wrong model, laps 2-4", run, T, 4 * T)
+    assert st["rms_m"] <= 1.5 and st["max_m"] <= 4.0
+
+
+def test_targets_stopping_switch_to_loiter_around_the_last_one():
+    """Setpoints stop: after the timeout the carrier circles the last target at its loiter radius
+    and airspeed, at the target's height, and never slows towards a stall."""
+    target, _ = circle()
+    car = JSBSimCarrier(wind_ned_mps=(3.0, 0.0, 0.0))
+    fly_target(car, target, 20.0)
+    last = target(car.state.time_s - car.dt_s)[0]
+    t_stop = car.state.time_s
+    cfg = car.config
+    states = []
+    for _ in range(int(90.0 / car.dt_s)):
+        car.set_setpoint(None)
+        states.append(car.step(np.zeros(3)))
+    modes = [(s.time_s - t_stop, s.mode) for s in states]
+    assert all(m == "OFFBOARD" for t, m in modes if t < cfg.setpoint_timeout_s - 0.02)
+    assert all(m == "LOITER" for t, m in modes if t > cfg.setpoint_timeout_s + 0.02)
+    late = [s for s in states if s.time_s - t_stop > 40.0]
+    r = [np.linalg.norm((s.hook_pos_ned_m - last)[:2]) for s in late]
+    alt = [s.hook_pos_ned_m[2] - last[2] for s in late]
+    va = [s.airspeed_mps for s in states]
+    print(f"loiter: radius {min(r):.2f}-{max(r):.2f} m (set {cfg.loiter_radius_m}), height error "
+          f"{min(alt):+.2f}..{max(alt):+.2f} m, airspeed {min(va):.2f}-{max(va):.2f} m/s")
+    assert abs(min(r) - cfg.loiter_radius_m) < 3.0 and abs(max(r) - cfg.loiter_radius_m) < 3.0
+    assert max(abs(a) for a in alt) < 1.0
+    assert min(va) > 1.3 * car.figures.stall_speed_mps
+    # a new setpoint resumes tracking
+    car.set_setpoint(Setpoint(car.state.time_s, *target(car.state.time_s)))
+    assert car.step(np.zeros(3)).mode == "OFFBOARD"
+
+
+def test_position_only_setpoints_track_a_moving_target():
+    """type_mask with velocity and acceleration ignored (what PX4 offboard sends): the autopilot
+    estimates the target's motion from successive positions."""
+    target, T = circle()
+    car = JSBSimCarrier()
+    car.reset(*target(0.0), np.zeros(3), 0.0)
+    errs = []
+    for k in range(int(3 * T / car.dt_s)):
+        t = car.state.time_s
+        if k % 12 == 0:  # 10 Hz
+            car.set_setpoint(Setpoint(t, pos_ned_m=target(t)[0]))
+        st = car.step(np.zeros(3))
+        errs.append(np.linalg.norm(st.hook_pos_ned_m - target(st.time_s)[0]))
+    rms = float(np.sqrt(np.mean(np.square(errs[int(T / car.dt_s):]))))
+    print(f"position-only setpoints at 10 Hz: RMS {rms:.3f} m, max {max(errs):.3f} m")
+    assert rms < 1.5 and max(errs) < 4.0
+
+
+def test_velocity_only_setpoints_hold_the_velocity():
+    car = JSBSimCarrier()
+    car.reset(np.array([0.0, 0.0, -100.0]), np.array([17.0, 0.0, 0.0]), np.zeros(3), np.zeros(3))
+    v_cmd = np.array([0.0, 17.0, -1.0])  # turn east and climb at 1 m/s
+    for _ in range(int(30.0 / car.dt_s)):
+        car.set_setpoint(Setpoint(car.state.time_s, vel_ned_mps=v_cmd))
+        st = car.step(np.zeros(3))
+    np.testing.assert_allclose(st.hook_vel_ned_mps, v_cmd, atol=0.1)
+
+
+def test_a_stationary_position_target_is_circled():
+    car = JSBSimCarrier()
+    car.reset(np.array([0.0, 0.0, -100.0]), np.array([17.0, 0.0, 0.0]), np.zeros(3), np.zeros(3))
+    point = np.array([200.0, 100.0, -110.0])
+    for _ in range(int(80.0 / car.dt_s)):
+        car.set_setpoint(Setpoint(car.state.time_s, pos_ned_m=point))
+        st = car.step(np.zeros(3))
+        assert st.airspeed_mps > 1.3 * car.figures.stall_speed_mps
+    assert np.linalg.norm((st.hook_pos_ned_m - point)[:2]) == pytest.approx(car.config.loiter_radius_m, abs=3.0)
+    assert st.hook_pos_ned_m[2] == pytest.approx(point[2], abs=1.0)
+
+
+# --- the controller's pieces, without JSBSim ---------------------------------------------------------------
+
+
+def test_table_inverse_and_thrust_map():
+    t = Table1D((-0.2, 0.0, 0.2, 0.3), (-0.5, 0.1, 0.9, 0.8))
+    assert t.inverse(0.5, -0.2, 0.2) == pytest.approx(0.1)
+    assert t.inverse(2.0, -0.2, 0.2) == 0.2 and t.inverse(-9.0, -0.2, 0.2) == -0.2
+    # a propeller that brakes hardest at part throttle: the search starts there
+    tm = ThrustMap((10.0, 20.0), (0.0, 0.5, 1.0), ((0.0, -1.0, 9.0), (0.0, -2.0, 5.0)))
+    assert tm.throttle_for(10.0, 4.0) == pytest.approx(0.75)
+    assert tm.throttle_for(15.0, -5.0) == 0.5
+    assert tm.thrust(15.0, 0.75) == pytest.approx(0.5 * (4.0 + 1.5))
+
+
+def test_level_and_turning_demands_match_the_closed_forms():
+    am = JSBSimCarrier().airframe
+    cfg = AutopilotConfig()
+    V, rho = 16.0, 1.225
+    q = 0.5 * rho * V * V
+    d = solve_demand(am, cfg, (0.0, 0.0, -G), (0.0, 0.0, 0.0), (V, 0.0, 0.0), q)
+    assert d.bank_rad == pytest.approx(0.0, abs=1e-12)
+    assert d.lift_n == pytest.approx(am.mass_kg * G)
+    # coordinated turn: tan(bank) = a_lat / g, lift = m sqrt(g^2 + a^2)
+    a = V * V / 60.0
+    d = solve_demand(am, cfg, (0.0, a, -G), (0.0, a, 0.0), (V, 0.0, 0.0), q)
+    assert math.tan(d.bank_rad) == pytest.approx(a / G)
+    assert d.lift_n == pytest.approx(am.mass_kg * math.hypot(a, G))
+    assert d.omega_ned_rps[2] == pytest.approx(a / V)  # the flight path turns at a / V
+    # a cable pulling down and inwards is fed forward: less bank, more lift
+    F = np.array([0.0, 4.0, 3.0])
+    f = (0.0, a - F[1] / am.mass_kg, -G - F[2] / am.mass_kg)
+    d2 = solve_demand(am, cfg, f, (0.0, a, 0.0), (V, 0.0, 0.0), q)
+    assert d2.bank_rad < d.bank_rad and d2.lift_n > am.mass_kg * G
+
+
+def test_autopilot_outputs_stay_inside_their_limits():
+    """Absurd targets (far away, fast) saturate the commands, never exceed them."""
+    am = JSBSimCarrier().airframe
+    ap = FixedWingAutopilot(am, AutopilotConfig())
+    ap.set_setpoint(0.0, (5000.0, -3000.0, -900.0), (40.0, 0.0, -20.0), (0.0, 30.0, 0.0))
+    m = Measurement(0.1, (0.0, 0.0, -100.0), (12.0, 0.0, 3.0), (12.0, 0.0, 3.0), (1.2, -0.5, 0.3), (2.0, -1.0, 0.5),
+                    12.0, 0.5 * 1.2 * 144.0, 0.3, 0.2)
+    c = ap.update(m)
+    assert -1.0 <= c.aileron <= 1.0 and -1.0 <= c.elevator <= 1.0 and -1.0 <= c.rudder <= 1.0
+    assert 0.0 <= c.throttle <= 1.0
+    assert abs(ap.last_debug["bank_cmd"]) <= AutopilotConfig().bank_max_rad + 1e-12
+    assert ap.last_debug["alpha_cmd"] <= AutopilotConfig().alpha_max_rad + 1e-12
