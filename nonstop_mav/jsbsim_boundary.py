@@ -425,14 +425,15 @@ class JSBSimAircraft:
         self.fdm.set_trim_status(False)
         self._apply_wind()
 
-    def spin_up(self, tol_rpm: float = 0.05, max_steps: int = 2000) -> int:
+    def spin_up(self, tol_rpm: float = 0.05, max_steps: int = 2000, min_steps: int = 36) -> int:
         """Bring the propeller to its steady speed for the current throttle and initial state.
 
         JSBSim's own steady-state search (used by its trim) marches the propeller with a 0.5 s
         step, which diverges for a small electric propeller whose spin-up time constant is
         about 0.1 s. Here the propeller is stepped at the real dt while the airframe is put
-        back to the initial state before every step, so only the rotor state evolves. Returns
-        the number of steps taken.
+        back to the initial state before every step, so only the rotor state evolves. From rest
+        the first steps barely move (the motor's power is ~0 at 0 rpm), hence min_steps (0.3 s)
+        before the first convergence check. Returns the number of steps taken.
         """
         rpm = self._r["rpm"]
         last = rpm.get_double_value()
@@ -440,7 +441,7 @@ class JSBSimAircraft:
             self.fdm.run()
             self.rerun_ic()
             now = rpm.get_double_value()
-            if abs(now - last) < tol_rpm:
+            if k + 1 >= min_steps and abs(now - last) < tol_rpm:
                 return k + 1
             last = now
         raise JSBSimModelError(f"{self.model}: propeller did not settle in {max_steps} steps")

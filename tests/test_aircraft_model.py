@@ -15,7 +15,7 @@ import pytest
 
 from nonstop_mav.autopilot import rotation_ned_from_frd
 from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier
-from nonstop_mav.frames import GeodeticOrigin
+from nonstop_mav.frames import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.jsbsim_boundary import (
     JSBSimAircraft,
     JSBSimModelError,
@@ -68,6 +68,18 @@ def test_key_figures_come_from_the_model_files(figures):
     assert figures.hook_frd_m == pytest.approx((0.0, 0.0, 0.05))  # 5 cm below the CG
     # the planner's consistency figures are physically ordered
     assert figures.stall_speed_mps < figures.cruise_speed_mps < figures.max_level_speed_mps
+
+
+def test_positions_agree_with_the_shared_wgs84_frames():
+    """The boundary reads position from JSBSim's ECEF through frames' exact transform; JSBSim's
+    own geodetic latitude, longitude and height must give the same NED point (frames.py)."""
+    ac = JSBSimAircraft(MODEL, GeodeticOrigin(47.3977, 8.5456, 488.0))
+    for p in [(0.0, 0.0, -100.0), (350.0, -220.0, -60.0), (-1500.0, 2500.0, -300.0)]:
+        ac.set_state(p, (16.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        np.testing.assert_allclose(ac.read().pos_ned_m, p, atol=1e-6)
+        geo = geodetic_to_ned(ac.origin, ac.get("position/lat-geod-deg"), ac.get("position/long-gc-deg"),
+                              ac.get("position/geod-alt-ft") * 0.3048)
+        np.testing.assert_allclose(geo, p, atol=1e-3)
 
 
 def test_hook_force_and_moment_are_what_the_cross_product_gives():

@@ -23,7 +23,7 @@ from nonstop_mav.autopilot import (
     solve_demand,
 )
 from nonstop_mav.carriers.base import Carrier, Setpoint
-from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, fly_target
+from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, circle, fly_target, inclined_orbit, pull_towards
 
 G = 9.80665
 
@@ -33,48 +33,6 @@ def sandbox(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     yield
     assert list(tmp_path.iterdir()) == []
-
-
-def circle(radius_m=60.0, speed_mps=16.0, alt_m=100.0):
-    """A horizontal circle flown clockwise (seen from above) at constant speed; period."""
-    w = speed_mps / radius_m
-
-    def target(t):
-        c, s = math.cos(w * t), math.sin(w * t)
-        return (np.array([radius_m * c, radius_m * s, -alt_m]), np.array([-speed_mps * s, speed_mps * c, 0.0]),
-                np.array([-speed_mps * w * c, -speed_mps * w * s, 0.0]))
-    return target, 2.0 * math.pi / w
-
-
-def inclined_orbit(a_m=56.0, b_m=50.0, inclination_deg=8.0, mean_speed_mps=16.8, speed_swing_mps=2.6, alt_m=100.0):
-    """An ellipse in a plane tilted by inclination_deg (climb and descent within +-8 deg), flown
-    with a periodic time law that is slowest at the top: speed 15.0 to 20.5 m/s, bank up to 35
-    deg, roughly trading speed for height as a good designer's orbit would. Returns (target, period).
-    """
-    i = math.radians(inclination_deg)
-    e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, math.cos(i), -math.sin(i)])
-    c = np.array([0.0, 0.0, -alt_m])
-    om = mean_speed_mps / math.sqrt(a_m * b_m)
-    eps = speed_swing_mps / mean_speed_mps
-
-    def target(t):
-        tau = om * t
-        s, sd, sdd = tau + eps * math.cos(tau), om * (1.0 - eps * math.sin(tau)), -om * om * eps * math.cos(tau)
-        p = a_m * math.cos(s) * e1 + b_m * math.sin(s) * e2
-        dp = -a_m * math.sin(s) * e1 + b_m * math.cos(s) * e2
-        ddp = -a_m * math.cos(s) * e1 - b_m * math.sin(s) * e2
-        return c + p, dp * sd, ddp * sd * sd + dp * sdd
-    return target, 2.0 * math.pi / om
-
-
-def pull_towards(point_ned_m, tension_n):
-    """A cable of constant tension pulling the hook towards a point (the load below the orbit)."""
-    point = np.asarray(point_ned_m, float)
-
-    def force(t, hook_pos_ned_m):
-        d = point - hook_pos_ned_m
-        return tension_n * d / np.linalg.norm(d)
-    return force
 
 
 def _report(name, run, t0, t1):

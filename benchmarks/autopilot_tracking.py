@@ -1,0 +1,78 @@
+"""Tracking figures of the JSBSim carrier's autopilot (no load attached), as the issue asks them.
+
+Cases (each started in the target's planned state; one lap to converge unless stated):
+  circle           60 m radius at 16 m/s, 5 laps measured; also started 28 m off, flying away
+  crosswind        the same circle in a steady 5 m/s crosswind
+  inclined+pull    inclined ellipse, 15 to 20.5 m/s, +-8 deg climb, 6 N pulling down and inwards
+  wrong model      inclined+pull with the controller's airframe model deliberately off
+  energy-adverse   the ellipse flown fastest at the top: it asks for more braking than drag and
+                   a windmilling propeller give, the error a thrust-infeasible plan costs
+For each: 3-D RMS and max of the hook's distance from the time-parametrised target, split into
+along-track, cross-track and vertical parts, and the airspeed range.
+
+    python benchmarks/autopilot_tracking.py [--laps 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from nonstop_mav.autopilot import Table1D, ThrustMap
+from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, circle, fly_target, inclined_orbit, pull_towards
+
+
+def wrong_model(car: JSBSimCarrier) -> None:
+    am = car.airframe
+    car.airframe = dataclasses.replace(
+        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
+        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
+        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
+        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
+        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
+        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
+                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--laps", type=int, default=5, help="laps measured after the first")
+    args = ap.parse_args()
+    n = args.laps
+    circ, Tc = circle()
+    orb, To = inclined_orbit()
+    adverse, Ta = inclined_orbit(speed_swing_mps=-2.6)
+    pull = pull_towards((0.0, 0.0, -60.0), 6.0)
+    cases = []
+
+    def run(name, car, target, T, force=None, start=None):
+        t0 = time.perf_counter()
+        if start is not None:
+            car.reset(*start, np.zeros(3), 0.0)
+        r = fly_target(car, target, (n + 1) * T, force, reset=start is None)
+        cases.append((name, r.stats(T, (n + 1) * T), (n + 1) * T / (time.perf_counter() - t0)))
+
+    run("circle 60 m / 16 m/s", JSBSimCarrier(), circ, Tc)
+    run("circle, started 28 m off", JSBSimCarrier(), circ, Tc,
+        start=(np.array([40.0, -20.0, -95.0]), np.array([18.0, 0.0, 0.0]), np.zeros(3)))
+    run("circle, 5 m/s crosswind", JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0)), circ, Tc)
+    run("inclined ellipse + 6 N pull", JSBSimCarrier(), orb, To, pull)
+    car = JSBSimCarrier()
+    wrong_model(car)
+    run("  same, wrong airframe model", car, orb, To, pull)
+    run("energy-adverse ellipse + pull", JSBSimCarrier(), adverse, Ta, pull)
+
+    print(f"hook tracking error over laps 2..{n + 1} (m); airspeed (m/s); x real time of the run")
+    print(f"{'case':32s} {'RMS':>6s} {'max':>6s} | {'along':>6s} {'max':>6s} | {'cross':>6s} {'max':>6s} | "
+          f"{'vert':>6s} {'max':>6s} | {'Va min':>6s} {'Va max':>6s} | {'speed':>6s}")
+    for name, s, speed in cases:
+        print(f"{name:32s} {s['rms_m']:6.3f} {s['max_m']:6.3f} | {s['along_rms_m']:6.3f} {s['along_max_m']:6.3f} | "
+              f"{s['cross_rms_m']:6.3f} {s['cross_max_m']:6.3f} | {s['vertical_rms_m']:6.3f} {s['vertical_max_m']:6.3f} | "
+              f"{s['airspeed_min_mps']:6.2f} {s['airspeed_max_mps']:6.2f} | {speed:5.0f}x")
+
+
+if __name__ == "__main__":
+    main()
