@@ -5,8 +5,9 @@ carrier). The structure, outermost first:
 
 1. Target. A time-parametrised target (pos, vel, acc in local NED), as SET_POSITION_TARGET_LOCAL
    _NED carries it, extrapolated from the setpoint's time to now, so a carrier stays phase-locked
-   between setpoints. Missing fields follow the type_mask: no velocity -> estimated from
-   successive positions; no acceleration -> none fed forward; no position -> velocity tracking.
+   between setpoints. Missing fields follow the type_mask: velocity and acceleration left out
+   are estimated from the stream of setpoints (differences of positions or velocities); no
+   position -> velocity tracking; a (nearly) stationary position is circled.
    When setpoints stop for `setpoint_timeout_s`, mode LOITER: a circle around the last target
    at a safe airspeed, flown as a path (no phase), in the direction the carrier was turning.
 2. Guidance. The commanded acceleration is the target's, plus PID on the position error in the
@@ -80,10 +81,6 @@ def rotation_ned_from_frd(roll: float, pitch: float, yaw: float):
     return ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
             (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
             (-sp, cp * sr, cp * cr))
-
-
-def _mul(R, v):
-    return (_dot(R[0], v), _dot(R[1], v), _dot(R[2], v))
 
 
 def _mul_t(R, v):
@@ -175,7 +172,6 @@ class AirframeModel:
     chord_m: float
     inertia_kgm2: tuple[float, float, float, float]
     cl_alpha: Table1D
-    cl_q: float
     cl_de: float
     cd_alpha: Table1D
     cd_de2: float
@@ -186,11 +182,6 @@ class AirframeModel:
     croll_p: float
     croll_r: float
     croll_da: float
-    cn_beta: float
-    cn_p: float
-    cn_r: float
-    cn_da: float
-    cn_dr: float
     cy_beta: float
     cy_p: float
     cy_r: float
@@ -219,6 +210,7 @@ class AutopilotConfig:
     ki_rate: tuple[float, float] = (0.5, 0.5)
     rate_integral_limit_rad: float = 0.1
     k_rudder_beta: float = 1.0
+    k_rudder_rate: float = 0.1
     # limits
     bank_max_rad: float = math.radians(45.0)
     alpha_max_rad: float = math.radians(12.0)
@@ -226,7 +218,8 @@ class AutopilotConfig:
     cl_min: float = -0.3
     airspeed_min_mps: float = 12.0
     airspeed_max_mps: float = 26.0
-    k_airspeed: float = 1.0
+    k_airspeed_floor: float = 2.0
+    k_airspeed_ceiling: float = 1.0
     throttle_min: float = 0.0
     throttle_max: float = 1.0
     roll_reserve_frac: float = 0.25
@@ -300,10 +293,9 @@ def wind_axes(v_air_ned):
     return x, _cross(z0, x), z0
 
 
-def body_axes(d: Demand, bank_rad: float | None = None, alpha_rad: float | None = None):
+def body_axes(d: Demand):
     """Body x, y, z (NED) of zero sideslip at the demand's bank and angle of attack."""
-    mu = d.bank_rad if bank_rad is None else bank_rad
-    a = d.alpha_rad if alpha_rad is None else alpha_rad
+    mu, a = d.bank_rad, d.alpha_rad
     cm, sm = math.cos(mu), math.sin(mu)
     yw = _add(_scale(d.y_wind0, cm), d.z_wind0, sm)
     zw = _add(_scale(d.y_wind0, -sm), d.z_wind0, cm)
@@ -424,7 +416,7 @@ class FixedWingAutopilot:
             s.int_path = [0.0, 0.0, 0.0]
         s.mode = "OFFBOARD"
 
-    def target(self, t: float, meas: Measurement | None = None) -> Target:
+    def target(self, t: float) -> Target:
         """The target at time t in OFFBOARD mode: the setpoint extrapolated along its motion."""
         s = self._s
         vel, acc = s.sp_vel, s.sp_acc
@@ -470,7 +462,7 @@ class FixedWingAutopilot:
             self._enter_loiter(meas)
         elif s.mode == "INIT":
             self._enter_loiter(meas)
-        tgt = self._loiter_target(meas) if s.mode == "LOITER" else self.target(t, meas)
+        tgt = self._loiter_target(meas) if s.mode == "LOITER" else self.target(t)
         if s.mode == "OFFBOARD" and _norm(tgt.vel_ned_mps) < cfg.min_target_speed_mps and tgt.pos_ned_m is not None:
             # A (nearly) stationary point cannot be held by a fixed wing: circle it instead.
             s.loiter_center = tgt.pos_ned_m
@@ -504,9 +496,9 @@ class FixedWingAutopilot:
         xw = _unit(v_air)
         # airspeed envelope first: a speed deficit is an along-track demand that overrides position
         if V < cfg.airspeed_min_mps:
-            f_req = _add(f_req, xw, cfg.k_airspeed * (cfg.airspeed_min_mps - V) * 2.0)
+            f_req = _add(f_req, xw, cfg.k_airspeed_floor * (cfg.airspeed_min_mps - V))
         elif V > cfg.airspeed_max_mps:
-            f_req = _add(f_req, xw, -cfg.k_airspeed * (V - cfg.airspeed_max_mps))
+            f_req = _add(f_req, xw, -cfg.k_airspeed_ceiling * (V - cfg.airspeed_max_mps))
         # A rudderless turn carries sideslip: its side force (published C_Y terms) and the thrust
         # line, now off the air velocity, push sideways across the lift plane. The lift vector
         # only has to supply the rest.
@@ -562,7 +554,7 @@ class FixedWingAutopilot:
         da = _clip(da, -room, room)
         # turn coordination for airframes with a rudder (positive = right pedal): yaw into the
         # sideslip (beta > 0: air from the right) and make up the commanded yaw rate
-        rudder = _clip(cfg.k_rudder_beta * meas.beta_rad + 0.1 * (r_c - r), -1.0, 1.0)
+        rudder = _clip(cfg.k_rudder_beta * meas.beta_rad + cfg.k_rudder_rate * (r_c - r), -1.0, 1.0)
         self.last_debug = {"a_cmd": a_cmd, "e_path": tuple(e_path), "bank_cmd": d.bank_rad, "bank": mu_meas,
                            "alpha_cmd": d.alpha_rad, "thrust_cmd": d.thrust_n, "mode": s.mode,
                            "target_pos": tgt.pos_ned_m, "target_vel": tgt.vel_ned_mps}

@@ -7,9 +7,10 @@
         modeling of the Skywalker X8 fixed-wing unmanned aerial vehicle", ICUAS 2018; the model
         as published by its first author in github.com/krisgry/x8 (x8_param.mat), including its
         flight-test adjustments of C_m0, C_m_alpha, C_m_delta_e and C_n_r (x6, winglets).
-  [CFD] NTNU's clean-wing Skywalker X8 lift table from -4 to 18 deg (github.com/rukleiven/fcat,
-        skywalkerX8_data/long_coeff_data.py, icing = 0), the only published X8 lift data that
-        reach stall.
+  [FCAT] The clean-wing (icing = 0) Skywalker X8 lift table from -4 to 18 deg in NTNU's fcat
+        toolbox (github.com/rukleiven/fcat, skywalkerX8_data/long_coeff_data.py): the published
+        X8 lift data that reach stall ([G18]'s fit is linear). Below 8 deg it lies within 0.06
+        of [G18]'s C_L0 + C_L_alpha alpha.
   [FP]  Flat-plate normal force C_N = 2 sin(alpha) (Hoerner, Fluid-Dynamic Drag), i.e.
         C_L = 2 sin cos, C_D = 2 sin^2: used only past stall, beyond 20 to 30 deg.
   [INR] Inertia of the X8 as NTNU's fcat toolbox gives it (SkywalkerX8Constants); [G18]'s own
@@ -111,7 +112,7 @@
 
     <axis name="LIFT">
       <function name="aero/force/lift_alpha">
-        <description>C_L(alpha): [CFD] from -4 to 18 deg (C_L,max 0.987 at 17 deg), extended
+        <description>C_L(alpha): [FCAT] from -4 to 18 deg (C_L,max 0.987 at 17 deg), extended
           below -4 deg along its slope to -10 deg, [FP] beyond stall</description>
         <product>
           <property>aero/qbar-psf</property>

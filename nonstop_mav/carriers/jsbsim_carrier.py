@@ -76,10 +76,10 @@ def _airframe(model: str, aircraft_dir: str, dt_s: float) -> tuple[AirframeModel
     rising = [(a, v) for a, v in zip(cl.x, cl.y) if math.radians(-10) <= a <= math.radians(30)]
     am = AirframeModel(
         mass_kg=fig.mass_kg, wing_area_m2=fig.wing_area_m2, span_m=fig.span_m, chord_m=fig.chord_m,
-        inertia_kgm2=c["inertia_kgm2"], cl_alpha=cl, cl_q=c["cl_q"], cl_de=c["cl_de"],
+        inertia_kgm2=c["inertia_kgm2"], cl_alpha=cl, cl_de=c["cl_de"],
         cd_alpha=Table1D(*c["cd_alpha"]), cd_de2=c["cd_de2"], cm_alpha=Table1D(*c["cm_alpha"]), cm_q=c["cm_q"],
         cm_de=c["cm_de"], croll_beta=c["croll_beta"], croll_p=c["croll_p"], croll_r=c["croll_r"], croll_da=c["croll_da"],
-        cn_beta=c["cn_beta"], cn_p=c["cn_p"], cn_r=c["cn_r"], cn_da=c["cn_da"], cn_dr=c["cn_dr"], cy_beta=c["cy_beta"], cy_p=c["cy_p"], cy_r=c["cy_r"],
+        cy_beta=c["cy_beta"], cy_p=c["cy_p"], cy_r=c["cy_r"],
         surface_max_rad=_probe_surface_max(ac), alpha_stall_rad=max(rising, key=lambda t: t[1])[0],
         thrust_map=_measure_thrust_map(ac), hook_frd_m=fig.hook_frd_m,
     )
