@@ -309,11 +309,14 @@ def euler_from_axes(xb, yb, zb):
 
 
 def solve_demand(model: AirframeModel, cfg: AutopilotConfig, f_req_ned, a_ned, v_air_ned, qbar_pa: float,
-                 thrust_guess_n: float = 0.0, elevator_guess_rad: float = 0.0, limit: bool = True) -> Demand:
+                 thrust_guess_n: float = 0.0, elevator_guess_rad: float = 0.0, limit: bool = True,
+                 passes: int = 2) -> Demand:
     """Bank, angle of attack and thrust that produce the specific force f_req_ned (m/s^2, NED).
 
     a_ned is the commanded acceleration (for the flight-path rotation rate); v_air_ned the air
     velocity; qbar_pa the dynamic pressure. With limit, bank and angle of attack are clipped.
+    Thrust tilts with alpha and the elevator adds lift, so the split is iterated `passes` times
+    from the guesses (one pass per control step suffices: the guesses are the last step's).
     """
     m, S = model.mass_kg, model.wing_area_m2
     V = max(_norm(v_air_ned), 1.0)
@@ -329,7 +332,7 @@ def solve_demand(model: AirframeModel, cfg: AutopilotConfig, f_req_ned, a_ned, v
     alpha = 0.0
     thrust = thrust_guess_n
     de = elevator_guess_rad
-    for _ in range(2):  # thrust tilts with alpha and the elevator adds lift: two passes settle it
+    for _ in range(passes):
         cl = (lift - thrust * math.sin(alpha)) / (q * S) - model.cl_de * de
         if limit:
             cl = max(cl, cfg.cl_min)
@@ -512,7 +515,7 @@ class FixedWingAutopilot:
         yw = _cross(lift_dir, xw)
         side = qS * (model.cy_beta * meas.beta_rad + (model.cy_p * p + model.cy_r * r) * b2v) + s.thrust_n * _dot(xb, yw)
         f_req = _add(f_req, yw, -side / m)
-        d = solve_demand(model, cfg, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad)
+        d = solve_demand(model, cfg, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad, passes=1)
         s.thrust_n, s.elevator_rad = d.thrust_n, d.elevator_rad
         throttle = _clip(model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset, cfg.throttle_min, cfg.throttle_max)
 

@@ -127,8 +127,8 @@ def make_fdm(model: str, aircraft_dir: str | Path | None = None, dt_s: float = 1
 class ModelFigures:
     """Key figures of an aircraft model, for the planner's consistency checks.
 
-    mass_kg, span_m, wing_area_m2, chord_m and hook_frd_m (tow hook relative to the CG, body FRD)
-    come from NAME.xml; the performance figures (m/s, level flight, ISA sea level, no cable
+    mass_kg (empty weight plus point masses), span_m, wing_area_m2, chord_m and hook_frd_m (tow
+    hook relative to the CG, body FRD) come from NAME.xml; the performance figures (m/s, level flight, ISA sea level, no cable
     unless stated) from NAME/figures.yaml, where each one says how it was obtained.
     """
 
@@ -175,9 +175,10 @@ def model_figures(model: str, aircraft_dir: str | Path | None = None) -> ModelFi
         raise JSBSimModelError(f"{model}: no external_reactions force named 'hook'")
     r = _location(hook.find("location")) - cg
     perf = yaml.safe_load((d / "figures.yaml").read_text())
+    mass_kg = _num(mb, "emptywt", _MASS, "LBS") + sum(_num(pm, "weight", _MASS, "LBS") for pm in mb.findall("pointmass"))
     return ModelFigures(
         name=model,
-        mass_kg=_num(mb, "emptywt", _MASS, "LBS"),
+        mass_kg=mass_kg,
         span_m=_num(metrics, "wingspan", _LEN, "FT"),
         wing_area_m2=_num(metrics, "wingarea", _AREA, "FT2"),
         chord_m=_num(metrics, "chord", _LEN, "FT"),
