@@ -16,25 +16,18 @@ along-track, cross-track and vertical parts, and the airspeed range.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
 import numpy as np
 
-from nonstop_mav.autopilot import Table1D, ThrustMap
-from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, circle, fly_target, inclined_orbit, pull_towards
-
-
-def wrong_model(car: JSBSimCarrier) -> None:
-    am = car.airframe
-    car.airframe = dataclasses.replace(
-        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
-        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
-        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
-        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
-        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
-        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
-                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
+from nonstop_mav.carriers.jsbsim_carrier import (
+    JSBSimCarrier,
+    circle,
+    fly_target,
+    inclined_orbit,
+    perturbed_airframe,
+    pull_towards,
+)
 
 
 def main() -> None:
@@ -61,7 +54,7 @@ def main() -> None:
     run("circle, 5 m/s crosswind", JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0)), circ, Tc)
     run("inclined ellipse + 6 N pull", JSBSimCarrier(), orb, To, pull)
     car = JSBSimCarrier()
-    wrong_model(car)
+    car.airframe = perturbed_airframe(car.airframe)
     run("  same, wrong airframe model", car, orb, To, pull)
     run("energy-adverse ellipse + pull", JSBSimCarrier(), adverse, Ta, pull)
 

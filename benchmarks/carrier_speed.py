@@ -34,29 +34,22 @@ def circle(phase: float, radius_m=60.0, speed_mps=16.0, alt_m=100.0):
     return target
 
 
-def bare(seconds: float) -> float:
+def one_aircraft(seconds: float, with_read: bool) -> float:
+    """The bare FDM (fdm.run()) or the boundary's step + SI read, in near-level flight."""
     ac = JSBSimAircraft("skywalker_x8", DEFAULT_ORIGIN)
     ac.set_controls(0.0, -0.05, 0.0, 0.6)
     ac.set_state((0.0, 0.0, -100.0), (16.0, 0.0, 0.0), (0.0, 0.06, 0.0), (0.0, 0.0, 0.0))
     ac.spin_up()
     n = int(seconds / ac.dt_s)
-    fdm = ac.fdm
+    run = ac.fdm.run
     t0 = time.perf_counter()
-    for _ in range(n):
-        fdm.run()
-    return n * ac.dt_s / (time.perf_counter() - t0)
-
-
-def boundary(seconds: float) -> float:
-    ac = JSBSimAircraft("skywalker_x8", DEFAULT_ORIGIN)
-    ac.set_controls(0.0, -0.05, 0.0, 0.6)
-    ac.set_state((0.0, 0.0, -100.0), (16.0, 0.0, 0.0), (0.0, 0.06, 0.0), (0.0, 0.0, 0.0))
-    ac.spin_up()
-    n = int(seconds / ac.dt_s)
-    t0 = time.perf_counter()
-    for _ in range(n):
-        ac.step()
-        ac.read()
+    if with_read:
+        for _ in range(n):
+            ac.step()
+            ac.read()
+    else:
+        for _ in range(n):
+            run()
     return n * ac.dt_s / (time.perf_counter() - t0)
 
 
@@ -88,8 +81,8 @@ def main() -> None:
     ap.add_argument("--carriers", type=int, default=10)
     args = ap.parse_args()
     JSBSimCarrier()  # build (and cache) the airframe model outside the timings
-    r_bare = bare(args.seconds)
-    rows = [("bare JSBSim skywalker_x8", r_bare), ("boundary: step + SI read", boundary(args.seconds)),
+    r_bare = one_aircraft(args.seconds, with_read=False)
+    rows = [("bare JSBSim skywalker_x8", r_bare), ("boundary: step + SI read", one_aircraft(args.seconds, with_read=True)),
             ("1 carrier with autopilot", carriers(1, args.seconds)),
             (f"{args.carriers} carriers with autopilots", carriers(args.carriers, args.seconds / 4))]
     print(f"simulated seconds per wall second at 120 Hz ({args.seconds:g} s simulated per case)")

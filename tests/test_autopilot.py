@@ -8,7 +8,6 @@ A sandbox (tmp cwd) per test checks that nothing is written into the working dir
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -23,7 +22,14 @@ from nonstop_mav.autopilot import (
     solve_demand,
 )
 from nonstop_mav.carriers.base import Carrier, Setpoint
-from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, circle, fly_target, inclined_orbit, pull_towards
+from nonstop_mav.carriers.jsbsim_carrier import (
+    JSBSimCarrier,
+    circle,
+    fly_target,
+    inclined_orbit,
+    perturbed_airframe,
+    pull_towards,
+)
 
 G = 9.80665
 
@@ -116,19 +122,11 @@ def test_inclined_elliptic_orbit_with_a_6N_pull_down_and_inwards():
 
 
 def test_tracking_survives_a_wrong_airframe_model():
-    """The controller's model off by what a real identification might miss (lift -10 %, drag
-    +25 %, pitch stiffness +20 %, control power -20 %, inertia +25 %, thrust -15 %, mass +5 %):
+    """The controller's model off by what a real identification might miss (perturbed_airframe:
+    lift -10 %, drag +25 %, control power -20 %, inertia +25 %, thrust -15 %, mass +5 %, ...):
     the integrators take it up and the loaded orbit still meets its bounds."""
     car = JSBSimCarrier()
-    am = car.airframe
-    car.airframe = dataclasses.replace(
-        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
-        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
-        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
-        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
-        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
-        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
-                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
+    car.airframe = perturbed_airframe(car.airframe)
     orbit, T = inclined_orbit()
     run = fly_target(car, orbit, 4.0 * T, pull_towards((0.0, 0.0, -60.0), 6.0))
     st = _report("inclined orbit, 6 N pull, wrong model, laps 2-4", run, T, 4 * T)

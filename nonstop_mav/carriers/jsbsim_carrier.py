@@ -10,6 +10,7 @@ current state and advances JSBSim one dt.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -220,6 +221,20 @@ def pull_towards(point_ned_m, tension_n):
         d = point - hook_pos_ned_m
         return tension_n * d / np.linalg.norm(d)
     return force
+
+
+def perturbed_airframe(am: AirframeModel) -> AirframeModel:
+    """The controller's model off by what a real identification might miss: lift -10 %, drag
+    +25 %, pitch stiffness +20 %, control power -20 %, roll damping +20 %, side force -30 %,
+    inertia +25 %, thrust -15 %, mass +5 % (for robustness tests)."""
+    return dataclasses.replace(
+        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
+        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
+        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
+        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
+        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
+        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
+                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
 
 
 class JSBSimCarrier(Carrier):
