@@ -316,7 +316,8 @@ def solve_demand(model: AirframeModel, cfg: AutopilotConfig, f_req_ned, a_ned, v
     a_ned is the commanded acceleration (for the flight-path rotation rate); v_air_ned the air
     velocity; qbar_pa the dynamic pressure. With limit, bank and angle of attack are clipped.
     Thrust tilts with alpha and the elevator adds lift, so the split is iterated `passes` times
-    from the guesses (one pass per control step suffices: the guesses are the last step's).
+    from the guesses (the last step's, in flight; one pass leaves the crosswind circle's
+    vertical error 30 % larger).
     """
     m, S = model.mass_kg, model.wing_area_m2
     V = max(_norm(v_air_ned), 1.0)
@@ -515,7 +516,7 @@ class FixedWingAutopilot:
         yw = _cross(lift_dir, xw)
         side = qS * (model.cy_beta * meas.beta_rad + (model.cy_p * p + model.cy_r * r) * b2v) + s.thrust_n * _dot(xb, yw)
         f_req = _add(f_req, yw, -side / m)
-        d = solve_demand(model, cfg, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad, passes=1)
+        d = solve_demand(model, cfg, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad)
         s.thrust_n, s.elevator_rad = d.thrust_n, d.elevator_rad
         throttle = _clip(model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset, cfg.throttle_min, cfg.throttle_max)
 
