@@ -1,0 +1,38 @@
+# Five Skywalker X8 carriers hold a 2 kg load still at 40 m above the ground.
+#
+# The attachments are the paper's n = 5 geometry (section V), sampled once with seed 5 and
+# written out: b_i = [Rz(2 pi i / 5 + 0.2 r) [1.2, 0], r'] with r in [-0.2, 0] rad and r' in
+# [0, 1] m above the centre of mass (FRD z = -r'). Everything else is scaled to small electric
+# fixed-wing carriers: 50 to 120 m cables with a compliant (bungee) section, so that a metre
+# of carrier error changes the tension by 5 N instead of yanking the aircraft.
+name: n5
+seed: 5
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 2.0
+  inertia_kgm2: [0.06, 0.06, 0.10]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [1.2, -0.009, -0.383]
+    - [0.38, 1.138, -0.408]
+    - [-0.957, 0.724, -0.045]
+    - [-0.991, -0.677, -0.049]
+    - [0.327, -1.154, -0.999]
+cables:
+  length_m: {min: 60, max: 120}     # unstretched; the designer picks one per carrier
+  stiffness_n_per_m: 5
+  damping_ns_per_m: 1.5
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14              # stall 9.3 m/s (aircraft/skywalker_x8/figures.yaml) plus margin
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14                 # about 40 % of the carrier's weight
+  tension_min_n: 2                  # keeps the cable taut
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [0, 0, 0]}
+design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 40}
+flight: {duration_s: 120, setpoint_rate_hz: 50}

@@ -1,0 +1,413 @@
+"""Mission files (YAML): parsing and validation into a frozen Mission.
+
+Every problem in a file is reported as one line naming the key path and the reason
+(`load.mass_kg: must be > 0, got -2`); all of them are collected before raising one
+InputError, so a user fixes a file in one pass.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .jsbsim_boundary import JSBSimModelError, available_models, model_figures
+from .errors import InputError
+from .frames import GeodeticOrigin, euler_to_R
+from .geometry import GeometryError, Lemma1Warning, make_grasp
+
+METHODS = ("fixed-wing", "paper")
+
+
+@dataclass(frozen=True)
+class LoadConfig:
+    """The rigid load. inertia_kgm2 is the 3x3 tensor about the CoM in the load FRD frame."""
+
+    mass_kg: float
+    inertia_kgm2: np.ndarray
+    position_ned_m: np.ndarray
+    attitude_rpy_deg: np.ndarray
+    attachments_frd_m: np.ndarray
+    drag_area_m2: float = 0.0  # C_D * A for the load's own drag (0: none)
+
+    @property
+    def n(self) -> int:
+        return self.attachments_frd_m.shape[0]
+
+    @property
+    def R_ned_from_frd(self) -> np.ndarray:
+        return euler_to_R(*np.radians(self.attitude_rpy_deg))
+
+
+@dataclass(frozen=True)
+class CableConfig:
+    """Cables: unstretched length per carrier, or a range the designer may choose from."""
+
+    length_m: np.ndarray | None  # (n,) fixed rest lengths, or None with a range
+    length_range_m: tuple[float, float] | None
+    stiffness_n_per_m: float
+    damping_ns_per_m: float
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    """Operating limits of one carrier type; airspeed_min_mps already includes the stall margin."""
+
+    model: str
+    airspeed_min_mps: float
+    airspeed_max_mps: float
+    bank_max_deg: float
+    flight_path_angle_max_deg: float
+    tension_max_n: float
+    separation_min_m: float
+    altitude_min_agl_m: float
+    tension_min_n: float
+    mass_kg: float
+    along_track_accel_max_mps2: float
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    method: str = "fixed-wing"
+    harmonics: int | None = None  # lambda(s) harmonics; None: chosen by the designer
+    time_law_harmonics: int = 2
+    tilt_sensitivity_max_deg_per_m: float = 60.0  # load tilt per metre of carrier error along a cable
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    duration_s: float = 120.0
+    setpoint_rate_hz: float = 50.0
+    carriers: tuple[str, ...] | None = None  # MAVLink connection strings, one per carrier
+    gcs: str | None = "udpout:127.0.0.1:14550"
+
+
+@dataclass(frozen=True)
+class Mission:
+    name: str
+    seed: int
+    origin: GeodeticOrigin
+    load: LoadConfig
+    cables: CableConfig
+    aircraft: AircraftConfig
+    wind_ned_mps: np.ndarray
+    design: DesignConfig
+    flight: FlightConfig
+    source: dict = field(default_factory=dict, repr=False, compare=False)  # the parsed YAML
+
+    @property
+    def n(self) -> int:
+        return self.load.n
+
+
+class _Reader:
+    """Collects one line per problem while walking the YAML tree."""
+
+    def __init__(self) -> None:
+        self.errors: list[str] = []
+
+    def err(self, path: str, msg: str) -> None:
+        self.errors.append(f"{path}: {msg}")
+
+    def section(self, d: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict | None:
+        if not isinstance(d, dict):
+            self.err(path, f"must be a mapping, got {_kind(d)}")
+            return None
+        for k in d:
+            if k not in required and k not in optional:
+                self.err(f"{path}.{k}" if path else str(k), f"unknown key (expected one of: {', '.join(required + optional)})")
+        for k in required:
+            if k not in d:
+                self.err(f"{path}.{k}" if path else k, "missing")
+        return d
+
+    def number(self, d: dict, key: str, path: str, *, default: Any = ..., gt=None, ge=None, lt=None, le=None, integer=False):
+        p = f"{path}.{key}" if path else key
+        if key not in d:
+            return None if default is ... else default
+        v = d[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.err(p, f"must be {'an integer' if integer else 'a number'}, got {_kind(v)}")
+            return None
+        if integer and not isinstance(v, int):
+            self.err(p, f"must be an integer, got {v!r}")
+            return None
+        if not math.isfinite(v):
+            self.err(p, f"must be finite, got {v!r}")
+            return None
+        for bound, ok, word in ((gt, lambda: v > gt, ">"), (ge, lambda: v >= ge, ">="), (lt, lambda: v < lt, "<"), (le, lambda: v <= le, "<=")):
+            if bound is not None and not ok():
+                self.err(p, f"must be {word} {bound}, got {v!r}")
+                return None
+        return v
+
+    def vector(self, v: Any, path: str, size: int | None = 3) -> np.ndarray | None:
+        if not isinstance(v, (list, tuple)) or (size is not None and len(v) != size):
+            self.err(path, f"must be a list of {size} numbers, got {_kind(v)}")
+            return None
+        bad = [x for x in v if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)]
+        if bad:
+            self.err(path, f"must contain only finite numbers, got {bad[0]!r}")
+            return None
+        return np.array(v, dtype=float)
+
+    def string(self, d: dict, key: str, path: str, default: Any = ...) -> str | None:
+        p = f"{path}.{key}" if path else key
+        if key not in d:
+            return None if default is ... else default
+        if not isinstance(d[key], str) or not d[key]:
+            self.err(p, f"must be a non-empty string, got {_kind(d[key])}")
+            return None
+        return d[key]
+
+
+def _kind(v: Any) -> str:
+    if v is None:
+        return "nothing"
+    if isinstance(v, bool):
+        return f"a boolean ({v})"
+    if isinstance(v, (list, tuple)):
+        return f"a list of {len(v)}"
+    if isinstance(v, dict):
+        return "a mapping"
+    if isinstance(v, str):
+        return f"the string {v!r}"
+    return repr(v)
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate a mission file; raises InputError listing every problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such mission file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read ({e.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
+    return parse_mission(data)
+
+
+def parse_mission(data: Any) -> Mission:
+    """Validate a mission already parsed from YAML (a dict) into a Mission."""
+    r = _Reader()
+    top = r.section(data, "", ("name", "seed", "origin", "load", "cables", "aircraft"), ("wind", "design", "flight"))
+    if top is None:
+        raise InputError(r.errors)
+
+    name = r.string(top, "name", "")
+    seed = r.number(top, "seed", "", integer=True, ge=0)
+
+    origin = None
+    o = r.section(top.get("origin"), "origin", ("lat_deg", "lon_deg", "alt_m")) if "origin" in top else None
+    if o is not None:
+        lat = r.number(o, "lat_deg", "origin", ge=-90, le=90)
+        lon = r.number(o, "lon_deg", "origin", ge=-180, le=180)
+        alt = r.number(o, "alt_m", "origin", ge=-500, le=9000)
+        if None not in (lat, lon, alt):
+            origin = GeodeticOrigin(float(lat), float(lon), float(alt))
+
+    load = _parse_load(r, top.get("load")) if "load" in top else None
+    n = load.n if load is not None else None
+    cables = _parse_cables(r, top.get("cables"), n) if "cables" in top else None
+    aircraft = _parse_aircraft(r, top.get("aircraft")) if "aircraft" in top else None
+
+    wind = np.zeros(3)
+    if "wind" in top:
+        wd = r.section(top["wind"], "wind", ("ned_mps",))
+        if wd is not None and "ned_mps" in wd:
+            v = r.vector(wd["ned_mps"], "wind.ned_mps")
+            if v is not None:
+                if np.linalg.norm(v) > 20.0:
+                    r.err("wind.ned_mps", f"a {np.linalg.norm(v):.1f} m/s wind is beyond any small fixed-wing carrier (limit 20 m/s)")
+                wind = v
+
+    design = DesignConfig()
+    if "design" in top:
+        dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m"))
+        if dd is not None:
+            method = r.string(dd, "method", "design", default="fixed-wing")
+            if method is not None and method not in METHODS:
+                r.err("design.method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+            h = r.number(dd, "harmonics", "design", default=None, integer=True, ge=1, le=4)
+            th = r.number(dd, "time_law_harmonics", "design", default=2, integer=True, ge=0, le=6)
+            tilt = r.number(dd, "tilt_sensitivity_max_deg_per_m", "design", default=DesignConfig.tilt_sensitivity_max_deg_per_m, gt=0)
+            design = DesignConfig(method=method or "fixed-wing", harmonics=h, time_law_harmonics=th if th is not None else 2,
+                                  tilt_sensitivity_max_deg_per_m=float(tilt or DesignConfig.tilt_sensitivity_max_deg_per_m))
+
+    flight = FlightConfig()
+    if "flight" in top:
+        fd = r.section(top["flight"], "flight", (), ("duration_s", "setpoint_rate_hz", "carriers", "gcs"))
+        if fd is not None:
+            dur = r.number(fd, "duration_s", "flight", default=120.0, gt=0, le=86400)
+            rate = r.number(fd, "setpoint_rate_hz", "flight", default=50.0, gt=0, le=500)
+            carriers = None
+            if "carriers" in fd:
+                c = fd["carriers"]
+                if not isinstance(c, list) or not all(isinstance(x, str) and x for x in c):
+                    r.err("flight.carriers", f"must be a list of MAVLink connection strings, got {_kind(c)}")
+                elif n is not None and len(c) != n:
+                    r.err("flight.carriers", f"has {len(c)} entries but the load has {n} attachments")
+                elif len(set(c)) != len(c):
+                    r.err("flight.carriers", "two carriers share one connection string")
+                else:
+                    carriers = tuple(c)
+            gcs = fd.get("gcs", FlightConfig.gcs)
+            if gcs is not None and not (isinstance(gcs, str) and gcs):
+                r.err("flight.gcs", f"must be a MAVLink connection string or null, got {_kind(gcs)}")
+            flight = FlightConfig(duration_s=float(dur or 120.0), setpoint_rate_hz=float(rate or 50.0), carriers=carriers, gcs=gcs)
+
+    if r.errors:
+        raise InputError(r.errors)
+    return Mission(name=name, seed=int(seed), origin=origin, load=load, cables=cables, aircraft=aircraft,
+                   wind_ned_mps=wind, design=design, flight=flight, source=data)
+
+
+def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
+    n_err = len(r.errors)
+    d = r.section(d, "load", ("mass_kg", "inertia_kgm2", "position_ned_m", "attitude_rpy_deg", "attachments_frd_m"), ("drag_area_m2",))
+    if d is None:
+        return None
+    mass = r.number(d, "mass_kg", "load", gt=0)
+    drag = r.number(d, "drag_area_m2", "load", default=0.0, ge=0)
+    J = None
+    if "inertia_kgm2" in d:
+        v = d["inertia_kgm2"]
+        if isinstance(v, list) and len(v) == 3 and all(isinstance(x, list) for x in v):
+            rows = [r.vector(x, f"load.inertia_kgm2[{i}]") for i, x in enumerate(v)]
+            if all(x is not None for x in rows):
+                J = np.array(rows)
+        else:
+            diag = r.vector(v, "load.inertia_kgm2")
+            if diag is not None:
+                J = np.diag(diag)
+        if J is not None:
+            if not np.allclose(J, J.T, rtol=1e-9, atol=1e-12):
+                r.err("load.inertia_kgm2", "must be symmetric")
+                J = None
+            elif np.linalg.eigvalsh(J).min() <= 0:
+                r.err("load.inertia_kgm2", "must be positive definite (all principal moments > 0)")
+                J = None
+            else:
+                ev = np.linalg.eigvalsh(J)
+                if ev[0] + ev[1] < ev[2] * (1 - 1e-9):
+                    r.err("load.inertia_kgm2", "violates the triangle inequality of principal moments: no rigid body has it")
+                    J = None
+    pos = r.vector(d["position_ned_m"], "load.position_ned_m") if "position_ned_m" in d else None
+    if pos is not None and pos[2] >= 0:
+        r.err("load.position_ned_m", f"the load must be held above the ground (NED z < 0), got z = {pos[2]:g}")
+    att = r.vector(d["attitude_rpy_deg"], "load.attitude_rpy_deg") if "attitude_rpy_deg" in d else None
+    if att is not None and (abs(att[0]) >= 90 or abs(att[1]) >= 90):
+        r.err("load.attitude_rpy_deg", "roll and pitch must be within (-90, 90) degrees")
+        att = None
+    b = None
+    if "attachments_frd_m" in d:
+        v = d["attachments_frd_m"]
+        if not isinstance(v, list):
+            r.err("load.attachments_frd_m", f"must be a list of [x, y, z] rows, got {_kind(v)}")
+        else:
+            rows = [r.vector(x, f"load.attachments_frd_m[{i}]") for i, x in enumerate(v)]
+            if all(x is not None for x in rows):
+                if len(rows) < 3:
+                    r.err("load.attachments_frd_m", f"at least 3 attachments are needed to hold a rigid load still, got {len(rows)}")
+                else:
+                    b = np.array(rows)
+                    try:
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore", Lemma1Warning)
+                            make_grasp(b)
+                    except GeometryError as e:
+                        r.err("load.attachments_frd_m", str(e))
+                        b = None
+    if len(r.errors) > n_err or any(v is None for v in (mass, J, pos, att, b)):
+        return None
+    return LoadConfig(mass_kg=float(mass), inertia_kgm2=J, position_ned_m=pos, attitude_rpy_deg=att,
+                      attachments_frd_m=b, drag_area_m2=float(drag))
+
+
+def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
+    n_err = len(r.errors)
+    d = r.section(d, "cables", ("length_m", "stiffness_n_per_m", "damping_ns_per_m"))
+    if d is None:
+        return None
+    k = r.number(d, "stiffness_n_per_m", "cables", gt=0)
+    c = r.number(d, "damping_ns_per_m", "cables", ge=0)
+    length, rng = None, None
+    if "length_m" in d:
+        v = d["length_m"]
+        if isinstance(v, dict):
+            sub = r.section(v, "cables.length_m", ("min", "max"))
+            if sub is not None:
+                lo = r.number(sub, "min", "cables.length_m", gt=0)
+                hi = r.number(sub, "max", "cables.length_m", gt=0)
+                if lo is not None and hi is not None:
+                    if lo > hi:
+                        r.err("cables.length_m", f"min ({lo:g}) must not exceed max ({hi:g})")
+                    else:
+                        rng = (float(lo), float(hi))
+        elif isinstance(v, list):
+            arr = r.vector(v, "cables.length_m", size=None)
+            if arr is not None:
+                if n is not None and len(arr) != n:
+                    r.err("cables.length_m", f"has {len(arr)} lengths but the load has {n} attachments")
+                elif np.any(arr <= 0):
+                    r.err("cables.length_m", "every length must be > 0")
+                else:
+                    length = arr
+        else:
+            x = r.number(d, "length_m", "cables", gt=0)
+            if x is not None and n is not None:
+                length = np.full(n, float(x))
+    if len(r.errors) > n_err or k is None or c is None or (length is None and rng is None):
+        return None
+    return CableConfig(length_m=length, length_range_m=rng, stiffness_n_per_m=float(k), damping_ns_per_m=float(c))
+
+
+def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
+    req = ("model", "airspeed_min_mps", "airspeed_max_mps", "bank_max_deg", "flight_path_angle_max_deg",
+           "tension_max_n", "separation_min_m", "altitude_min_agl_m")
+    n_err = len(r.errors)
+    d = r.section(d, "aircraft", req, ("tension_min_n", "mass_kg", "along_track_accel_max_mps2"))
+    if d is None:
+        return None
+    model = r.string(d, "model", "aircraft")
+    if model is not None and model not in available_models():
+        have = ", ".join(available_models()) or "none"
+        r.err("aircraft.model", f"no aircraft model {model!r} in aircraft/ (available: {have})")
+        model = None
+    vmin = r.number(d, "airspeed_min_mps", "aircraft", gt=0, le=100)
+    vmax = r.number(d, "airspeed_max_mps", "aircraft", gt=0, le=150)
+    if vmin is not None and vmax is not None and vmin >= vmax:
+        r.err("aircraft.airspeed_min_mps", f"must be below airspeed_max_mps ({vmin:g} >= {vmax:g})")
+    bank = r.number(d, "bank_max_deg", "aircraft", gt=0, lt=80)
+    fpa = r.number(d, "flight_path_angle_max_deg", "aircraft", gt=0, lt=45)
+    tmax = r.number(d, "tension_max_n", "aircraft", gt=0)
+    tmin = r.number(d, "tension_min_n", "aircraft", default=None, ge=0)
+    if tmin is not None and tmax is not None and tmin >= tmax:
+        r.err("aircraft.tension_min_n", f"must be below tension_max_n ({tmin:g} >= {tmax:g})")
+    sep = r.number(d, "separation_min_m", "aircraft", gt=0)
+    alt = r.number(d, "altitude_min_agl_m", "aircraft", ge=0)
+    acc = r.number(d, "along_track_accel_max_mps2", "aircraft", default=1.5, gt=0)
+    mass = r.number(d, "mass_kg", "aircraft", default=None, gt=0)
+    if mass is None and model is not None and len(r.errors) == n_err:
+        try:
+            mass = model_figures(model).mass_kg
+        except (JSBSimModelError, ValueError, OSError, AttributeError) as e:
+            r.err("aircraft.model", f"cannot read the model's mass: {e}")
+    if len(r.errors) > n_err:
+        return None
+    return AircraftConfig(model=model, airspeed_min_mps=float(vmin), airspeed_max_mps=float(vmax), bank_max_deg=float(bank),
+                          flight_path_angle_max_deg=float(fpa), tension_max_n=float(tmax), separation_min_m=float(sep),
+                          altitude_min_agl_m=float(alt), tension_min_n=float(0.1 * tmax if tmin is None else tmin),
+                          mass_kg=float(mass), along_track_accel_max_mps2=float(acc))

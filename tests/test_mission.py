@@ -1,0 +1,117 @@
+"""Mission files: the shipped missions load, and every kind of bad input is one clear line."""
+
+import copy
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from nonstop_mav.cli import main
+from nonstop_mav.errors import InputError
+from nonstop_mav.mission import load_mission, parse_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+
+
+def test_shipped_missions_load():
+    m5 = load_mission(ROOT / "missions" / "n5.yaml")
+    m10 = load_mission(ROOT / "missions" / "n10.yaml")
+    assert m5.n == 5 and m10.n == 10
+    assert m5.cables.length_range_m == (60.0, 120.0)
+    assert m5.aircraft.model == "skywalker_x8"
+    # The carrier mass comes from the JSBSim model when the mission does not give it.
+    assert 2.0 < m5.aircraft.mass_kg < 4.0
+    np.testing.assert_allclose(np.linalg.norm(m10.load.attachments_frd_m[:, :2], axis=1), 1.2, atol=1e-6)
+
+
+def mutate(path: str, value=..., delete=False):
+    d = copy.deepcopy(BASE)
+    keys = path.split(".")
+    node = d
+    for k in keys[:-1]:
+        node = node[k]
+    if delete:
+        del node[keys[-1]]
+    else:
+        node[keys[-1]] = value
+    return d
+
+
+CASES = [
+    (mutate("load.mass_kg", delete=True), "load.mass_kg: missing"),
+    (mutate("load.colour", "red"), "load.colour: unknown key"),
+    (mutate("load.mass_kg", -2.0), "load.mass_kg: must be > 0, got -2.0"),
+    (mutate("load.mass_kg", "heavy"), "load.mass_kg: must be a number, got the string 'heavy'"),
+    (mutate("load.mass_kg", True), "load.mass_kg: must be a number, got a boolean (True)"),
+    (mutate("seed", 1.5), "seed: must be an integer, got 1.5"),
+    (mutate("load.attachments_frd_m", [[1, 0, 0], [0, 1, 0]]), "load.attachments_frd_m: at least 3 attachments are needed to hold a rigid load still, got 2"),
+    (mutate("load.attachments_frd_m", [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]), "load.attachments_frd_m: grasp matrix G has rank 5 < 6: all attachment points lie on one line"),
+    (mutate("load.attachments_frd_m", [[1, 0, 0], [0, 1], [0, 0, 1]]), "load.attachments_frd_m[1]: must be a list of 3 numbers, got a list of 2"),
+    (mutate("load.position_ned_m", [0, 0, 5]), "load.position_ned_m: the load must be held above the ground (NED z < 0), got z = 5"),
+    (mutate("load.inertia_kgm2", [0.1, 0.1, -0.1]), "load.inertia_kgm2: must be positive definite"),
+    (mutate("load.inertia_kgm2", [0.01, 0.01, 1.0]), "load.inertia_kgm2: violates the triangle inequality"),
+    (mutate("cables.length_m", [60, 60, 60]), "cables.length_m: has 3 lengths but the load has 5 attachments"),
+    (mutate("cables.length_m", {"min": 90, "max": 60}), "cables.length_m: min (90) must not exceed max (60)"),
+    (mutate("cables.length_m", -10), "cables.length_m: must be > 0, got -10"),
+    (mutate("cables.stiffness_n_per_m", 0), "cables.stiffness_n_per_m: must be > 0, got 0"),
+    (mutate("aircraft.airspeed_min_mps", 30), "aircraft.airspeed_min_mps: must be below airspeed_max_mps (30 >= 25)"),
+    (mutate("aircraft.model", "cessna_9000"), "aircraft.model: no aircraft model 'cessna_9000' in aircraft/"),
+    (mutate("aircraft.bank_max_deg", 85), "aircraft.bank_max_deg: must be < 80, got 85"),
+    (mutate("aircraft.tension_min_n", 20), "aircraft.tension_min_n: must be below tension_max_n (20 >= 14)"),
+    (mutate("aircraft.separation_min_m", delete=True), "aircraft.separation_min_m: missing"),
+    (mutate("wind.ned_mps", [0, 40, 0]), "wind.ned_mps: a 40.0 m/s wind is beyond any small fixed-wing carrier"),
+    (mutate("wind", {"north_mps": 3}), "wind.north_mps: unknown key (expected one of: ned_mps)"),
+    (mutate("design.method", "magic"), "design.method: must be one of fixed-wing, paper, got 'magic'"),
+    (mutate("flight.setpoint_rate_hz", 0), "flight.setpoint_rate_hz: must be > 0, got 0"),
+    (mutate("flight.carriers", ["udp:127.0.0.1:1"]), "flight.carriers: has 1 entries but the load has 5 attachments"),
+    (mutate("origin.lat_deg", 123.0), "origin.lat_deg: must be <= 90, got 123.0"),
+    (mutate("name", delete=True), "name: missing"),
+]
+
+
+@pytest.mark.parametrize("data,line", CASES, ids=[c[1].split(":")[0] + "-" + str(i) for i, c in enumerate(CASES)])
+def test_each_bad_field_gives_its_own_line(data, line):
+    with pytest.raises(InputError) as e:
+        parse_mission(data)
+    assert any(x.startswith(line) for x in e.value.lines), e.value.lines
+    assert all("\n" not in x for x in e.value.lines)
+
+
+def test_all_problems_are_reported_together():
+    d = mutate("load.mass_kg", -1)
+    d["aircraft"]["bank_max_deg"] = "steep"
+    with pytest.raises(InputError) as e:
+        parse_mission(d)
+    assert len(e.value.lines) == 2
+
+
+def test_not_a_mapping_and_bad_yaml(tmp_path):
+    with pytest.raises(InputError, match="must be a mapping"):
+        parse_mission([1, 2, 3])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: n5\nload: [1, 2\n")
+    with pytest.raises(InputError, match=r"bad.yaml: not valid YAML at line \d+"):
+        load_mission(bad)
+    with pytest.raises(InputError, match="no such mission file"):
+        load_mission(tmp_path / "missing.yaml")
+
+
+def test_cli_bad_input_exit_code_2_without_traceback(tmp_path):
+    bad = tmp_path / "m.yaml"
+    bad.write_text(yaml.safe_dump(mutate("cables.length_m", [60, 60])))
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "plan", str(bad), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert r.stderr.strip() == "nonstop-mav: error: cables.length_m: has 2 lengths but the load has 5 attachments"
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()  # nothing half-written
+
+
+def test_cli_usage_errors_are_exit_code_2(capsys):
+    assert main(["plan"]) == 2
+    assert main(["frobnicate"]) == 2
