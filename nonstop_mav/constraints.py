@@ -1,0 +1,240 @@
+"""Fixed-wing constraints on a team orbit, as margins (positive = satisfied).
+
+The minimum-airspeed check replaces the paper's abstract |dq/dt| > 0: a carrier that keeps
+above its minimum airspeed never stops. Every constraint of the mission's aircraft block is a
+set of smooth periodic channels of the phase; check_orbit takes each channel's minimum over the
+whole orbit with certified_min, so no violation can fall between samples.
+
+Each margin has a physical value (m/s, deg, N, m, m/s^2) and a normalised one (divided by the
+constraint's scale, see SCALES) that makes different constraints comparable: the designer
+maximises the worst normalised margin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kinematics import Orbit, TeamKinematics, pairwise_distance
+from .mission import AircraftConfig, LoadConfig
+from .periodic import certified_min
+from .sensitivity import load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
+
+CONSTRAINTS = (
+    "airspeed_min",
+    "airspeed_max",
+    "bank",
+    "flight_path_angle",
+    "along_track_accel",
+    "tension_min",
+    "tension_max",
+    "separation",
+    "altitude",
+    "load_stability",
+    "load_tilt_sensitivity",
+)
+UNITS = {
+    "airspeed_min": "m/s", "airspeed_max": "m/s", "bank": "deg", "flight_path_angle": "deg",
+    "along_track_accel": "m/s^2", "tension_min": "N", "tension_max": "N", "separation": "m", "altitude": "m",
+    "load_stability": "rad^2/s^2",
+    "load_tilt_sensitivity": "deg/m",
+}
+
+STABILITY_FACTOR = 3.0
+"""The slowest load mode (hooks held) must be this many times faster than the orbit rate, so
+the load follows the slowly turning cable geometry quasi-statically and stays well clear of
+parametric resonance with the orbit."""
+
+
+@dataclass(frozen=True)
+class LoadModel:
+    """What the load-stability margin needs: the held load's attachments, attitude and mass,
+    the cable stiffness (N/m) and the orbit's mean phase rate (rad/s)."""
+
+    b_frd_m: np.ndarray
+    R_ned_from_frd: np.ndarray
+    stiffness_n_per_m: float
+    mass_kg: float
+    inertia_ned_kgm2: np.ndarray
+    orbit_rate_rad_s: float
+    tilt_max_deg_per_m: float
+
+    @property
+    def mode_limit_sq(self) -> float:
+        return (STABILITY_FACTOR * self.orbit_rate_rad_s) ** 2
+
+    @staticmethod
+    def of(orbit: Orbit, load: LoadConfig, tilt_max_deg_per_m: float) -> "LoadModel":
+        R = orbit.R_ned_from_frd
+        k = orbit.stiffness_n_per_m if orbit.stiffness_n_per_m is not None else 1e6
+        return LoadModel(orbit.b_frd_m, R, k, load.mass_kg, R @ load.inertia_kgm2 @ R.T, 2 * np.pi / orbit.period_s, tilt_max_deg_per_m)
+
+
+def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:
+    """The normalising scale of each margin: the size of the limit it protects."""
+    return {
+        "airspeed_min": ac.airspeed_min_mps,
+        "airspeed_max": ac.airspeed_max_mps,
+        "bank": ac.bank_max_deg,
+        "flight_path_angle": ac.flight_path_angle_max_deg,
+        "along_track_accel": ac.along_track_accel_max_mps2,
+        "tension_min": ac.tension_max_n,
+        "tension_max": ac.tension_max_n,
+        "separation": ac.separation_min_m,
+        "altitude": max(ac.altitude_min_agl_m, 10.0),
+        "load_stability": load.mode_limit_sq if load is not None else 1.0,
+        "load_tilt_sensitivity": load.tilt_max_deg_per_m if load is not None else 1.0,
+    }
+
+
+CARRIER_CONSTRAINTS = CONSTRAINTS[:7] + ("altitude",)
+"""The constraints that depend on one carrier alone (everything but separation and the load)."""
+
+
+def carrier_margins(kin: TeamKinematics, ac: AircraftConfig) -> dict[str, np.ndarray]:
+    """Physical margins of each carrier on its own: name -> (..., n), two-sided ones (..., 2n).
+
+    Two-sided limits (bank, flight path, along-track) give two smooth channels each, [upper
+    side for every carrier, lower side for every carrier]: the smaller is the margin of |x|.
+    """
+    bank_deg = np.degrees(kin.bank_rad)
+    fpa_deg = np.degrees(kin.flight_path_rad)
+    acc = kin.along_track_acc_mps2
+    return {
+        "airspeed_min": kin.airspeed_mps - ac.airspeed_min_mps,
+        "airspeed_max": ac.airspeed_max_mps - kin.airspeed_mps,
+        "bank": np.concatenate([ac.bank_max_deg - bank_deg, ac.bank_max_deg + bank_deg], axis=-1),
+        "flight_path_angle": np.concatenate([ac.flight_path_angle_max_deg - fpa_deg, ac.flight_path_angle_max_deg + fpa_deg], axis=-1),
+        "along_track_accel": np.concatenate([ac.along_track_accel_max_mps2 - acc, ac.along_track_accel_max_mps2 + acc], axis=-1),
+        "tension_min": kin.tension_n - ac.tension_min_n,
+        "tension_max": ac.tension_max_n - kin.tension_n,
+        "altitude": -kin.pos_ned_m[..., 2] - ac.altitude_min_agl_m,
+    }
+
+
+def margin_channels(kin: TeamKinematics, ac: AircraftConfig, load: LoadModel) -> dict[str, np.ndarray]:
+    """Physical margins at each sampled phase: name -> (..., n), (..., 2n) two-sided,
+    (..., P) for separation pairs, (..., 1) for the load's stability."""
+    d, _, _ = pairwise_distance(kin.pos_ned_m)
+    K = load_stiffness(kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
+    w2 = mode_frequencies_sq(K, load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    tilt = tilt_sensitivity_deg_per_m(K, kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
+    return {
+        **carrier_margins(kin, ac),
+        "separation": d - ac.separation_min_m,
+        "load_stability": w2 - load.mode_limit_sq,
+        "load_tilt_sensitivity": load.tilt_max_deg_per_m - tilt,
+    }
+
+
+def _owner(name: str, n: int) -> np.ndarray:
+    """Which carrier each channel of a constraint belongs to (pairs: both, see per_carrier)."""
+    if name in ("bank", "flight_path_angle", "along_track_accel"):
+        return np.concatenate([np.arange(n), np.arange(n)])
+    return np.arange(n)
+
+
+@dataclass(frozen=True)
+class ConstraintReport:
+    """Certified constraint margins of one orbit.
+
+    margin[name]: (n,) worst physical margin per carrier (separation: over the pairs it is in);
+    phase_rad[name]: (n,) where it occurs; normalized[name]: margin / scale. worst: the
+    binding constraint as (name, carrier, physical margin, normalised margin, phase).
+    neighbour[i]: (closest carrier j, distance m). extremes: per carrier measured ranges.
+    """
+
+    margin: dict[str, np.ndarray]
+    lower_bound: dict[str, np.ndarray]
+    phase_rad: dict[str, np.ndarray]
+    normalized: dict[str, np.ndarray]
+    neighbour: list[tuple[int, float]]
+    extremes: dict[str, np.ndarray]
+
+    @property
+    def worst(self) -> tuple[str, int, float, float, float]:
+        best = None
+        for name, v in self.normalized.items():
+            i = int(np.argmin(v))
+            if best is None or v[i] < best[3]:
+                best = (name, i, float(self.margin[name][i]), float(v[i]), float(self.phase_rad[name][i]))
+        return best
+
+    @property
+    def feasible(self) -> bool:
+        """Every certified lower bound positive: the orbit provably satisfies every limit."""
+        return all(np.all(lb > 0) for lb in self.lower_bound.values())
+
+    def violations(self) -> list[str]:
+        """One line per violated constraint and carrier, worst first."""
+        out = []
+        for name in CONSTRAINTS:
+            for i in np.argsort(self.margin[name]):
+                if self.lower_bound[name][i] <= 0:
+                    out.append((self.normalized[name][i], f"{name} on carrier {i}: violated by {-self.margin[name][i]:.3g} {UNITS[name]} at phase {np.degrees(self.phase_rad[name][i]):.0f} deg"))
+        return [s for _, s in sorted(out)]
+
+
+def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg_per_m: float) -> ConstraintReport:
+    """Every constraint's certified minimum over the whole orbit, per carrier.
+
+    load_stability is one channel for the whole team; it is reported on every carrier.
+    """
+    n = orbit.n
+    lm = LoadModel.of(orbit, load, tilt_max_deg_per_m)
+    layout: list[tuple[str, int]] = []
+
+    def fn(s):
+        ch = margin_channels(orbit.at_phase(s), ac, lm)
+        layout.clear()
+        for name in CONSTRAINTS:
+            layout.append((name, ch[name].shape[-1]))
+        return np.concatenate([ch[name] for name in CONSTRAINTS], axis=-1).T
+
+    res = certified_min(fn, gap_rtol=1e-3)
+    sc = scales(ac, lm)
+    _, pi, pj = pairwise_distance(np.zeros((n, 3)))
+    margin, lower, phase, norm = {}, {}, {}, {}
+    k = 0
+    for name, width in layout:
+        v, lb, ph = res.value[k : k + width], res.lower_bound[k : k + width], res.s_at[k : k + width]
+        k += width
+        # Channel c belongs to carrier owner[c] (a pair channel to both of its carriers).
+        if name == "separation":
+            owners = [(int(a), int(b)) for a, b in zip(pi, pj)]
+        elif name == "load_stability":
+            owners = [tuple(range(n))]
+        else:
+            owners = [(int(c),) for c in _owner(name, n)]
+        mv, ml, mp = np.full(n, np.inf), np.full(n, np.inf), np.zeros(n)
+        for c_idx, cs in enumerate(owners):
+            for c in cs:
+                if v[c_idx] < mv[c]:
+                    mv[c], ml[c], mp[c] = v[c_idx], lb[c_idx], ph[c_idx]
+        margin[name], lower[name], phase[name], norm[name] = mv, ml, mp, mv / sc[name]
+
+    # Closest neighbour and measured ranges on a dense uniform grid (for the table only).
+    s = np.linspace(0.0, 2 * np.pi, 1024, endpoint=False)
+    kin = orbit.at_phase(s)
+    d, _, _ = pairwise_distance(kin.pos_ned_m)
+    dmin = d.min(axis=0)
+    neighbour = []
+    for c in range(n):
+        cand = [(float(dmin[p]), int(pj[p] if pi[p] == c else pi[p])) for p in range(len(pi)) if c in (pi[p], pj[p])]
+        dist, other = min(cand)
+        neighbour.append((other, dist))
+    extremes = {
+        "airspeed_min_mps": ac.airspeed_min_mps + margin["airspeed_min"],
+        "airspeed_max_mps": ac.airspeed_max_mps - margin["airspeed_max"],
+        "bank_max_deg": ac.bank_max_deg - margin["bank"],
+        "flight_path_angle_max_deg": ac.flight_path_angle_max_deg - margin["flight_path_angle"],
+        "along_track_accel_max_mps2": ac.along_track_accel_max_mps2 - margin["along_track_accel"],
+        "tension_min_n": ac.tension_min_n + margin["tension_min"],
+        "tension_max_n": ac.tension_max_n - margin["tension_max"],
+        "altitude_agl_min_m": ac.altitude_min_agl_m + margin["altitude"],
+        "load_mode_freq_sq_min": lm.mode_limit_sq + margin["load_stability"],
+        "cable_length_min_m": kin.cable_length_m.min(axis=0),
+        "cable_length_max_m": kin.cable_length_m.max(axis=0),
+    }
+    return ConstraintReport(margin=margin, lower_bound=lower, phase_rad=phase, normalized=norm, neighbour=neighbour, extremes=extremes)

@@ -1,0 +1,225 @@
+"""Carrier kinematics: the one source of truth shared by designer, checks, streamer and simulator.
+
+A team orbit is the cable forces on the load as a function of the shared phase s,
+u_i(s) = T_i(s) q_i(s) (load frame, N), the cable lengths, and a time law s(t). Carrier i's
+tow hook sits at
+
+    p_i = p_load + R (b_i + l_i(s) q_i(s)),      l_i(s) = L0_i + T_i(s) / k   (stretched cable)
+
+so that a spring-damper cable with rest length L0_i carries exactly the planned tension. All
+derivatives are exact: u is a trigonometric series, the time law is dt/ds = tau(s) > 0, so
+v = dp/ds w and a = d2p/ds2 w^2 + dp/ds w dw/ds with w = ds/dt = 1/tau.
+
+From those: airspeed (air-relative, steady wind), flight-path angle, along-track acceleration
+and the bank a coordinated turn needs. The bank uses the full force balance of the carrier:
+lift (plus thrust minus drag, along the velocity) must supply m (a - g) + T q, the cable
+pulling the carrier towards the load with -T q. With no cable this is tan(phi) = a_lat / g.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import GRAVITY_MPS2
+from .periodic import TWO_PI, TrigSeries
+
+DOWN = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True, eq=False)
+class TimeLaw:
+    """The shared time law: dt/ds = tau(s) > 0 (seconds per radian of phase).
+
+    tau is a scalar TrigSeries; its mean tau_0 sets the period 2 pi tau_0, its harmonics slow
+    down or speed up the whole team at some phases. t(0) = 0.
+    """
+
+    tau: TrigSeries
+
+    @staticmethod
+    def uniform(period_s: float) -> "TimeLaw":
+        return TimeLaw(TrigSeries(np.array([period_s / TWO_PI])))
+
+    @property
+    def period_s(self) -> float:
+        return float(TWO_PI * self.tau.coef[0])
+
+    def rate(self, s: np.ndarray) -> np.ndarray:
+        """w = ds/dt (rad/s)."""
+        return 1.0 / self.tau(s)
+
+    def rate_deriv(self, s: np.ndarray) -> np.ndarray:
+        """dw/ds (1/s), so that dw/dt = w dw/ds."""
+        tau = self.tau(s)
+        return -self.tau(s, 1) / tau**2
+
+    def time_of_phase(self, s: np.ndarray) -> np.ndarray:
+        """t(s) = integral_0^s tau, exact (s unwrapped: s = 2 pi gives one period)."""
+        s = np.asarray(s, float)
+        c = self.tau.coef
+        t = c[0] * s
+        for m in range(1, self.tau.harmonics + 1):
+            a, b = c[2 * m - 1], c[2 * m]
+            t = t + (a * np.sin(m * s) - b * (np.cos(m * s) - 1.0)) / m
+        return t
+
+    def phase_of_time(self, t: np.ndarray) -> np.ndarray:
+        """s(t), the inverse of time_of_phase (unwrapped), by Newton's method on a monotone map."""
+        t = np.asarray(t, float)
+        P = self.period_s
+        turns = np.floor(t / P)
+        tr = t - turns * P
+        s = TWO_PI * tr / P
+        for _ in range(50):
+            step = (self.time_of_phase(s) - tr) / self.tau(s)
+            s = s - step
+            if np.all(np.abs(step) < 1e-14):
+                break
+        return s + TWO_PI * turns
+
+
+@dataclass(frozen=True)
+class TeamKinematics:
+    """Every carrier at phases s: arrays (..., n) or (..., n, 3), SI, NED unless named otherwise.
+
+    tension_n: planned cable tension; q_frd: unit cable direction (load frame, attachment to
+    carrier); cable_length_m: stretched length; pos/vel/acc_ned: tow hook over ground;
+    air_vel_ned_mps, airspeed_mps: air-relative; bank_rad: positive right wing down;
+    flight_path_rad: climb positive (air-relative); along_track_acc_mps2: dV/dt of airspeed;
+    load_factor: lift over weight (g units).
+    """
+
+    tension_n: np.ndarray
+    q_frd: np.ndarray
+    cable_length_m: np.ndarray
+    pos_ned_m: np.ndarray
+    vel_ned_mps: np.ndarray
+    acc_ned_mps2: np.ndarray
+    air_vel_ned_mps: np.ndarray
+    airspeed_mps: np.ndarray
+    bank_rad: np.ndarray
+    flight_path_rad: np.ndarray
+    along_track_acc_mps2: np.ndarray
+    load_factor: np.ndarray
+
+
+def team_kinematics(
+    u: np.ndarray,
+    du: np.ndarray,
+    ddu: np.ndarray,
+    b_frd_m: np.ndarray,
+    rest_length_m: np.ndarray,
+    stiffness_n_per_m: float | None,
+    rate: np.ndarray,
+    rate_deriv: np.ndarray,
+    load_pos_ned_m: np.ndarray,
+    R_ned_from_frd: np.ndarray,
+    wind_ned_mps: np.ndarray,
+    carrier_mass_kg: float,
+) -> TeamKinematics:
+    """Kinematics from cable forces u (..., n, 3) and their phase derivatives du, ddu.
+
+    rate, rate_deriv: w = ds/dt and dw/ds with shape (...,). stiffness_n_per_m None means
+    inextensible cables (l_i = rest length, the paper's assumption). Leading axes broadcast,
+    so the designer evaluates many candidate orbits in one call.
+    """
+    T = np.linalg.norm(u, axis=-1)
+    q = u / T[..., None]
+    dT = np.sum(q * du, axis=-1)
+    ddT = (np.sum(du * du, axis=-1) + np.sum(u * ddu, axis=-1) - dT**2) / T
+    dq = (du - q * dT[..., None]) / T[..., None]
+    ddq = (ddu - q * ddT[..., None] - 2.0 * dq * dT[..., None]) / T[..., None]
+
+    if stiffness_n_per_m is None:
+        ell, dell, ddell = np.broadcast_to(rest_length_m, T.shape), 0.0, 0.0
+    else:
+        ell = rest_length_m + T / stiffness_n_per_m
+        dell = dT / stiffness_n_per_m
+        ddell = ddT / stiffness_n_per_m
+    ell_ = np.asarray(ell)[..., None]
+    dp_frd = np.asarray(dell)[..., None] * q + ell_ * dq
+    ddp_frd = np.asarray(ddell)[..., None] * q + 2.0 * np.asarray(dell)[..., None] * dq + ell_ * ddq
+
+    R = np.asarray(R_ned_from_frd)
+    pos = load_pos_ned_m + (b_frd_m + ell_ * q) @ R.T
+    w = np.asarray(rate)[..., None, None]
+    dw = np.asarray(rate_deriv)[..., None, None]
+    vel = (dp_frd @ R.T) * w
+    acc = (ddp_frd @ R.T) * w**2 + (dp_frd @ R.T) * (w * dw)
+
+    air = vel - wind_ned_mps
+    V = np.linalg.norm(air, axis=-1)
+    vhat = air / V[..., None]
+    gamma = np.arcsin(np.clip(-vhat[..., 2], -1.0, 1.0))
+    along = np.sum(acc * vhat, axis=-1)
+
+    # Specific force the wing must supply (thrust along v aside): a - g + (T/m) q_ned.
+    q_ned = q @ R.T
+    spec = acc - GRAVITY_MPS2 * DOWN + (T / carrier_mass_kg)[..., None] * q_ned
+    e_right = np.cross(DOWN, vhat)
+    e_right /= np.linalg.norm(e_right, axis=-1, keepdims=True)
+    e_up = np.cross(e_right, vhat)
+    lift_right = np.sum(spec * e_right, axis=-1)
+    lift_up = np.sum(spec * e_up, axis=-1)
+    bank = np.arctan2(lift_right, lift_up)
+    nz = np.hypot(lift_right, lift_up) / GRAVITY_MPS2
+
+    return TeamKinematics(
+        tension_n=T, q_frd=q, cable_length_m=np.broadcast_to(ell, T.shape), pos_ned_m=pos, vel_ned_mps=vel,
+        acc_ned_mps2=acc, air_vel_ned_mps=air, airspeed_mps=V, bank_rad=bank, flight_path_rad=gamma,
+        along_track_acc_mps2=along, load_factor=nz,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Orbit:
+    """A team orbit: everything needed to place every carrier at any time.
+
+    b_frd_m (n, 3): attachments; force: TrigSeries of (n, 3) cable forces on the load in its
+    frame (N); rest_length_m (n,): unstretched cable lengths; stiffness_n_per_m: cable
+    stiffness (None: inextensible); time_law: shared s(t); load_pos_ned_m, R_ned_from_frd:
+    held load pose; wind_ned_mps: steady wind; carrier_mass_kg: for the bank's force balance.
+    """
+
+    b_frd_m: np.ndarray
+    force: TrigSeries
+    rest_length_m: np.ndarray
+    stiffness_n_per_m: float | None
+    time_law: TimeLaw
+    load_pos_ned_m: np.ndarray
+    R_ned_from_frd: np.ndarray
+    wind_ned_mps: np.ndarray
+    carrier_mass_kg: float
+
+    @property
+    def n(self) -> int:
+        return self.b_frd_m.shape[0]
+
+    @property
+    def period_s(self) -> float:
+        return self.time_law.period_s
+
+    def at_phase(self, s: np.ndarray) -> TeamKinematics:
+        s = np.asarray(s, float)
+        return team_kinematics(
+            self.force(s), self.force(s, 1), self.force(s, 2), self.b_frd_m, self.rest_length_m,
+            self.stiffness_n_per_m, self.time_law.rate(s), self.time_law.rate_deriv(s),
+            self.load_pos_ned_m, self.R_ned_from_frd, self.wind_ned_mps, self.carrier_mass_kg,
+        )
+
+    def at_time(self, t_s: np.ndarray) -> TeamKinematics:
+        return self.at_phase(self.time_law.phase_of_time(t_s))
+
+    def attachment_ned_m(self) -> np.ndarray:
+        """World positions (n, 3) of the attachment points with the load at its held pose."""
+        return self.load_pos_ned_m + self.b_frd_m @ self.R_ned_from_frd.T
+
+
+def pairwise_distance(pos_ned_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distances between every pair of carriers: (d (..., P), i (P,), j (P,)) with i < j."""
+    n = pos_ned_m.shape[-2]
+    i, j = np.triu_indices(n, 1)
+    d = np.linalg.norm(pos_ned_m[..., i, :] - pos_ned_m[..., j, :], axis=-1)
+    return d, i, j
