@@ -69,8 +69,18 @@ def bearing_rate(u: np.ndarray, du: np.ndarray) -> np.ndarray:
 def verify_problem1(grasp: Grasp, w: np.ndarray, lam: TrigSeries, *, rtol: float = 1e-9) -> Problem1Report:
     """Measure Problem 1's conditions for lambda(s) over the whole orbit."""
     w = np.asarray(w, float)
-    u = force_series(grasp, w, lam)
-    n = grasp.n
+    lam_max = lam.derivative_bound(0, norm_axes=(0,))
+    bound = np.linalg.norm(grasp.G @ grasp.N, 2) * lam_max / max(np.linalg.norm(w), 1e-300)
+    return verify_forces(grasp, w, force_series(grasp, w, lam), rtol=rtol, null_residual_bound=float(bound))
+
+
+def verify_forces(grasp: Grasp, w: np.ndarray, u: TrigSeries, *, rtol: float = 1e-9, null_residual_bound: float | None = None) -> Problem1Report:
+    """Problem 1's conditions for cable forces u(s) given directly as an (n, 3) series.
+
+    The wrench residual bound then comes from the series itself: G u(s) - w is a
+    trigonometric series, bounded by the sum of its coefficient norms.
+    """
+    w = np.asarray(w, float)
 
     def t2(s):
         return np.sum(u(s) ** 2, axis=-1).T  # (n, N)
@@ -87,8 +97,11 @@ def verify_problem1(grasp: Grasp, w: np.ndarray, lam: TrigSeries, *, rtol: float
     f = u(s)
     wn = max(np.linalg.norm(w), 1e-300)
     resid = np.linalg.norm(grasp.wrench(f) - w, axis=-1).max() / wn
-    lam_max = lam.derivative_bound(0, norm_axes=(0,))
-    bound = (np.linalg.norm(grasp.G @ grasp.G_pinv @ w - w) + np.linalg.norm(grasp.G @ grasp.N, 2) * lam_max) / wn
+    if null_residual_bound is not None:
+        bound = np.linalg.norm(grasp.G @ grasp.G_pinv @ w - w) / wn + null_residual_bound
+    else:
+        resid_series = TrigSeries(u.coef.reshape(u.coef.shape[0], -1) @ grasp.G.T - np.concatenate([w[None], np.zeros((u.coef.shape[0] - 1, 6))]))
+        bound = float(resid_series.derivative_bound(0, norm_axes=(0,))) / wn
     rates = bearing_rate(f, u(s, 1))
 
     def sqrt_pos(x):

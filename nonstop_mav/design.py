@@ -1,0 +1,304 @@
+"""The orbit designer: methods "paper" (the baseline) and "fixed-wing".
+
+Both return an Orbit inside the paper's admissible set: the cable forces are
+u(s) = G^+ w + N lambda(s), so the load's wrench balances at every phase by construction and
+only the carriers' flight constraints remain to be met.
+
+fixed-wing searches lambda(s) = lambda_0 + sum_h (A_h cos hs + B_h sin hs), the per-carrier
+cable lengths (when the mission gives a range) and the shared time law dt/ds = tau(s) for the
+plan with the best worst normalised margin (constraints.py): maximise t subject to every
+margin channel >= t at S sample phases (SLSQP on the epigraph form). It starts from
+projections of cone families onto the admissible set: every carrier on a horizontal cone,
+co-rotating with phases psi_i = m theta_i (m coprime to n spreads them evenly and cancels the
+net horizontal force and yaw torque on rings), and on even n the two interleaved counter-
+rotating groups at different heights of DESIGN.md section 2. The plan is then checked with
+certified minima (check_orbit), which is the verdict.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from .constraints import ConstraintReport, check_orbit
+from .design_problem import DesignProblem
+from .geometry import GRAVITY_MPS2, Grasp, Lemma1Warning, gravity_wrench, make_grasp
+from .kinematics import Orbit, TimeLaw, team_kinematics
+from .mission import Mission
+from .paper import paper_A
+from .periodic import TWO_PI, TrigSeries
+from .verify import force_series
+
+
+@dataclass(frozen=True)
+class Design:
+    """A designed orbit with its certified constraint report."""
+
+    method: str
+    orbit: Orbit
+    report: ConstraintReport
+    plan_time_s: float
+    info: dict = field(default_factory=dict)
+
+
+def _setup(m: Mission) -> tuple[Grasp, np.ndarray]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Lemma1Warning)
+        grasp = make_grasp(m.load.attachments_frd_m)
+    return grasp, gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
+
+
+def _rest_lengths(m: Mission) -> np.ndarray:
+    if m.cables.length_m is not None:
+        return np.array(m.cables.length_m, float)
+    lo, hi = m.cables.length_range_m
+    return np.full(m.n, 0.5 * (lo + hi))
+
+
+def _orbit(m: Mission, grasp: Grasp, w: np.ndarray, lam: TrigSeries, lengths: np.ndarray, time_law: TimeLaw) -> Orbit:
+    return Orbit(
+        b_frd_m=grasp.b_frd_m, force=force_series(grasp, w, lam), rest_length_m=np.asarray(lengths, float),
+        stiffness_n_per_m=m.cables.stiffness_n_per_m, time_law=time_law, load_pos_ned_m=m.load.position_ned_m,
+        R_ned_from_frd=m.load.R_ned_from_frd, wind_ned_mps=m.wind_ned_mps, carrier_mass_kg=m.aircraft.mass_kg,
+    )
+
+
+def _centred_time_law(orbit: Orbit, v_target_mps: float) -> TimeLaw:
+    """The uniform time law whose geometric-mean ground speed over the orbit is v_target."""
+    s = np.linspace(0.0, TWO_PI, 256, endpoint=False)
+    probe = Orbit(**{**orbit.__dict__, "time_law": TimeLaw.uniform(TWO_PI)})  # w = 1 rad/s
+    speed = np.linalg.norm(probe.at_phase(s).vel_ned_mps, axis=-1)  # m per rad
+    gm = math.sqrt(float(speed.max() * speed.min()))
+    return TimeLaw.uniform(TWO_PI * gm / v_target_mps)
+
+
+def design_paper(m: Mission) -> Design:
+    """The paper's method: lambda = A (cos s, sin s) with the seed's A, uniform time law.
+
+    The time law is the one kind thing done for it: its period puts the geometric mean of all
+    carrier speeds at the centre of the airspeed band, the best a uniform law can do.
+    """
+    t0 = time.perf_counter()
+    grasp, w = _setup(m)
+    A = paper_A(grasp.k, np.random.default_rng(m.seed))
+    lam = TrigSeries.from_linear(np.zeros(grasp.k), A)
+    lengths = _rest_lengths(m)
+    v_mid = math.sqrt(m.aircraft.airspeed_min_mps * m.aircraft.airspeed_max_mps)
+    orbit = _orbit(m, grasp, w, lam, lengths, TimeLaw.uniform(TWO_PI))
+    orbit = Orbit(**{**orbit.__dict__, "time_law": _centred_time_law(orbit, v_mid)})
+    report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+    return Design("paper", orbit, report, time.perf_counter() - t0, {"A": A})
+
+
+# ----------------------------------------------------------------------------- fixed-wing
+
+
+def _up_basis(m: Mission) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Load-frame unit vectors: up (against gravity) and two horizontal axes."""
+    up = -m.load.R_ned_from_frd.T @ np.array([0.0, 0.0, 1.0])
+    e1 = np.cross(up, [0.0, 1.0, 0.0])
+    if np.linalg.norm(e1) < 0.3:
+        e1 = np.cross(up, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(up, e1)
+    return up, e1, e2
+
+
+def _cone_seed(p: DesignProblem, sigma: np.ndarray, psi: np.ndarray, vert: np.ndarray, horiz: np.ndarray) -> np.ndarray:
+    """lambda coefficients (1+2H, k) of the admissible orbit nearest to the cone family
+
+        f_i(s) = vert_i up + horiz_i (cos(sigma_i s + psi_i) e1 + sin(sigma_i s + psi_i) e2).
+    """
+    up, e1, e2 = _up_basis(p.m)
+    F = np.zeros((1 + 2 * p.H, p.n, 3))
+    F[0] = vert[:, None] * up
+    c, s_ = np.cos(psi), np.sin(psi)
+    F[1] = horiz[:, None] * (c[:, None] * e1 + s_[:, None] * e2)
+    F[2] = horiz[:, None] * sigma[:, None] * (-s_[:, None] * e1 + c[:, None] * e2)
+    lam = F.reshape(1 + 2 * p.H, -1) @ p.grasp.N  # least-squares projection onto the admissible set
+    lam[0] -= p.grasp.N.T @ (p.grasp.G_pinv @ p.w)
+    return lam
+
+
+def _static_vertical(p: DesignProblem) -> np.ndarray:
+    """Vertical force shares that balance the weight's moment (minimum-norm, per carrier)."""
+    up, e1, e2 = _up_basis(p.m)
+    b = p.grasp.b_frd_m
+    A = np.vstack([np.ones(p.n), b @ e1, b @ e2])
+    wt = p.m.load.mass_kg * GRAVITY_MPS2
+    v = np.linalg.lstsq(A, np.array([wt, 0.0, 0.0]), rcond=None)[0]
+    return np.maximum(v, 0.2 * wt / p.n)
+
+
+def _seeds(p: DesignProblem, lengths: np.ndarray) -> list[tuple[str, np.ndarray, float]]:
+    """Starting points: cone families with a radius the bank limit allows at mid-band speed."""
+    ac, n = p.m.aircraft, p.n
+    up, e1, e2 = _up_basis(p.m)
+    b = p.grasp.b_frd_m
+    theta = np.arctan2(b @ e2, b @ e1)
+    vert = _static_vertical(p)
+    v_mid = math.sqrt(ac.airspeed_min_mps * ac.airspeed_max_mps)
+    out = []
+    for bank_frac in (0.55, 0.75):
+        radius = v_mid**2 / (GRAVITY_MPS2 * math.tan(math.radians(bank_frac * ac.bank_max_deg)))
+        ell = float(np.mean(lengths))
+        sin_beta = min(radius / ell, 0.94)
+        tan_beta = sin_beta / math.sqrt(1 - sin_beta**2)
+        horiz = vert * tan_beta
+        tau0 = radius / v_mid
+        for mult in range(2, n if n > 3 else 3):
+            if math.gcd(mult, n) != 1 and n > 3:
+                continue
+            psi = (mult * theta) % TWO_PI
+            out.append((f"co-rotating m={mult}, bank {bank_frac:.2f}", _cone_seed(p, np.ones(n), psi, vert, horiz), tau0))
+        if n % 2 == 0 and n >= 4:
+            # Two interleaved counter-rotating groups; the upper cone is steeper.
+            sigma = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+            for lift in (0.7, 1.4):
+                v2 = vert * np.where(sigma > 0, 1.0, lift) * 2.0 / (1.0 + lift)
+                psi = np.where(sigma > 0, theta, -theta)
+                out.append((f"counter-rotating groups x{lift}, bank {bank_frac:.2f}", _cone_seed(p, sigma, psi, v2, vert * tan_beta), tau0))
+    return out
+
+
+def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12, scout_iter: int = 20,
+                      max_iter: int = 150, scouts: int = 5, finalists: int = 2) -> Design:
+    """Search the admissible orbits for the plan with the best worst normalised margin.
+
+    Every seed is scored; up to `scouts` of them (the best of each family first, since a start
+    margin says little about where a start ends up) get a short SLSQP run on a coarse phase
+    grid, and the best `finalists` of those are run to convergence on the full grid. The
+    certified check of the result (check_orbit) is the verdict. Deterministic: no clocks, no
+    shared state.
+    """
+    t0 = time.perf_counter()
+    grasp, w = _setup(m)
+    H = m.design.harmonics or (2 if np.linalg.norm(m.wind_ned_mps) > 0 else 1)
+    M = m.design.time_law_harmonics
+    p = DesignProblem(m, grasp, w, H, M, samples)
+    scout = DesignProblem(m, grasp, w, H, M, scout_samples)
+    lengths = _rest_lengths(m)
+    cands = []
+    for name, lam, tau0 in _seeds(p, lengths):
+        x = p.pack(lam, lengths, tau0, np.zeros(2 * M))
+        cands.append((float(scout.worst(x)[0]), name, x))
+    order = sorted(range(len(cands)), key=lambda i: -cands[i][0])
+    picked, families = [], set()
+    for i in order:
+        fam = cands[i][1].split()[0]
+        if fam not in families:
+            picked.append(i)
+            families.add(fam)
+    picked += [i for i in order if i not in picked]
+
+    def run(prob, x0, iters):
+        # Stage 1 also asks for the design speed ratio; stage 2 drops it if stage 1 left an
+        # aircraft margin negative (a flyable plan beats an even one).
+        prob.ratio_max = SPEED_RATIO_TARGET
+        x = _solve(prob, x0, iters)
+        if float(prob.worst(x)[0]) < 0:
+            prob.ratio_max = None
+            x = _solve(prob, x, iters)
+        return x, float(prob.worst(x)[0]), _speed_ratio(prob, x)
+
+    scouted = []
+    for i in picked[:scouts]:
+        x, score, ratio = run(scout, cands[i][2], scout_iter)
+        scouted.append((_rank(score, ratio), i, x))
+    scouted.sort(key=lambda c: -c[0])
+    tried = []
+    best = None
+    for _, i, x in scouted[:finalists]:
+        x, score, ratio = run(p, x, max_iter)
+        tried.append({"start": cands[i][1], "start_margin": cands[i][0], "margin": score, "speed_ratio": ratio})
+        if best is None or _rank(score, ratio) > best[0]:
+            best = (_rank(score, ratio), cands[i][1], x)
+    lam, lens, tau0, tau_h = p.unpack(best[2])
+    orbit = _orbit(m, grasp, w, TrigSeries(lam[0]), lens[0], p.time_law(tau0[0], tau_h[0]))
+    report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+    info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples}
+    return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)
+
+
+SPEED_RATIO_TARGET = 1.2
+"""Fastest over slowest airspeed the designer aims for (a quality target, not a limit)."""
+
+
+def _speed_ratio(p: DesignProblem, x: np.ndarray) -> float:
+    V = p.evaluate(x)[1]
+    return float(V.max() / V.min())
+
+
+def _rank(score: float, speed_ratio: float) -> float:
+    """Flyable plans first; among them an even speed, then margin; otherwise the larger margin."""
+    if score > 0:
+        return 10.0 + score - 2.0 * max(0.0, speed_ratio - SPEED_RATIO_TARGET)
+    return score
+
+
+def _solve(p: DesignProblem, x0: np.ndarray, max_iter: int) -> np.ndarray:
+    """max t s.t. channels(x) >= t, by SLSQP with batched forward-difference Jacobians."""
+    dim = p.dim
+
+    def jac_x(x):
+        return p.aggregated_and_jacobian(x)  # (C,), (C, dim)
+
+    # SLSQP asks for values at line-search points far more often than for Jacobians: a value
+    # costs one evaluation, a Jacobian dim + 1 (batched).
+    vals: dict[bytes, np.ndarray] = {}
+
+    def cons(z):
+        key = z[:dim].tobytes()
+        if key not in vals:
+            vals.clear()
+            vals[key] = p.aggregated(z[:dim])[0]
+        return vals[key] - z[dim]
+
+    def cons_jac(z):
+        g, J = jac_x(z[:dim])
+        vals.clear()
+        vals[z[:dim].tobytes()] = g
+        return np.hstack([J, -np.ones((J.shape[0], 1))])
+
+    t_start = float(p.aggregated(x0).min())
+    z0 = np.concatenate([x0, [t_start]])
+    # SLSQP's iterates need not be feasible in the epigraph; keep the best true margin seen
+    # and stop once it stalls (the last digits of a margin are not worth seconds).
+    best = [t_start, x0.copy()]
+    history: list[float] = []
+
+    def callback(zk):
+        xk = zk[:dim]
+        t = float(p.aggregated(xk).min())
+        if t > best[0]:
+            best[0], best[1] = t, xk.copy()
+        history.append(best[0])
+        # While still infeasible the best true margin can sit still as SLSQP heads for the
+        # feasible region, so only a flyable plan (or a long run) is cut short.
+        window = STALL_ITERS if best[0] > 0 else 4 * STALL_ITERS
+        if len(history) > window and history[-1] - history[-1 - window] < STALL_GAIN:
+            raise StopIteration
+
+    scipy.optimize.minimize(
+        lambda z: -z[dim], z0, jac=lambda z: np.concatenate([np.zeros(dim), [-1.0]]),
+        constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}], callback=callback,
+        bounds=p.bounds() + [(None, None)], method="SLSQP", options={"maxiter": max_iter, "ftol": 1e-6},
+    )
+    return best[1]
+
+
+STALL_ITERS = 12
+STALL_GAIN = 2e-4
+"""SLSQP stops when the worst normalised margin gained less than STALL_GAIN in STALL_ITERS iterations."""
+
+
+def design(m: Mission) -> Design:
+    """Plan a mission with its design.method."""
+    if m.design.method == "paper":
+        return design_paper(m)
+    return design_fixed_wing(m)

@@ -1,0 +1,78 @@
+"""PNG plots of plans and flights (matplotlib, Agg backend: no screen needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .kinematics import Orbit  # noqa: E402
+from .mission import Mission  # noqa: E402
+
+
+def plot_orbit_3d(orbit: Orbit, path: Path, title: str = "") -> None:
+    """3D view (NED drawn as north, east, up) of every carrier's orbit around the load."""
+    s = np.linspace(0, 2 * np.pi, 361)
+    kin = orbit.at_phase(s)
+    att = orbit.attachment_ned_m()
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d")
+    colors = plt.cm.tab10(np.arange(orbit.n) % 10)
+    k0 = orbit.at_phase(np.array([0.0]))
+    for i in range(orbit.n):
+        p = kin.pos_ned_m[:, i]
+        ax.plot(p[:, 1], p[:, 0], -p[:, 2], color=colors[i], lw=1.5, label=f"carrier {i}")
+        h = k0.pos_ned_m[0, i]
+        ax.plot([att[i, 1], h[1]], [att[i, 0], h[0]], [-att[i, 2], -h[2]], color="k", lw=0.8)
+        ax.scatter([h[1]], [h[0]], [-h[2]], color=colors[i], s=25, edgecolor="k")
+    ring = np.vstack([att, att[:1]])
+    ax.plot(ring[:, 1], ring[:, 0], -ring[:, 2], "k--", lw=0.8)
+    c = orbit.load_pos_ned_m
+    ax.scatter([c[1]], [c[0]], [-c[2]], marker="x", color="k", s=60, label="load CoM")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_zlabel("height above ground [m]")
+    xy = kin.pos_ned_m[..., :2].reshape(-1, 2)
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    mid, span = (lo + hi) / 2, (hi - lo).max() / 2 + 5
+    top = float((-kin.pos_ned_m[..., 2]).max()) + 10
+    ax.set_xlim(mid[1] - span, mid[1] + span)
+    ax.set_ylim(mid[0] - span, mid[0] + span)
+    ax.set_zlim(0, top)
+    ax.set_box_aspect((1, 1, top / (2 * span)))
+    ax.set_title(title or "carrier orbits (cables at phase 0)")
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_profiles(orbit: Orbit, m: Mission, path: Path, title: str = "") -> None:
+    """Airspeed, bank and tension of every carrier against phase, with the limits drawn."""
+    s = np.linspace(0, 2 * np.pi, 721)
+    kin = orbit.at_phase(s)
+    ac = m.aircraft
+    deg = np.degrees(s)
+    fig, axs = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    rows = [
+        (kin.airspeed_mps, "airspeed [m/s]", [ac.airspeed_min_mps, ac.airspeed_max_mps]),
+        (np.degrees(kin.bank_rad), "bank [deg]", [-ac.bank_max_deg, ac.bank_max_deg]),
+        (kin.tension_n, "cable tension [N]", [ac.tension_min_n, ac.tension_max_n]),
+    ]
+    for ax, (y, label, lims) in zip(axs, rows):
+        for i in range(orbit.n):
+            ax.plot(deg, y[:, i], lw=1.2, label=f"carrier {i}")
+        for lim in lims:
+            ax.axhline(lim, color="r", ls="--", lw=1.0)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=7, ncol=5, loc="upper right")
+    axs[-1].set_xlabel("orbit phase s [deg]")
+    axs[0].set_title(title or f"period {orbit.period_s:.1f} s; red dashed: limits")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,46 @@
+"""`nonstop-mav plan` end to end: table, --json, --out, exit codes."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+KEYS = {"feasible", "method", "n", "period_s", "speed_ratio", "airspeed_mps", "bank_deg_max", "flight_path_angle_deg_max",
+        "tension_n", "separation_m_min", "altitude_agl_m_min", "wrench_residual", "bearing_rate_min", "sensitivity",
+        "violations", "plan_time_s"}
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "nonstop_mav", *args], capture_output=True, text=True, timeout=300, cwd=ROOT)
+
+
+def test_plan_json_and_out_for_n10(tmp_path):
+    r = run("plan", "missions/n10.yaml", "--json", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    obj = json.loads(r.stdout)  # exactly one JSON object, nothing else on stdout
+    assert KEYS <= obj.keys()
+    assert obj["feasible"] is True and obj["method"] == "fixed-wing" and obj["n"] == 10
+    assert obj["speed_ratio"] <= 1.2 and obj["violations"] == []
+    assert {"min", "max"} <= obj["airspeed_mps"].keys() and {"tilt_deg_per_m", "shift_m_per_m"} <= obj["sensitivity"].keys()
+    for f in ("plan.json", "orbits_3d.png", "profiles.png"):
+        assert (tmp_path / f).stat().st_size > 1000
+    assert (tmp_path / "orbits_3d.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    saved = json.loads((tmp_path / "plan.json").read_text())
+    assert saved["format"] == "nonstop-mav-plan" and saved["summary"]["speed_ratio"] == obj["speed_ratio"]
+
+
+def test_plan_table_and_paper_method_not_flyable(tmp_path):
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["design"]["method"] = "paper"
+    f = tmp_path / "paper.yaml"
+    f.write_text(yaml.safe_dump(d))
+    r = run("plan", str(f))
+    assert r.returncode == 1, r.stderr
+    assert "NOT FLYABLE:" in r.stdout and "binding constraint:" in r.stdout
+    assert " on carrier " in r.stdout.split("NOT FLYABLE:")[1]
+    header = r.stdout.splitlines()[1]
+    for col in ("airspeed", "bank", "fpa", "tension", "cable", "closest"):
+        assert col in header

@@ -1,0 +1,146 @@
+"""The designer: structured Jacobian, the even-ring closed form, determinism, shipped missions."""
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from nonstop_mav.constraints import check_orbit
+from nonstop_mav.design import _rest_lengths, _seeds, _setup, design_fixed_wing, design_paper
+from nonstop_mav.design_problem import DesignProblem
+from nonstop_mav.kinematics import Orbit, TimeLaw
+from nonstop_mav.mission import load_mission, parse_mission
+from nonstop_mav.paper import ring_attachments
+from nonstop_mav.periodic import TrigSeries
+from nonstop_mav.plan import load_plan, make_plan, save_plan, summary
+from nonstop_mav.verify import verify_forces
+from nonstop_mav.geometry import gravity_wrench, make_grasp
+
+ROOT = Path(__file__).resolve().parents[1]
+N10 = yaml.safe_load((ROOT / "missions" / "n10.yaml").read_text())
+
+
+def ring_mission(n, mass, **design):
+    d = copy.deepcopy(N10)
+    d["load"]["attachments_frd_m"] = ring_attachments(n).tolist()
+    d["load"]["mass_kg"] = mass
+    d["design"].update(design)
+    return parse_mission(d)
+
+
+@pytest.mark.parametrize("with_ratio", [False, True])
+def test_structured_jacobian_matches_finite_differences(with_ratio):
+    m = load_mission(ROOT / "missions" / "n5.yaml")
+    grasp, w = _setup(m)
+    p = DesignProblem(m, grasp, w, 2, 2, 16)
+    p.ratio_max = 1.2 if with_ratio else None
+    name, lam, tau0 = _seeds(p, _rest_lengths(m))[0]
+    x = p.pack(lam, _rest_lengths(m), tau0, np.array([0.05, -0.03, 0.02, 0.01]))
+    x = x + 1e-3 * np.random.default_rng(0).normal(size=x.shape)
+    val, J = p.aggregated_and_jacobian(x)
+    h = 1e-7
+    g = p.aggregated(np.vstack([x, x + h * np.eye(p.dim)]))
+    np.testing.assert_array_equal(val, g[0])
+    Jfd = ((g[1:] - g[0]) / h).T
+    assert np.abs(J - Jfd).max() <= 2e-4 * np.abs(Jfd).max()
+
+
+def counter_rotating_ring(m, h, vA, vB, LA, V):
+    """DESIGN.md section 2's exact family on an even ring: two interleaved groups turning in
+    opposite directions on cones of different height, equal horizontal tension, each carrier
+    on a horizontal circle at constant speed. Cable lengths make both groups equally fast."""
+    n, b = m.n, m.load.attachments_frd_m
+    th = np.arctan2(b[:, 1], b[:, 0])
+    A = np.arange(n) % 2 == 0
+    sig = np.where(A, 1.0, -1.0)
+    coef = np.zeros((3, n, 3))
+    coef[0, :, 2] = -np.where(A, vA, vB)
+    coef[1, :, 0], coef[1, :, 1] = h * np.cos(th), h * np.sin(th)
+    coef[2, :, 0], coef[2, :, 1] = -sig * h * np.sin(th), sig * h * np.cos(th)
+    k = m.cables.stiffness_n_per_m
+    TA, TB = np.hypot(h, vA), np.hypot(h, vB)
+    ellA = LA + TA / k
+    LB = ellA * TB / TA - TB / k  # same stretched length per unit tension: same speed
+    omega = V / (ellA * h / TA)
+    return Orbit(b, TrigSeries(coef), np.where(A, LA, LB), k, TimeLaw.uniform(2 * np.pi / omega),
+                 m.load.position_ned_m, m.load.R_ned_from_frd, m.wind_ned_mps, m.aircraft.mass_kg)
+
+
+def test_even_ring_closed_form_and_the_designer_is_at_least_as_good():
+    m = ring_mission(10, 4.0, tilt_sensitivity_max_deg_per_m=60.0)
+    W = m.load.mass_kg * 9.80665 / (m.n / 2)
+    cf = counter_rotating_ring(m, h=8.0, vA=0.4 * W, vB=0.6 * W, LA=80.0, V=18.0)
+    # The closed form: wrench exact, constant speed and bank, level circles, two heights.
+    grasp = make_grasp(m.load.attachments_frd_m)
+    p1 = verify_forces(grasp, gravity_wrench(m.load.mass_kg), cf.force)
+    assert p1.wrench_residual_bound < 1e-12 and p1.tension_min_lower_n > 0 and p1.bearing_rate_min_lower > 0
+    kin = cf.at_phase(np.linspace(0, 2 * np.pi, 181))
+    assert np.ptp(kin.airspeed_mps) < 1e-9 and abs(kin.airspeed_mps[0, 0] - 18.0) < 1e-9
+    assert np.ptp(kin.bank_rad, axis=0).max() < 1e-9
+    assert np.abs(kin.flight_path_rad).max() < 1e-9
+    heights = -kin.pos_ned_m[0, :, 2]
+    assert heights[1] - heights[0] > 10.0  # the upper group flies clear of the lower one
+    cf_report = check_orbit(cf, m.aircraft, m.load, 60.0)
+    # Twice per orbit (s = 0, pi) every cable points radially: the load has no yaw stiffness
+    # from cable stretch there, so the family is a poor plan for the load at any stiffness.
+    assert cf_report.margin["load_tilt_sensitivity"].min() < 0
+
+    d = design_fixed_wing(m)
+    ex = d.report.extremes
+    assert d.report.feasible
+    assert ex["airspeed_max_mps"].max() / ex["airspeed_min_mps"].min() <= 1.01  # constant speed found
+    aircraft = ["airspeed_min", "airspeed_max", "bank", "flight_path_angle", "tension_min", "tension_max"]
+    worst_cf = min(cf_report.normalized[c].min() for c in aircraft)
+    worst_d = min(d.report.normalized[c].min() for c in aircraft)
+    assert worst_d >= worst_cf - 1e-3
+
+
+@pytest.fixture(scope="module")
+def n5_plan():
+    return make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+
+
+def test_n5_is_flyable_and_the_paper_method_is_not(n5_plan):
+    sm = summary(n5_plan)
+    assert sm["feasible"] and sm["violations"] == []
+    assert all(v > 0 for c in sm["carriers"] for v in c["margins"].values())
+    assert sm["speed_ratio"] <= 1.2
+    assert sm["wrench_residual"] < 1e-12
+    m = load_mission(ROOT / "missions" / "n5.yaml")
+    paper = design_paper(m)
+    assert not paper.report.feasible
+    lines = paper.report.violations()
+    assert lines and all(" on carrier " in ln and "violated by" in ln for ln in lines)
+
+
+def test_plan_is_deterministic_and_round_trips_bit_for_bit(n5_plan, tmp_path):
+    again = make_plan(n5_plan.mission)
+    assert np.array_equal(again.orbit.force.coef, n5_plan.orbit.force.coef)
+    assert np.array_equal(again.orbit.rest_length_m, n5_plan.orbit.rest_length_m)
+    assert np.array_equal(again.orbit.time_law.tau.coef, n5_plan.orbit.time_law.tau.coef)
+    save_plan(n5_plan, tmp_path / "plan.json")
+    back = load_plan(tmp_path / "plan.json")
+    t = np.linspace(0, 3 * n5_plan.orbit.period_s, 50)
+    a, b = n5_plan.orbit.at_time(t), back.orbit.at_time(t)
+    assert np.array_equal(a.pos_ned_m, b.pos_ned_m) and np.array_equal(a.acc_ned_mps2, b.acc_ned_mps2)
+    assert back.feasible == n5_plan.feasible
+
+
+def test_infeasible_mission_names_the_binding_constraint():
+    m = ring_mission(4, 4.0)
+    d = copy.deepcopy(m.source)
+    d["aircraft"]["tension_max_n"] = 8.0  # four carriers cannot lift 39 N with 8 N cables
+    d["aircraft"]["tension_min_n"] = 1.0
+    plan = make_plan(parse_mission(d))
+    assert not plan.feasible
+    sm = summary(plan)
+    b = sm["binding"]
+    assert b["margin"] < 0 and 0 <= b["carrier"] < 4 and b["unit"]
+    # Each carrier must pull at least m g / 4 = 9.8 N vertically: tension_max is violated
+    # whatever the orbit, and the report says by how much.
+    tv = [v for v in sm["violations"] if v.startswith("tension_max on carrier")]
+    assert tv and all("violated by" in v and v.split("violated by ")[1].split()[1] == "N" for v in tv)
+    worst_T = max(c["tension_n"]["max"] for c in sm["carriers"])
+    assert worst_T > 9.8
