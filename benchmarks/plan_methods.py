@@ -46,9 +46,11 @@ def missions() -> dict[str, dict]:
     out = {
         "n5 (shipped)": load_mission(ROOT / "missions" / "n5.yaml").source,
         "n10 (shipped)": load_mission(ROOT / "missions" / "n10.yaml").source,
-        "n3 ring": variant(3, 1.2, ring_attachments(3)),
+        # Small teams need the attachments above the centre of mass (a load hanging below its
+        # frame): with fewer than six cables only that pendulum effect stabilises the load.
+        "n3 ring above CoM": variant(3, 1.2, ring_attachments(3, z_m=-0.5)),
         "n4 random": variant(4, 1.6, random_attachments(4, 4)),
-        "n6 ring, wind 3 m/s": variant(6, 2.4, ring_attachments(6), (3.0, 0.0, 0.0)),
+        "n6 ring, wind 3 m/s": variant(6, 2.4, ring_attachments(6, z_m=-0.3), (3.0, 0.0, 0.0)),
         "n7 random, wind 4 m/s": variant(7, 2.8, random_attachments(7, 7), (0.0, 4.0, 0.0)),
         "n8 ring": variant(8, 3.2, ring_attachments(8)),
         "n12 random, wind 3 m/s": variant(12, 4.8, random_attachments(12, 12), (-2.0, 2.0, 0.0)),

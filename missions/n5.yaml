@@ -31,6 +31,8 @@ aircraft:
   flight_path_angle_max_deg: 10
   tension_max_n: 14                 # about 40 % of the carrier's weight
   tension_min_n: 2                  # keeps the cable taut
+  excess_thrust_max_mps2: 2.5       # full thrust 15.5 N minus drag 3.7 N at 18 m/s is 3.5 m/s^2
+  braking_max_mps2: 1.0             # drag plus windmilling (-1.5 N) at 18 m/s is 1.5 m/s^2
   separation_min_m: 10
   altitude_min_agl_m: 30
 wind: {ned_mps: [0, 0, 0]}

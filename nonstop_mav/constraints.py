@@ -26,7 +26,8 @@ CONSTRAINTS = (
     "airspeed_max",
     "bank",
     "flight_path_angle",
-    "along_track_accel",
+    "excess_thrust",
+    "braking",
     "tension_min",
     "tension_max",
     "separation",
@@ -36,7 +37,7 @@ CONSTRAINTS = (
 )
 UNITS = {
     "airspeed_min": "m/s", "airspeed_max": "m/s", "bank": "deg", "flight_path_angle": "deg",
-    "along_track_accel": "m/s^2", "tension_min": "N", "tension_max": "N", "separation": "m", "altitude": "m",
+    "excess_thrust": "m/s^2", "braking": "m/s^2", "tension_min": "N", "tension_max": "N", "separation": "m", "altitude": "m",
     "load_stability": "rad^2/s^2",
     "load_tilt_sensitivity": "deg/m",
 }
@@ -78,7 +79,8 @@ def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float
         "airspeed_max": ac.airspeed_max_mps,
         "bank": ac.bank_max_deg,
         "flight_path_angle": ac.flight_path_angle_max_deg,
-        "along_track_accel": ac.along_track_accel_max_mps2,
+        "excess_thrust": ac.excess_thrust_max_mps2,
+        "braking": ac.braking_max_mps2,
         "tension_min": ac.tension_max_n,
         "tension_max": ac.tension_max_n,
         "separation": ac.separation_min_m,
@@ -88,25 +90,25 @@ def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float
     }
 
 
-CARRIER_CONSTRAINTS = CONSTRAINTS[:7] + ("altitude",)
+CARRIER_CONSTRAINTS = CONSTRAINTS[:8] + ("altitude",)
 """The constraints that depend on one carrier alone (everything but separation and the load)."""
 
 
 def carrier_margins(kin: TeamKinematics, ac: AircraftConfig) -> dict[str, np.ndarray]:
     """Physical margins of each carrier on its own: name -> (..., n), two-sided ones (..., 2n).
 
-    Two-sided limits (bank, flight path, along-track) give two smooth channels each, [upper
+    Two-sided limits (bank, flight path) give two smooth channels each, [upper
     side for every carrier, lower side for every carrier]: the smaller is the margin of |x|.
     """
     bank_deg = np.degrees(kin.bank_rad)
     fpa_deg = np.degrees(kin.flight_path_rad)
-    acc = kin.along_track_acc_mps2
     return {
         "airspeed_min": kin.airspeed_mps - ac.airspeed_min_mps,
         "airspeed_max": ac.airspeed_max_mps - kin.airspeed_mps,
         "bank": np.concatenate([ac.bank_max_deg - bank_deg, ac.bank_max_deg + bank_deg], axis=-1),
         "flight_path_angle": np.concatenate([ac.flight_path_angle_max_deg - fpa_deg, ac.flight_path_angle_max_deg + fpa_deg], axis=-1),
-        "along_track_accel": np.concatenate([ac.along_track_accel_max_mps2 - acc, ac.along_track_accel_max_mps2 + acc], axis=-1),
+        "excess_thrust": ac.excess_thrust_max_mps2 - kin.thrust_accel_mps2,
+        "braking": kin.thrust_accel_mps2 + ac.braking_max_mps2,
         "tension_min": kin.tension_n - ac.tension_min_n,
         "tension_max": ac.tension_max_n - kin.tension_n,
         "altitude": -kin.pos_ned_m[..., 2] - ac.altitude_min_agl_m,
@@ -130,7 +132,7 @@ def margin_channels(kin: TeamKinematics, ac: AircraftConfig, load: LoadModel) ->
 
 def _owner(name: str, n: int) -> np.ndarray:
     """Which carrier each channel of a constraint belongs to (pairs: both, see per_carrier)."""
-    if name in ("bank", "flight_path_angle", "along_track_accel"):
+    if name in ("bank", "flight_path_angle"):
         return np.concatenate([np.arange(n), np.arange(n)])
     return np.arange(n)
 
@@ -229,7 +231,8 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         "airspeed_max_mps": ac.airspeed_max_mps - margin["airspeed_max"],
         "bank_max_deg": ac.bank_max_deg - margin["bank"],
         "flight_path_angle_max_deg": ac.flight_path_angle_max_deg - margin["flight_path_angle"],
-        "along_track_accel_max_mps2": ac.along_track_accel_max_mps2 - margin["along_track_accel"],
+        "thrust_accel_max_mps2": ac.excess_thrust_max_mps2 - margin["excess_thrust"],
+        "thrust_accel_min_mps2": margin["braking"] - ac.braking_max_mps2,
         "tension_min_n": ac.tension_min_n + margin["tension_min"],
         "tension_max_n": ac.tension_max_n - margin["tension_max"],
         "altitude_agl_min_m": ac.altitude_min_agl_m + margin["altitude"],

@@ -88,6 +88,8 @@ class TeamKinematics:
     carrier); cable_length_m: stretched length; pos/vel/acc_ned: tow hook over ground;
     air_vel_ned_mps, airspeed_mps: air-relative; bank_rad: positive right wing down;
     flight_path_rad: climb positive (air-relative); along_track_acc_mps2: dV/dt of airspeed;
+    thrust_accel_mps2: (thrust - drag) / m the propeller must supply along the air velocity,
+    a_t + g sin(gamma) + (T / m) q . v_hat (negative: the aircraft must brake);
     load_factor: lift over weight (g units).
     """
 
@@ -102,6 +104,7 @@ class TeamKinematics:
     bank_rad: np.ndarray
     flight_path_rad: np.ndarray
     along_track_acc_mps2: np.ndarray
+    thrust_accel_mps2: np.ndarray
     load_factor: np.ndarray
 
 
@@ -158,6 +161,7 @@ def team_kinematics(
     # Specific force the wing must supply (thrust along v aside): a - g + (T/m) q_ned.
     q_ned = q @ R.T
     spec = acc - GRAVITY_MPS2 * DOWN + (T / carrier_mass_kg)[..., None] * q_ned
+    thrust = np.sum(spec * vhat, axis=-1)  # the along-velocity part of the same force balance
     e_right = np.cross(DOWN, vhat)
     e_right /= np.linalg.norm(e_right, axis=-1, keepdims=True)
     e_up = np.cross(e_right, vhat)
@@ -169,7 +173,7 @@ def team_kinematics(
     return TeamKinematics(
         tension_n=T, q_frd=q, cable_length_m=np.broadcast_to(ell, T.shape), pos_ned_m=pos, vel_ned_mps=vel,
         acc_ned_mps2=acc, air_vel_ned_mps=air, airspeed_mps=V, bank_rad=bank, flight_path_rad=gamma,
-        along_track_acc_mps2=along, load_factor=nz,
+        along_track_acc_mps2=along, thrust_accel_mps2=thrust, load_factor=nz,
     )
 
 

@@ -68,7 +68,8 @@ class AircraftConfig:
     altitude_min_agl_m: float
     tension_min_n: float
     mass_kg: float
-    along_track_accel_max_mps2: float
+    excess_thrust_max_mps2: float  # (max thrust - drag) / m at cruise: climbing and speeding up
+    braking_max_mps2: float  # (drag - idle thrust) / m: how fast it can shed energy
 
 
 @dataclass(frozen=True)
@@ -378,7 +379,7 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     req = ("model", "airspeed_min_mps", "airspeed_max_mps", "bank_max_deg", "flight_path_angle_max_deg",
            "tension_max_n", "separation_min_m", "altitude_min_agl_m")
     n_err = len(r.errors)
-    d = r.section(d, "aircraft", req, ("tension_min_n", "mass_kg", "along_track_accel_max_mps2"))
+    d = r.section(d, "aircraft", req, ("tension_min_n", "mass_kg", "excess_thrust_max_mps2", "braking_max_mps2"))
     if d is None:
         return None
     model = r.string(d, "model", "aircraft")
@@ -398,7 +399,8 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
         r.err("aircraft.tension_min_n", f"must be below tension_max_n ({tmin:g} >= {tmax:g})")
     sep = r.number(d, "separation_min_m", "aircraft", gt=0)
     alt = r.number(d, "altitude_min_agl_m", "aircraft", ge=0)
-    acc = r.number(d, "along_track_accel_max_mps2", "aircraft", default=1.5, gt=0)
+    thrust = r.number(d, "excess_thrust_max_mps2", "aircraft", default=2.5, gt=0)
+    brake = r.number(d, "braking_max_mps2", "aircraft", default=1.0, gt=0)
     mass = r.number(d, "mass_kg", "aircraft", default=None, gt=0)
     if mass is None and model is not None and len(r.errors) == n_err:
         try:
@@ -410,4 +412,5 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     return AircraftConfig(model=model, airspeed_min_mps=float(vmin), airspeed_max_mps=float(vmax), bank_max_deg=float(bank),
                           flight_path_angle_max_deg=float(fpa), tension_max_n=float(tmax), separation_min_m=float(sep),
                           altitude_min_agl_m=float(alt), tension_min_n=float(0.1 * tmax if tmin is None else tmin),
-                          mass_kg=float(mass), along_track_accel_max_mps2=float(acc))
+                          mass_kg=float(mass), excess_thrust_max_mps2=float(thrust),
+                          braking_max_mps2=float(brake))

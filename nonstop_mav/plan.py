@@ -99,7 +99,7 @@ def summary(plan: Plan) -> dict:
         "airspeed_mps": {"min": vmin, "max": vmax},
         "bank_deg_max": float(ex["bank_max_deg"].max()),
         "flight_path_angle_deg_max": float(ex["flight_path_angle_max_deg"].max()),
-        "along_track_accel_mps2_max": float(ex["along_track_accel_max_mps2"].max()),
+        "thrust_accel_mps2": {"min": float(ex["thrust_accel_min_mps2"].min()), "max": float(ex["thrust_accel_max_mps2"].max())},
         "tension_n": {"min": float(ex["tension_min_n"].min()), "max": float(ex["tension_max_n"].max())},
         "separation_m_min": float(min(d for _, d in r.neighbour)),
         "altitude_agl_m_min": float(ex["altitude_agl_min_m"].min()),
