@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frames import cross
+
 from .geometry import GRAVITY_MPS2
 from .periodic import TWO_PI, TrigSeries
 
@@ -162,9 +164,9 @@ def team_kinematics(
     q_ned = q @ R.T
     spec = acc - GRAVITY_MPS2 * DOWN + (T / carrier_mass_kg)[..., None] * q_ned
     thrust = np.sum(spec * vhat, axis=-1)  # the along-velocity part of the same force balance
-    e_right = np.cross(DOWN, vhat)
+    e_right = cross(DOWN, vhat)
     e_right /= np.linalg.norm(e_right, axis=-1, keepdims=True)
-    e_up = np.cross(e_right, vhat)
+    e_up = cross(e_right, vhat)
     lift_right = np.sum(spec * e_right, axis=-1)
     lift_up = np.sum(spec * e_up, axis=-1)
     bank = np.arctan2(lift_right, lift_up)

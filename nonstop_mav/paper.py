@@ -49,3 +49,29 @@ def ring_attachments(n: int, radius_m: float = PAPER_RADIUS_M, z_m: float = 0.0)
     """n attachments evenly on a horizontal ring (the paper's n = 10 case), (n, 3) m FRD."""
     ang = 2.0 * np.pi * np.arange(n) / n
     return np.column_stack([radius_m * np.cos(ang), radius_m * np.sin(ang), np.full(n, z_m)])
+
+
+PAPER_CABLE_STIFFNESS_N_PER_M = 700.0
+PAPER_CABLE_DAMPING_NS_PER_M = 1.0
+PAPER_REST_LENGTH_M = 0.8
+
+
+def paper_setup_orbit(setup: str, seed: int):
+    """The orbit of the paper's own simulation (section V): the linear solution with the
+    paper's A on its n = 5 or n = 10 geometry, 0.8 m cables planned without stretch (as the
+    paper's planner does), time t = s (one period is 2 pi s), load held at the origin, level.
+
+    Returns (Orbit, LoadParams-ready mass and inertia) for nonstop_mav.sim.
+    """
+    from .geometry import gravity_wrench, make_grasp
+    from .kinematics import Orbit, TimeLaw
+    from .verify import force_series
+
+    rng = np.random.default_rng(seed)
+    b = paper_n5_attachments(rng) if setup == "n5" else ring_attachments(10)
+    grasp = make_grasp(b, warn=False)
+    lam = paper_orbit(grasp.k, rng)
+    u = force_series(grasp, gravity_wrench(PAPER_LOAD_MASS_KG), lam)
+    return Orbit(b_frd_m=b, force=u, rest_length_m=np.full(len(b), PAPER_REST_LENGTH_M), stiffness_n_per_m=None,
+                 time_law=TimeLaw.uniform(2 * np.pi), load_pos_ned_m=np.zeros(3), R_ned_from_frd=np.eye(3),
+                 wind_ned_mps=np.zeros(3), carrier_mass_kg=0.01)

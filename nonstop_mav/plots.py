@@ -76,3 +76,37 @@ def plot_profiles(orbit: Orbit, m: Mission, path: Path, title: str = "") -> None
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_flight(log, orbit: Orbit, path: Path, title: str = "", airspeed_limits=None, tension_limits=None) -> None:
+    """Load position and attitude error, cable tensions and airspeeds against time."""
+    from .sim.flight import load_errors
+
+    pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
+    t = log.time_s
+    fig, axs = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
+    axs[0].plot(t, pe, color="k", lw=1.0, label="|position error|")
+    for j, name in enumerate("NED"):
+        axs[0].plot(t, log.load_pos_ned_m[:, j] - orbit.load_pos_ned_m[j], lw=0.8, label=f"{name} error")
+    axs[0].set_ylabel("load position error [m]")
+    axs[0].legend(fontsize=7, ncol=4)
+    axs[1].plot(t, ae, color="k", lw=1.0)
+    axs[1].set_ylabel("load attitude error [deg]")
+    for i in range(log.n):
+        axs[2].plot(t, log.tension_n[:, i], lw=0.8, label=f"cable {i}")
+        axs[3].plot(t, log.airspeed_mps[:, i], lw=0.8, label=f"carrier {i}")
+    axs[2].set_ylabel("cable tension [N]")
+    axs[3].set_ylabel("airspeed [m/s]")
+    for ax, lims in ((axs[2], tension_limits), (axs[3], airspeed_limits)):
+        for lim in lims or ():
+            ax.axhline(lim, color="r", ls="--", lw=1.0)
+    axs[2].legend(fontsize=7, ncol=5)
+    for ax in axs:
+        ax.grid(alpha=0.3)
+        for k in range(1, int(t[-1] / orbit.period_s) + 1):
+            ax.axvline(k * orbit.period_s, color="0.7", lw=0.6, ls=":")
+    axs[-1].set_xlabel("time [s] (dotted: orbit periods)")
+    axs[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

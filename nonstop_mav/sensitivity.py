@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frames import cross
+
 from .geometry import GRAVITY_MPS2
 from .kinematics import Orbit, TeamKinematics
 
@@ -48,7 +50,7 @@ def load_stiffness_terms(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_fr
     a = (T / kin.cable_length_m)[..., None, None]
     c = stiffness_n_per_m - a
     r = np.broadcast_to(b_frd_m @ R_ned_from_frd.T, d.shape)
-    dxr = np.cross(d, r)
+    dxr = cross(d, r)
     eye = np.eye(3)
 
     def outer(x, y):
@@ -90,7 +92,7 @@ def error_wrench(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_frd: np.nd
     """dW/de (..., 6, n): the wrench on the load per metre of carrier error along each cable."""
     d = kin.q_frd @ R_ned_from_frd.T
     r = np.broadcast_to(b_frd_m @ R_ned_from_frd.T, d.shape)
-    return np.swapaxes(stiffness_n_per_m * np.concatenate([d, np.cross(r, d)], axis=-1), -1, -2)
+    return np.swapaxes(stiffness_n_per_m * np.concatenate([d, cross(r, d)], axis=-1), -1, -2)
 
 
 def tilt_sensitivity_deg_per_m(K: np.ndarray, kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_frd: np.ndarray, stiffness_n_per_m: float) -> np.ndarray:
@@ -156,4 +158,4 @@ def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, rest_m:
     L = np.linalg.norm(dvec, axis=-1)
     T = k_n_per_m * np.maximum(L - rest_m, 0.0)
     f = (T / L)[:, None] * dvec
-    return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]), np.cross(r, f).sum(axis=0)])
+    return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]), cross(r, f).sum(axis=0)])

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frames import cross
+
 from .geometry import Grasp
 from .periodic import TrigSeries, certified_min
 
@@ -63,7 +65,7 @@ def force_series(grasp: Grasp, w: np.ndarray, lam: TrigSeries) -> TrigSeries:
 
 def bearing_rate(u: np.ndarray, du: np.ndarray) -> np.ndarray:
     """|dq/ds| = |u x u'| / |u|^2 for forces u and their phase derivative u' (..., 3)."""
-    return np.linalg.norm(np.cross(u, du), axis=-1) / np.sum(u * u, axis=-1)
+    return np.linalg.norm(cross(u, du), axis=-1) / np.sum(u * u, axis=-1)
 
 
 def verify_problem1(grasp: Grasp, w: np.ndarray, lam: TrigSeries, *, rtol: float = 1e-9) -> Problem1Report:
