@@ -65,6 +65,53 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0 if plan.feasible else 1
 
 
+def cmd_fly(args: argparse.Namespace) -> int:
+    from .fly import FlyOptions, fly
+    from .mission import load_mission
+    from .plan import load_plan, make_plan
+
+    if args.speedup <= 0:
+        raise InputError(f"--speedup: must be > 0, got {args.speedup:g}")
+    if args.duration is not None and args.duration <= 0:
+        raise InputError(f"--duration: must be > 0, got {args.duration:g}")
+    m = load_mission(args.mission)
+    if args.plan:
+        plan = load_plan(args.plan)
+        if plan.mission.source != m.source:
+            raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
+    else:
+        plan = make_plan(m)
+    if not plan.feasible:
+        sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
+    out = Path(args.out) if args.out else Path("out") / m.name
+    opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
+                      frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
+                      out=out, progress=not args.quiet)
+    summary = fly(plan, opts)
+    if args.json:
+        print(json.dumps(json_safe(summary)))
+    else:
+        print(format_flight(summary))
+    return 0 if summary["status"] == "ok" else (130 if summary["status"] == "interrupted" else 1)
+
+
+def format_flight(s: dict) -> str:
+    p, a = s["load_position_error_m"], s["load_attitude_error_deg"]
+    lines = [
+        f"flight {s['mission']}: {s['status']}; {s['carriers']} {s['carrier_model']} carriers, {s['clock']}",
+        f"  {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s ({s['real_time_factor']:.1f}x real time)",
+        f"  load position error after the first period: max {p['max']:.3f} m, rms {p['rms']:.3f} m",
+        f"  load attitude error after the first period: max {a['max']:.2f} deg, rms {a['rms']:.2f} deg",
+        f"  airspeed {s['airspeed_mps']['min']:.2f} - {s['airspeed_mps']['max']:.2f} m/s, bank max {s['bank_deg_max']:.1f} deg, "
+        f"tension {s['tension_n']['min']:.2f} - {s['tension_n']['max']:.2f} N, slack events {s['slack_events']}",
+        f"  setpoints received {s['setpoints_received']}, rate {s['setpoint_rate_hz']['min']:.2f} - {s['setpoint_rate_hz']['max']:.2f} Hz"
+        f" (requested {s['setpoint_rate_hz']['requested']:g})",
+        f"  link losses {len(s['link_losses'])}; final modes {', '.join(s['final_modes'])}",
+        f"  wrote {', '.join(s['files'].values())}",
+    ]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="nonstop-mav", description="Cooperative fixed-wing carriers holding a cable-suspended load still.")
     ap.add_argument("--version", action="version", version=f"nonstop-mav {__version__}")
@@ -74,6 +121,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--out", metavar="DIR", help="write plan.json and PNG plots into DIR")
     p.set_defaults(func=cmd_plan)
+    f = sub.add_parser("fly", help="plan (or load a plan) and fly it in simulation over MAVLink")
+    f.add_argument("mission", help="mission file (YAML)")
+    f.add_argument("--plan", metavar="FILE", help="fly this plan file instead of planning")
+    f.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: flight.duration_s)")
+    f.add_argument("--speedup", type=float, default=1.0, metavar="X", help="wall-clock speed (1 = real time, the default)")
+    f.add_argument("--lockstep", action="store_true", help="as fast as possible, deterministic")
+    f.add_argument("--carriers", choices=("jsbsim", "ideal"), default="jsbsim", help="JSBSim aircraft (default) or the paper's ideal carriers")
+    f.add_argument("--frame", choices=("local", "global"), default="local", help="SET_POSITION_TARGET_LOCAL_NED (default) or _GLOBAL_INT")
+    f.add_argument("--gcs", metavar="CONN", help="ground-station link (default: flight.gcs, udpout:127.0.0.1:14550); 'off' for none")
+    f.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    f.add_argument("--out", metavar="DIR", help="where the CSV log, .tlog and plots go (default out/MISSION)")
+    f.add_argument("--quiet", action="store_true", help="no progress lines")
+    f.set_defaults(func=cmd_fly)
     return ap
 
 

@@ -334,7 +334,7 @@ class JSBSimCarrier(Carrier):
             vel_ned_mps=np.array(s.vel_ned_mps), airspeed_mps=s.airspeed_mps,
             roll_rad=s.rpy_rad[0], pitch_rad=s.rpy_rad[1], yaw_rad=s.rpy_rad[2], throttle=c.throttle,
             mode=self.autopilot.mode,
-            extra={"alpha_rad": s.alpha_rad, "beta_rad": s.beta_rad, "rpm": s.rpm, "current_a": s.current_a,
+            extra={"alpha_rad": s.alpha_rad, "beta_rad": s.beta_rad, "pqr_rps": s.pqr_rps, "rpm": s.rpm, "current_a": s.current_a,
                    "thrust_n": s.thrust_n, "elevon_rad": s.elevon_rad, "commands": c,
                    "target_pos_ned_m": dbg.get("target_pos"), "target_vel_ned_mps": dbg.get("target_vel")},
         )

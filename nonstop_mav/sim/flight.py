@@ -9,6 +9,7 @@ start the cables at their rest length, which is where its vertical offset comes 
 from __future__ import annotations
 
 import csv
+import math
 import os
 import tempfile
 import time
@@ -51,11 +52,14 @@ class FlightLog:
         return self.tension_n.shape[1]
 
 
-class _Recorder:
+class Recorder:
+    """Collects StepRecords; log() turns them into a FlightLog (targets filled in afterwards
+    from the plan when not given per step)."""
+
     def __init__(self):
         self.rows: dict[str, list] = {k: [] for k in ("t", "lp", "lv", "lq", "hp", "hv", "tp", "V", "roll", "pitch", "yaw", "thr", "T", "mode")}
 
-    def add(self, rec, target_pos):
+    def add(self, rec, target_pos=None):
         r = self.rows
         r["t"].append(rec.time_s)
         r["lp"].append(rec.load.pos_ned_m)
@@ -72,8 +76,10 @@ class _Recorder:
         r["T"].append(rec.tension_n)
         r["mode"].append([s.mode for s in rec.carriers])
 
-    def log(self, sim: Simulation) -> FlightLog:
+    def log(self, sim: Simulation, orbit: Orbit | None = None) -> FlightLog:
         r = self.rows
+        if orbit is not None:
+            r["tp"] = list(orbit.at_time(np.array(r["t"])).pos_ned_m)
         a = {k: np.array(v, dtype=float) for k, v in r.items() if k != "mode"}
         return FlightLog(a["t"], a["lp"], a["lv"], a["lq"], a["hp"], a["hv"], a["tp"], a["V"], a["roll"], a["pitch"], a["yaw"],
                          a["thr"], a["T"], sim.events.slack_events, sim.events.retension_events, r["mode"])
@@ -91,15 +97,34 @@ def cables_for(orbit: Orbit, stiffness_n_per_m: float, damping_ns_per_m: float) 
     return Cables(rest, stiffness_n_per_m, damping_ns_per_m)
 
 
+def auto_substeps(orbit: Orbit, load: LoadParams, cables: Cables, dt_s: float, h_omega: float = 1.0) -> int:
+    """Load substeps per carrier step so that RK4 sees h * omega_max <= h_omega, with omega_max
+    the fastest load mode (hooks held) at the start, plus the cables' damping rate."""
+    from ..sensitivity import load_stiffness, mode_frequencies_sq
+
+    kin = orbit.at_phase(np.array([0.0]))
+    R = orbit.R_ned_from_frd
+    K = load_stiffness(kin, orbit.b_frd_m, R, cables.stiffness_n_per_m)[0]
+    w2 = mode_frequencies_sq(K, load.mass_kg, R @ load.inertia_frd_kgm2 @ R.T)
+    damp = cables.damping_ns_per_m * orbit.n / load.mass_kg
+    omega = math.sqrt(max(float(w2.max()), 0.0)) + damp
+    return max(1, int(math.ceil(dt_s * omega / h_omega)))
+
+
 def simulate_orbit(orbit: Orbit, load: LoadParams, cables: Cables, carriers: list[Carrier], duration_s: float,
-                   *, substeps: int = 4, progress: Callable[[float, Simulation], None] | None = None,
+                   *, substeps: int | None = None, progress: Callable[[float, Simulation], None] | None = None,
                    progress_every_s: float = 1.0, stop: Callable[[], bool] | None = None) -> FlightLog:
-    """Fly `orbit` for duration_s with the given carriers (setpoints straight from the plan)."""
+    """Fly `orbit` for duration_s with the given carriers (setpoints straight from the plan).
+
+    substeps None: auto_substeps (converged: halving h changes nothing that matters, see tests).
+    """
+    if substeps is None:
+        substeps = auto_substeps(orbit, load, cables, carriers[0].dt_s)
     sim = Simulation(load, orbit.b_frd_m, cables, carriers, orbit.wind_ned_mps, substeps)
     k0 = orbit.at_time(np.array([0.0]))
     held = LoadState(orbit.load_pos_ned_m.copy(), np.zeros(3), R_to_quat(orbit.R_ned_from_frd), np.zeros(3))
     rec = sim.start(held, 0.0, k0.pos_ned_m[0], k0.vel_ned_mps[0], k0.acc_ned_mps2[0])
-    out = _Recorder()
+    out = Recorder()
     out.add(rec, k0.pos_ned_m[0])
     steps = int(round(duration_s / sim.dt_s))
     next_report = progress_every_s

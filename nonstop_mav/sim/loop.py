@@ -77,6 +77,7 @@ class Simulation:
         f = T[:, None] * u
         states = [c.reset(carrier_pos[i], carrier_vel[i], carrier_acc[i], -f[i], time_s) for i, c in enumerate(self.carriers)]
         self._taut = taut
+        self._u = u
         self._last = StepRecord(self.time_s, LoadState.from_vector(self.y), states, T, taut)
         return self._last
 
@@ -126,7 +127,7 @@ class Simulation:
             for c, sp in zip(self.carriers, setpoints):
                 c.set_setpoint(sp)
         prev = self._last
-        f_start = prev.tension_n[:, None] * self._directions(prev)
+        f_start = prev.tension_n[:, None] * self._u  # the cable force at the step's start
         new_states = [c.step(-f_start[i]) for i, c in enumerate(self.carriers)]
         p0 = np.array([s.hook_pos_ned_m for s in prev.carriers])
         v0 = np.array([s.hook_vel_ned_mps for s in prev.carriers])
@@ -161,12 +162,6 @@ class Simulation:
         self._u = u
         self._last = StepRecord(self.time_s, LoadState.from_vector(y), new_states, T, taut)
         return self._last
-
-    def _directions(self, rec: StepRecord) -> np.ndarray:
-        attach, _ = self._attachments(rec.load.as_vector())
-        hooks = np.array([s.hook_pos_ned_m for s in rec.carriers])
-        d = hooks - attach
-        return d / np.maximum(np.linalg.norm(d, axis=-1), 1e-12)[:, None]
 
     @property
     def last(self) -> StepRecord:

@@ -1,0 +1,96 @@
+"""MAVLink conventions of nonstop-mav (DESIGN.md section 5), in one place.
+
+- MAVLink 2 (pymavlink's v20 common dialect).
+- Carrier i (0-based) is system id i + 1, component 1 (MAV_COMP_ID_AUTOPILOT1),
+  MAV_TYPE_FIXED_WING, MAV_AUTOPILOT_GENERIC, each on its own UDP port on 127.0.0.1.
+- The streamer is system id 245, component MAV_COMP_ID_ONBOARD_COMPUTER (191), and announces
+  itself with a 1 Hz HEARTBEAT (MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID).
+- The load's pose is published as system id 100 (MAV_TYPE_GENERIC), so a ground station
+  shows it beside the carriers.
+- Ground stations listen on udp 14550.
+- time_boot_ms carries the simulation clock (all simulated vehicles boot together at t = 0);
+  the streamer stamps each setpoint with the phase-clock time it is for.
+
+Custom modes (HEARTBEAT.custom_mode, MAV_CMD_DO_SET_MODE param2), shown by name in STATUSTEXT:
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+STREAMER_SYSID = 245
+STREAMER_COMPID = mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER
+LOAD_SYSID = 100
+CARRIER_COMPID = mavlink2.MAV_COMP_ID_AUTOPILOT1
+GCS_DEFAULT = "udpout:127.0.0.1:14550"
+CARRIER_BASE_PORT = 14600  # carrier i listens on 127.0.0.1:(14601 + i) unless the mission says otherwise
+
+MODE_MANUAL = 0
+MODE_OFFBOARD = 1  # follow SET_POSITION_TARGET_* (PX4 OFFBOARD, ArduPilot GUIDED)
+MODE_LOITER = 2  # circle the last target (setpoint loss fallback)
+MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_OFFBOARD: "OFFBOARD", MODE_LOITER: "LOITER"}
+MODE_BY_NAME = {v: k for k, v in MODE_NAMES.items()}
+
+# SET_POSITION_TARGET type_mask bits: a set bit means "ignore this field".
+IGNORE_POS = 0b000000111
+IGNORE_VEL = 0b000111000
+IGNORE_ACC = 0b111000000
+FORCE_SET = 0b1000000000
+IGNORE_YAW = 0b10000000000
+IGNORE_YAW_RATE = 0b100000000000
+
+HEARTBEAT_PERIOD_S = 1.0
+LINK_LOST_AFTER_S = 5.0  # about five missed heartbeats
+
+# Telemetry periods (s), like an autopilot's default stream rates.
+TELEMETRY_PERIODS_S = {
+    "HEARTBEAT": 1.0,
+    "SYS_STATUS": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "GLOBAL_POSITION_INT": 0.1,
+    "LOCAL_POSITION_NED": 0.1,
+    "ATTITUDE": 0.1,
+    "VFR_HUD": 0.25,
+    "NAMED_VALUE_FLOAT": 0.1,
+}
+
+
+def carrier_sysid(i: int) -> int:
+    return i + 1
+
+
+def default_endpoints(n: int) -> list[str]:
+    """The streamer's connection strings to n simulated carriers."""
+    return [f"udpout:127.0.0.1:{CARRIER_BASE_PORT + 1 + i}" for i in range(n)]
+
+
+def parse_udp_endpoint(s: str) -> tuple[str, str, int]:
+    """'udpout:HOST:PORT' -> ('udpout', HOST, PORT); raises ValueError naming the problem."""
+    try:
+        kind, host, port = s.split(":")
+        port_i = int(port)
+    except ValueError:
+        raise ValueError(f"{s!r} is not a udpin:HOST:PORT or udpout:HOST:PORT connection string") from None
+    if kind not in ("udpin", "udpout", "udp") or not (0 < port_i < 65536):
+        raise ValueError(f"{s!r} is not a udpin:HOST:PORT or udpout:HOST:PORT connection string")
+    return kind, host, port_i
+
+
+def new_parser(sysid: int = 0, compid: int = 0) -> mavlink2.MAVLink:
+    """A MAVLink 2 encoder/parser that turns bad bytes into BAD_DATA instead of raising."""
+    m = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+    m.robust_parsing = True
+    return m
+
+
+def parse_datagram(parser: mavlink2.MAVLink, data: bytes) -> list:
+    """The messages in one UDP datagram. The parser starts clean, so a truncated datagram
+    cannot swallow the next one; bad bytes come back as BAD_DATA entries, never raise."""
+    parser.buf = bytearray()
+    parser.buf_index = 0
+    parser.expected_length = mavlink2.HEADER_LEN_V1 + 2
+    parser.have_prefix_error = False
+    try:
+        return parser.parse_buffer(data) or []
+    except Exception:  # noqa: BLE001 - a malformed packet must never stop a vehicle
+        return []

@@ -1,0 +1,277 @@
+"""The planner side of MAVLink: stream a plan as SET_POSITION_TARGET_* to every carrier.
+
+The streamer faces any MAVLink vehicles reachable by udpout connection strings, simulated or
+not. It announces itself (1 Hz HEARTBEAT), waits for each carrier's heartbeat, takes control
+(MAV_CMD_DO_SET_MODE to OFFBOARD, arm; each retried until acknowledged, with the first setpoint
+already streaming, as PX4 requires), then streams position, velocity and acceleration from the
+plan at the setpoint rate, all carriers on one shared phase clock, and reports a carrier whose
+heartbeats stop for LINK_LOST_AFTER_S.
+
+Clocks: with wall_clock the phase clock is the vehicles' clock (time_boot_ms of their
+telemetry, the simulation clock for simulated vehicles) extrapolated with the wall clock times
+the speed-up; in lockstep the streamer runs ahead of the simulation's reported time by a small
+window and the simulation waits for each instant's setpoints.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..frames import GeodeticOrigin, ned_to_geodetic
+from ..kinematics import Orbit
+from .bridge import UdpSocket
+from .conventions import (IGNORE_YAW, IGNORE_YAW_RATE, LINK_LOST_AFTER_S, MODE_OFFBOARD, STREAMER_COMPID, STREAMER_SYSID,
+                          carrier_sysid, mavlink2, new_parser, parse_datagram, parse_udp_endpoint)
+
+M = mavlink2
+
+
+@dataclass
+class StreamerConfig:
+    endpoints: list[str]
+    rate_hz: float = 50.0
+    frame: str = "local"  # "local" (SET_POSITION_TARGET_LOCAL_NED) or "global" (..._GLOBAL_INT)
+    lockstep: bool = False
+    speedup: float = 1.0
+    duration_s: float = 120.0
+    connect_timeout_s: float = 30.0
+    lead_s: float = 0.5  # lockstep: how far ahead of the reported clock to stream
+    stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
+
+
+@dataclass
+class StreamReport:
+    status: str = "ok"
+    setpoints_sent: list[int] = field(default_factory=list)
+    link_losses: list[dict] = field(default_factory=list)
+    sim_time_s: float = 0.0
+    messages_received: int = 0
+    malformed_received: int = 0
+
+
+class Streamer:
+    def __init__(self, orbit: Orbit, origin: GeodeticOrigin, cfg: StreamerConfig, log=None):
+        self.orbit, self.origin, self.cfg = orbit, origin, cfg
+        self.n = len(cfg.endpoints)
+        self.log = log or (lambda s: print(s, file=sys.stderr, flush=True))
+        self.socks = []
+        for ep in cfg.endpoints:
+            kind, host, port = parse_udp_endpoint(ep)
+            if kind != "udpout":
+                raise ValueError(f"{ep!r}: the streamer connects out to vehicles; use udpout:HOST:PORT")
+            self.socks.append(UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port)))
+        self.mav = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+        self.parsers = [new_parser() for _ in range(self.n)]
+        self.report = StreamReport(setpoints_sent=[0] * self.n)
+        self.seen_hb = [False] * self.n
+        self.acked = [{M.MAV_CMD_DO_SET_MODE: False, M.MAV_CMD_COMPONENT_ARM_DISARM: False} for _ in range(self.n)]
+        self.clock = [0.0] * self.n  # latest time_boot_ms seen per vehicle (s)
+        self.offset = -math.inf  # wall-clock mode: sim time = speedup * wall + offset
+        self.last_heard = [0.0] * self.n  # in the shared clock
+        self.lost = [False] * self.n
+        self.next_tick = [0] * self.n
+        self._ticks: dict[int, tuple] = {}
+
+    # --- plumbing
+    def _send(self, i: int, msg) -> None:
+        self.socks[i].send(msg.pack(self.mav))
+
+    def _heartbeat_all(self) -> None:
+        for i in range(self.n):
+            self._send(i, self.mav.heartbeat_encode(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE))
+
+    def _receive(self, timeout_s: float) -> None:
+        r, _, _ = select.select(self.socks, [], [], max(timeout_s, 0.0))
+        wall = time.perf_counter()
+        for i, s in enumerate(self.socks):
+            if s not in r:
+                continue
+            for data, _ in s.recv_all():
+                for msg in parse_datagram(self.parsers[i], data):
+                    t = msg.get_type()
+                    if t == "BAD_DATA":
+                        self.report.malformed_received += 1
+                        continue
+                    if msg.get_srcSystem() != carrier_sysid(i):
+                        continue
+                    self.report.messages_received += 1
+                    self.last_heard[i] = self.now()
+                    if t == "HEARTBEAT":
+                        self.seen_hb[i] = True
+                    elif t == "COMMAND_ACK" and msg.result == M.MAV_RESULT_ACCEPTED and msg.command in self.acked[i]:
+                        self.acked[i][msg.command] = True
+                    ms = getattr(msg, "time_boot_ms", None)
+                    if ms is not None and ms > 0:
+                        ts = ms / 1000.0
+                        self.clock[i] = max(self.clock[i], ts)
+                        self.offset = max(self.offset, ts - self.cfg.speedup * wall)
+                        self.last_heard[i] = max(self.last_heard[i], self.now())
+
+    def now(self) -> float:
+        """The shared phase clock (s)."""
+        if self.cfg.lockstep:
+            return max(self.clock)
+        if self.offset == -math.inf:
+            return 0.0
+        return max(0.0, self.cfg.speedup * time.perf_counter() + self.offset)
+
+    # --- setpoints
+    def tick_time(self, j: int) -> float:
+        return round(j * 1000.0 / self.cfg.rate_hz) / 1000.0
+
+    def _tick(self, j: int):
+        if j not in self._ticks:
+            if len(self._ticks) > 4096:
+                self._ticks.clear()
+            # Vectorise a block of ticks at once: the plan is evaluated on whole arrays.
+            js = np.arange(j, j + 32)
+            kin = self.orbit.at_time(np.array([self.tick_time(k) for k in js]))
+            for k_i, k in enumerate(js):
+                self._ticks[int(k)] = (kin.pos_ned_m[k_i], kin.vel_ned_mps[k_i], kin.acc_ned_mps2[k_i])
+        return self._ticks[j]
+
+    def _setpoint_msg(self, i: int, j: int):
+        pos, vel, acc = self._tick(j)
+        p, v, a = pos[i], vel[i], acc[i]
+        ms = int(round(self.tick_time(j) * 1000))
+        mask = IGNORE_YAW | IGNORE_YAW_RATE
+        if self.cfg.frame == "global":
+            lat, lon, alt = ned_to_geodetic(self.origin, p)
+            return self.mav.set_position_target_global_int_encode(
+                ms, carrier_sysid(i), 1, M.MAV_FRAME_GLOBAL_INT, mask, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
+                float(alt), *map(float, v), *map(float, a), 0.0, 0.0)
+        return self.mav.set_position_target_local_ned_encode(ms, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED, mask, *map(float, p),
+                                                             *map(float, v), *map(float, a), 0.0, 0.0)
+
+    def _send_tick(self, i: int, j: int) -> None:
+        stop = self.cfg.stop_sending.get(i)
+        if stop is not None and self.tick_time(j) >= stop:
+            return
+        self._send(i, self._setpoint_msg(i, j))
+        self.report.setpoints_sent[i] += 1
+
+    # --- phases
+    def connect(self) -> bool:
+        t_end = time.perf_counter() + self.cfg.connect_timeout_s
+        next_hb = 0.0
+        while not all(self.seen_hb):
+            w = time.perf_counter()
+            if w > t_end:
+                missing = [self.cfg.endpoints[i] for i in range(self.n) if not self.seen_hb[i]]
+                self.report.status = f"no heartbeat from {', '.join(missing)} within {self.cfg.connect_timeout_s:g} s"
+                return False
+            if w >= next_hb:
+                self._heartbeat_all()
+                next_hb = w + 0.2
+            self._receive(0.05)
+        self.log(f"streamer: {self.n} carriers answered")
+        return True
+
+    def take_control(self) -> bool:
+        t_end = time.perf_counter() + self.cfg.connect_timeout_s
+        next_try = 0.0
+        while not all(all(a.values()) for a in self.acked):
+            w = time.perf_counter()
+            if w > t_end:
+                bad = [i for i in range(self.n) if not all(self.acked[i].values())]
+                self.report.status = f"carriers {bad} did not accept OFFBOARD mode and arming"
+                return False
+            if w >= next_try:
+                next_try = w + 0.3
+                self._heartbeat_all()
+                for i in range(self.n):
+                    self._send_tick(i, 0)  # a setpoint stream must exist before OFFBOARD
+                    if not self.acked[i][M.MAV_CMD_DO_SET_MODE]:
+                        self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_DO_SET_MODE, 0,
+                                                                   M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_OFFBOARD, 0, 0, 0, 0, 0))
+                    if not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM]:
+                        self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+            self._receive(0.02)
+        for i in range(self.n):
+            self._send_tick(i, 0)
+        self.log("streamer: every carrier is armed in OFFBOARD; streaming")
+        return True
+
+    def stream(self, stop_event=None) -> None:
+        cfg = self.cfg
+        period = 1.0 / cfg.rate_hz
+        next_hb = 0.0
+        next_hb_wall = 0.0
+        self.last_heard = [self.now()] * self.n
+        while True:
+            if stop_event is not None and stop_event.is_set():
+                break
+            t = self.now()
+            if t >= cfg.duration_s + 2 * period:
+                break
+            w = time.perf_counter()
+            if t >= next_hb or (t == 0.0 and w >= next_hb_wall):
+                self._heartbeat_all()
+                next_hb = t + 1.0
+                next_hb_wall = w + 0.2
+            if cfg.lockstep:
+                for i in range(self.n):
+                    limit = self.clock[i] + cfg.lead_s
+                    while self.tick_time(self.next_tick[i]) <= limit and self.tick_time(self.next_tick[i]) <= cfg.duration_s + period:
+                        self._send_tick(i, self.next_tick[i])
+                        self.next_tick[i] += 1
+                self._receive(0.005)
+            else:
+                j = int(math.floor(t * cfg.rate_hz + 1e-9))
+                if t == 0.0:
+                    # Before the vehicles' clock runs, keep the first setpoint alive.
+                    if w >= next_hb_wall - 0.2 + period:
+                        for i in range(self.n):
+                            self._send_tick(i, 0)
+                for i in range(self.n):
+                    if j >= self.next_tick[i] and t > 0.0:
+                        self._send_tick(i, j)
+                        self.next_tick[i] = j + 1
+                t_next = self.tick_time(j + 1)
+                self._receive(min(max((t_next - self.now()) / cfg.speedup, 0.0), 0.02))
+            self._watch_links()
+        self.report.sim_time_s = self.now()
+
+    def _watch_links(self) -> None:
+        t = self.now()
+        for i in range(self.n):
+            silent = t - self.last_heard[i]
+            if not self.lost[i] and silent > LINK_LOST_AFTER_S:
+                self.lost[i] = True
+                self.report.link_losses.append({"carrier": i, "sysid": carrier_sysid(i), "lost_at_s": round(t, 3),
+                                                "silent_s": round(silent, 3), "regained_at_s": None})
+                self.log(f"streamer: LINK LOST to carrier {i} (system {carrier_sysid(i)}): no message for {silent:.1f} s")
+            elif self.lost[i] and silent < 1.0:
+                self.lost[i] = False
+                self.report.link_losses[-1]["regained_at_s"] = round(t, 3)
+                self.log(f"streamer: link to carrier {i} regained")
+
+    def run(self, stop_event=None) -> StreamReport:
+        try:
+            if self.connect() and self.take_control():
+                self.stream(stop_event)
+        finally:
+            for s in self.socks:
+                s.close()
+        return self.report
+
+
+def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, ready_event=None) -> None:
+    """Entry point of the streamer's own process (it loads the plan file the flight wrote)."""
+    from ..plan import load_plan
+
+    try:
+        plan = load_plan(plan_path)
+        s = Streamer(plan.orbit, plan.mission.origin, cfg)
+        if ready_event is not None:
+            ready_event.set()
+        rep = s.run(stop_event)
+    except Exception as e:  # noqa: BLE001 - the parent reports it as the run's status
+        rep = StreamReport(status=f"streamer failed: {type(e).__name__}: {e}")
+    result_queue.put(rep.__dict__)

@@ -1,0 +1,221 @@
+"""SITL integration: the whole chain over real UDP sockets on 127.0.0.1.
+
+Simulation with JSBSim carriers and their MAVLink bridges in this process, the streamer in its
+own process, an independent pymavlink client on the ground-station port. Every process and
+socket is gone at the end of each test.
+"""
+
+import json
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+from nonstop_mav.carriers.ideal import KinematicCarrier
+from nonstop_mav.fly import FlyOptions, fly
+from nonstop_mav.frames import GeodeticOrigin
+from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
+from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser
+from nonstop_mav.mission import load_mission
+from nonstop_mav.plan import make_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def free_ports(k):
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+class GroundStation(threading.Thread):
+    """An independent pymavlink client listening where a ground station would."""
+
+    def __init__(self, port):
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
+        self.heartbeats, self.positions, self.texts = {}, {}, []
+        self.stop = threading.Event()
+
+    def run(self):
+        while not self.stop.is_set():
+            msg = self.conn.recv_match(blocking=True, timeout=0.2)
+            if msg is None:
+                continue
+            t, src = msg.get_type(), msg.get_srcSystem()
+            if t == "HEARTBEAT":
+                self.heartbeats[src] = msg.type
+            elif t == "GLOBAL_POSITION_INT":
+                self.positions.setdefault(src, []).append((msg.lat, msg.lon, msg.relative_alt))
+            elif t == "STATUSTEXT":
+                self.texts.append((src, msg.text))
+
+    def close(self):
+        self.stop.set()
+        self.join(timeout=5)
+        self.conn.close()
+
+
+@pytest.fixture(scope="module")
+def n5_plan():
+    return make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+
+
+def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
+    *carrier_ports, gcs_port = free_ports(6)
+    gcs = GroundStation(gcs_port)
+    gcs.start()
+    # Somebody keeps throwing junk at carrier 3's port during the flight.
+    junk_stop = threading.Event()
+
+    def junk():
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        frames = [b"\xfd\x09\x00\x00garbage", b"\x00" * 300, bytes(range(256)), b"\xfe\x05\x01"]
+        while not junk_stop.is_set():
+            for f in frames:
+                s.sendto(f, ("127.0.0.1", carrier_ports[3]))
+            time.sleep(0.05)
+        s.close()
+
+    jt = threading.Thread(target=junk, daemon=True)
+    jt.start()
+    try:
+        opts = FlyOptions(duration_s=3 * n5_plan.orbit.period_s, lockstep=True, gcs=f"udpout:127.0.0.1:{gcs_port}", out=tmp_path,
+                          progress=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in carrier_ports])
+        s = fly(n5_plan, opts)
+    finally:
+        junk_stop.set()
+        jt.join(timeout=5)
+        time.sleep(0.3)
+        gcs.close()
+    assert s["status"] == "ok", s["status"]
+    assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
+    assert s["load_position_error_m"]["max"] < 2.0 and s["load_attitude_error_deg"]["max"] < 10.0
+    assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
+    assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.05 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.05
+    assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
+    assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
+    # The ground station saw five fixed-wing vehicles, their positions, and the load.
+    fw = sorted(k for k, v in gcs.heartbeats.items() if v == mavlink2.MAV_TYPE_FIXED_WING)
+    assert fw == [1, 2, 3, 4, 5]
+    assert all(len(gcs.positions.get(i, [])) > 10 for i in fw)
+    assert 100 in gcs.heartbeats and len(gcs.positions.get(100, [])) > 10
+    # Positions on the ground station are where the simulation put the carriers (about 60 m out).
+    lat0 = 47.3977
+    lat, lon, ralt = gcs.positions[1][-1]
+    assert abs(lat * 1e-7 - lat0) < 0.002 and 20_000 < ralt < 200_000
+    # The .tlog reads back with pymavlink's own log reader.
+    log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
+    counts = {}
+    while (m := log.recv_match()) is not None:
+        counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+    assert counts.get("SET_POSITION_TARGET_LOCAL_NED", 0) >= 5 * 50 * 3 * n5_plan.orbit.period_s * 0.95
+    assert counts.get("GLOBAL_POSITION_INT", 0) > 5 * 10 * 50 and counts.get("HEARTBEAT", 0) > 5 * 50
+    assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
+
+
+def test_lost_link_falls_back_to_loiter_and_is_reported(n5_plan, tmp_path):
+    ports = free_ports(5)
+    opts = FlyOptions(duration_s=16.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link_down={2: 4.0})
+    s = fly(n5_plan, opts)
+    assert s["status"] == "ok"
+    assert s["final_modes"][2] == "LOITER"
+    assert [m for i, m in enumerate(s["final_modes"]) if i != 2] == ["OFFBOARD"] * 4
+    (loss,) = s["link_losses"]
+    assert loss["carrier"] == 2 and 4.0 + 5.0 <= loss["lost_at_s"] <= 4.0 + 5.0 + 1.0
+    assert s["airspeed_mps"]["min"] > 12.0  # the lost carrier kept flying
+    log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
+    texts = []
+    while (m := log.recv_match(type="STATUSTEXT")) is not None:
+        texts.append((m.get_srcSystem(), m.text))
+    assert (3, "setpoints lost: loitering around the last target") in texts
+
+
+def test_wall_clock_rate_and_phase_skew(n5_plan, tmp_path):
+    ports = free_ports(5)
+    opts = FlyOptions(duration_s=12.0, speedup=3.0, gcs=None, out=tmp_path, progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
+    s = fly(n5_plan, opts)
+    assert s["status"] == "ok"
+    assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.05 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.05
+    assert s["phase_skew_ms"]["max"] < 20.0
+    assert 2.5 < s["real_time_factor"] < 3.2
+
+
+def test_bridge_survives_malformed_and_unaddressed_packets():
+    sock = UdpSocket(bind=("127.0.0.1", 0))
+    carrier = KinematicCarrier(1 / 120)
+    carrier.reset(np.zeros(3), np.array([18.0, 0, 0]), np.zeros(3), np.zeros(3))
+    b = VehicleBridge(3, carrier, sock, GeodeticOrigin(47.0, 8.0, 400.0), Outlet(None, None))
+    peer = new_parser(245, 191)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx.bind(("127.0.0.1", 0))
+    addr = ("127.0.0.1", sock.port)
+
+    def send(raw):
+        tx.sendto(raw, addr)
+        time.sleep(0.01)
+        b.poll(0.0)
+
+    M = mavlink2
+    sp_ok = peer.set_position_target_local_ned_encode(0, 3, 1, M.MAV_FRAME_LOCAL_NED, 0, 1, 2, -50, 18, 0, 0, 0, 0, 0, 0, 0)
+    junk = [b"", b"\xfd", b"\xfd\x10\x00\x00\x00\x01\x01", b"hello", bytes(range(256)) * 3,
+            sp_ok.pack(peer)[:-3],  # truncated
+            bytes(bytearray(sp_ok.pack(peer))[:10] + b"\x00" * 40),  # bad CRC
+            peer.set_position_target_local_ned_encode(0, 4, 1, M.MAV_FRAME_LOCAL_NED, 0, 1, 2, -50, 18, 0, 0, 0, 0, 0, 0, 0).pack(peer),  # other vehicle
+            peer.set_position_target_local_ned_encode(0, 3, 1, M.MAV_FRAME_LOCAL_NED, 0, float("nan"), 2, -50, 18, 0, 0, 0, 0, 0, 0, 0).pack(peer),
+            peer.command_long_encode(3, 1, 31337, 0, 0, 0, 0, 0, 0, 0, 0).pack(peer),  # unknown command: UNSUPPORTED
+            peer.command_long_encode(7, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(peer)]  # not for us
+    for raw in junk:
+        send(raw)
+    assert (b.armed, b.mode, b.queue, b.latest_ms) == (False, MODE_MANUAL, [], -1)
+    assert b.stats.malformed >= 5
+    # ... and still works: arm, OFFBOARD, a setpoint.
+    send(peer.command_long_encode(3, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(peer))
+    send(peer.command_long_encode(3, 1, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_OFFBOARD, 0, 0, 0, 0, 0).pack(peer))
+    send(sp_ok.pack(peer))
+    assert b.armed and b.mode == MODE_OFFBOARD and b.latest_ms == 0 and len(b.queue) == 1
+    np.testing.assert_allclose(b.queue[0].pos_ned_m, [1, 2, -50])
+    acks = []
+    rx = new_parser()
+    tx.settimeout(0.5)
+    try:
+        while True:
+            data, _ = tx.recvfrom(65535)
+            acks += [(m.command, m.result) for m in rx.parse_buffer(data) or [] if m.get_type() == "COMMAND_ACK"]
+    except socket.timeout:
+        pass
+    assert (31337, M.MAV_RESULT_UNSUPPORTED) in acks and (M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED) in acks
+    tx.close()
+    sock.close()
+
+
+def test_cli_fly_json(tmp_path):
+    ports = free_ports(5)
+    import yaml
+
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in ports]
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "10", "--gcs", "off",
+                        "--json", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    for k in ("status", "carriers", "sim_time_s", "wall_time_s", "real_time_factor", "load_position_error_m", "load_attitude_error_deg",
+              "airspeed_mps", "bank_deg_max", "tension_n", "slack_events", "setpoints_received", "setpoint_rate_hz", "link_losses"):
+        assert k in s
+    assert s["status"] == "ok" and s["carriers"] == 5 and {"max", "rms"} <= s["load_position_error_m"].keys()
+    for f in ("flight.tlog", "flight.csv", "flight.png", "plan.json"):
+        assert (tmp_path / "out" / f).exists()
