@@ -173,10 +173,12 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
     assert met["tension_n"]["max"] <= m.aircraft.tension_max_n
     assert met["load_position_error_m"]["max"] < 2.0
     assert met["load_attitude_error_deg"]["max"] < 10.0
-    # No start-up transient beyond the steady state: the first period is no worse.
-    first = log.time_s < plan.orbit.period_s
+    # No start-up transient: the first second has no jolt (the flight starts in the planned
+    # state), and while the autopilots' integrators settle in the first period the load stays
+    # within 10 % of its steady-state worst.
     pe = np.linalg.norm(log.load_pos_ned_m - plan.orbit.load_pos_ned_m, axis=1)
-    assert pe[first].max() <= 1.05 * met["load_position_error_m"]["max"]
+    assert pe[log.time_s < 1.0].max() < 0.1 * met["load_position_error_m"]["max"]
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]

@@ -248,10 +248,12 @@ class JSBSimCarrier(Carrier):
 
     def __init__(self, model: str = DEFAULT_MODEL, origin: GeodeticOrigin = DEFAULT_ORIGIN,
                  aircraft_dir: str | Path | None = None, dt_s: float = 1.0 / 120.0,
-                 wind_ned_mps=(0.0, 0.0, 0.0), config: AutopilotConfig | None = None) -> None:
+                 wind_ned_mps=(0.0, 0.0, 0.0), config: AutopilotConfig | None = None, fdm_steps: int = 1) -> None:
+        """dt_s: the autopilot's (and this carrier's) step; JSBSim runs fdm_steps times per step."""
         adir = str(Path(aircraft_dir).resolve()) if aircraft_dir is not None else None
-        self.airframe, self.figures = _airframe(model, adir, dt_s)
-        self.aircraft = JSBSimAircraft(model, origin, adir, dt_s)
+        self.fdm_steps = int(fdm_steps)
+        self.airframe, self.figures = _airframe(model, adir, dt_s / self.fdm_steps)
+        self.aircraft = JSBSimAircraft(model, origin, adir, dt_s / self.fdm_steps)
         self.dt_s = dt_s
         self.config = config or default_autopilot_config(self.figures)
         self.autopilot = FixedWingAutopilot(self.airframe, self.config)
@@ -294,7 +296,8 @@ class JSBSimCarrier(Carrier):
         c = self.autopilot.update(self._measurement())  # the load cell reads this step's force
         self._commands = c
         self.aircraft.set_controls(c.aileron, c.elevator, c.rudder, c.throttle)
-        self.aircraft.step()
+        for _ in range(self.fdm_steps):
+            self.aircraft.step()
         self._observe()
         self._state = self._carrier_state()
         return self._state

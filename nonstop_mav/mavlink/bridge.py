@@ -22,7 +22,7 @@ from ..carriers.base import Carrier, CarrierState, Setpoint
 from ..frames import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
 from .conventions import (CARRIER_COMPID, IGNORE_ACC, IGNORE_POS, IGNORE_VEL, LOAD_SYSID, MODE_LOITER, MODE_MANUAL,
                           MODE_NAMES, MODE_OFFBOARD, TELEMETRY_PERIODS_S, mavlink2, new_parser, parse_datagram)
-from .tlog import TlogWriter
+from .tlog import EPOCH_US, TlogWriter
 
 M = mavlink2
 SEVERITY_NOTICE = M.MAV_SEVERITY_NOTICE
@@ -149,6 +149,10 @@ class VehicleBridge:
         status = M.MAV_STATE_ACTIVE if self.armed else M.MAV_STATE_STANDBY
         self._send(self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_GENERIC, base, self.reported_mode, status), time_s)
 
+    def system_time(self, time_s: float) -> None:
+        """SYSTEM_TIME now: in lockstep it tells the streamer where the clock stands."""
+        self._send(self.mav.system_time_encode(EPOCH_US + int(round(time_s * 1e6)), int(round(time_s * 1000))), time_s)
+
     def statustext(self, time_s: float, text: str, severity: int = SEVERITY_NOTICE) -> None:
         self._send(self.mav.statustext_encode(severity, text.encode()[:50]), time_s)
 
@@ -172,7 +176,7 @@ class VehicleBridge:
                 cur = st.extra.get("current_a", 0.0)
                 self._send(self.mav.sys_status_encode(sensors, sensors, sensors, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0), time_s)
             elif name == "SYSTEM_TIME":
-                self._send(self.mav.system_time_encode(1_767_225_600_000_000 + int(time_s * 1e6), ms), time_s)
+                self.system_time(time_s)
             elif name == "GLOBAL_POSITION_INT":
                 lat, lon, alt = ned_to_geodetic(self.origin, np.asarray(st.hook_pos_ned_m))
                 v = st.vel_ned_mps

@@ -45,11 +45,13 @@ class EventCounts:
 class Simulation:
     """Load + cables + carriers, stepped at the carriers' dt with `substeps` RK4 load substeps."""
 
-    def __init__(self, load: LoadParams, b_frd_m: np.ndarray, cables: Cables, carriers: list[Carrier],
-                 wind_ned_mps=(0.0, 0.0, 0.0), substeps: int = 4):
-        dts = {c.dt_s for c in carriers}
-        if len(dts) != 1:
-            raise ValueError(f"all carriers must share one step, got {sorted(dts)}")
+    def __init__(self, load: LoadParams, b_frd_m: np.ndarray, cables: Cables, carriers: list[Carrier] | None,
+                 wind_ned_mps=(0.0, 0.0, 0.0), substeps: int = 4, dt_s: float | None = None):
+        """carriers None: they are stepped elsewhere (start(reset=...), advance_load); dt_s then
+        gives the step."""
+        dts = {c.dt_s for c in carriers} if carriers else {dt_s}
+        if len(dts) != 1 or None in dts:
+            raise ValueError(f"all carriers must share one step, got {sorted(dts, key=str)}")
         self.dt_s = dts.pop()
         self.load, self.b = load, np.asarray(b_frd_m, float)
         self.cables, self.carriers = cables, carriers
@@ -62,30 +64,36 @@ class Simulation:
         self._B_row = np.concatenate(list(bx), axis=1)  # (3, 3n)
         self._B_col = np.concatenate(list(bx), axis=0)  # (3n, 3)
         self._herm = None
-        self.events = EventCounts(per_cable_slack=np.zeros(len(carriers), int))
+        self.events = EventCounts(per_cable_slack=np.zeros(len(self.b), int))
         self.y = None
         self.time_s = 0.0
 
     # --- set-up
-    def start(self, load_state: LoadState, time_s: float, carrier_pos, carrier_vel, carrier_acc) -> StepRecord:
+    def start(self, load_state: LoadState, time_s: float, carrier_pos, carrier_vel, carrier_acc, reset=None) -> StepRecord:
         """Place the load and reset every carrier to its given hook state; the carriers start
-        already flying against the cable force this geometry produces."""
+        already flying against the cable force this geometry produces. reset(forces) -> states
+        replaces the carriers' own reset when they live elsewhere."""
         self.y = load_state.as_vector()
         self.time_s = float(time_s)
         attach, attach_v = self._attachments(self.y)
         T, u, taut = cable_tensions(attach, attach_v, np.asarray(carrier_pos, float), np.asarray(carrier_vel, float), self.cables)
         f = T[:, None] * u
-        states = [c.reset(carrier_pos[i], carrier_vel[i], carrier_acc[i], -f[i], time_s) for i, c in enumerate(self.carriers)]
+        if reset is not None:
+            states = reset(-f)
+        else:
+            states = [c.reset(carrier_pos[i], carrier_vel[i], carrier_acc[i], -f[i], time_s) for i, c in enumerate(self.carriers)]
         self._taut = taut
         self._u = u
+        self._hooks = (np.array([s.hook_pos_ned_m for s in states], float), np.array([s.hook_vel_ned_mps for s in states], float))
         self._last = StepRecord(self.time_s, LoadState.from_vector(self.y), states, T, taut)
         return self._last
 
     # --- physics
     def _attachments(self, y):
+        """Attachment points and their velocities, NED (n, 3) each."""
         R = quat_to_R(y[6:10])
-        r = self.b @ R.T
-        return y[0:3] + r, y[3:6] + cross(R @ y[10:13], r)
+        n = self.b.shape[0]
+        return y[0:3] + self.b @ R.T, y[3:6] - (self._B_col @ y[10:13]).reshape(n, 3) @ R.T
 
     def _deriv(self, y, hooks, hooks_v):
         """dy/dt of the load with the hooks at (hooks, hooks_v); the hot path, kept lean."""
@@ -126,41 +134,52 @@ class Simulation:
         if setpoints is not None:
             for c, sp in zip(self.carriers, setpoints):
                 c.set_setpoint(sp)
-        prev = self._last
-        f_start = prev.tension_n[:, None] * self._u  # the cable force at the step's start
-        new_states = [c.step(-f_start[i]) for i, c in enumerate(self.carriers)]
-        p0 = np.array([s.hook_pos_ned_m for s in prev.carriers])
-        v0 = np.array([s.hook_vel_ned_mps for s in prev.carriers])
+        f = self.hook_forces()
+        return self.advance_load([c.step(f[i]) for i, c in enumerate(self.carriers)])
+
+    def hook_forces(self) -> np.ndarray:
+        """The cable force ON each carrier at the step's start (n, 3), N, NED: what the
+        carriers hold over the coming step."""
+        return -self._last.tension_n[:, None] * self._u
+
+    def advance_load(self, new_states: list[CarrierState]) -> StepRecord:
+        """Integrate the load over one dt, given every carrier's state at the step's end (the
+        carriers were stepped, here or elsewhere, with hook_forces())."""
+        p0, v0 = self._hooks
         p1 = np.array([s.hook_pos_ned_m for s in new_states])
         v1 = np.array([s.hook_vel_ned_mps for s in new_states])
         h = self.dt_s / self.substeps
         y = self.y
+        if self.substeps == 1:
+            # Hermite at the ends is the data itself; only the midpoint needs the cubic.
+            stages = [((p0, v0), (0.5 * (p0 + p1) + (0.125 * h) * (v0 - v1), (1.5 / h) * (p1 - p0) - 0.25 * (v0 + v1)), (p1, v1))]
+        else:
+            def at(w):
+                (a, b, c, d), (e, f, g, k) = w
+                return a * p0 + b * v0 + c * p1 + d * v1, e * p0 + f * v0 + g * p1 + k * v1
 
-        def at(w):
-            (a, b, c, d), (e, f, g, k) = w
-            return a * p0 + b * v0 + c * p1 + d * v1, e * p0 + f * v0 + g * p1 + k * v1
-
-        for wa, wm, wb in self._hermite_weights():
-            ha, hva = at(wa)
-            hm, hvm = at(wm)
-            hb, hvb = at(wb)
-            k1 = self._deriv(y, ha, hva)
-            k2 = self._deriv(y + 0.5 * h * k1, hm, hvm)
-            k3 = self._deriv(y + 0.5 * h * k2, hm, hvm)
-            k4 = self._deriv(y + h * k3, hb, hvb)
-            y = y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            stages = [(at(wa), at(wm), at(wb)) for wa, wm, wb in self._hermite_weights()]
+        deriv = self._deriv
+        for (ha, hva), (hm, hvm), (hb, hvb) in stages:
+            k1 = deriv(y, ha, hva)
+            k2 = deriv(y + (0.5 * h) * k1, hm, hvm)
+            k3 = deriv(y + (0.5 * h) * k2, hm, hvm)
+            k4 = deriv(y + h * k3, hb, hvb)
+            y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
             y[6:10] /= np.sqrt(y[6:10] @ y[6:10])
         self.y = y
         self.time_s += self.dt_s
+        self._hooks = (p1, v1)
         attach, attach_v = self._attachments(y)
         T, u, taut = cable_tensions(attach, attach_v, p1, v1, self.cables)
-        went_slack = self._taut & ~taut
-        self.events.slack_events += int(went_slack.sum())
-        self.events.retension_events += int((~self._taut & taut).sum())
-        self.events.per_cable_slack += went_slack.astype(int)
-        self._taut = taut
+        if not np.array_equal(taut, self._taut):
+            went_slack = self._taut & ~taut
+            self.events.slack_events += int(went_slack.sum())
+            self.events.retension_events += int((~self._taut & taut).sum())
+            self.events.per_cable_slack += went_slack.astype(int)
+            self._taut = taut
         self._u = u
-        self._last = StepRecord(self.time_s, LoadState.from_vector(y), new_states, T, taut)
+        self._last = StepRecord(self.time_s, LoadState(y[0:3], y[3:6], y[6:10], y[10:13]), new_states, T, taut)
         return self._last
 
     @property
