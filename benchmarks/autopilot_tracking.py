@@ -57,6 +57,31 @@ def main() -> None:
     car.airframe = perturbed_airframe(car.airframe)
     run("  same, wrong airframe model", car, orb, To, pull)
     run("energy-adverse ellipse + pull", JSBSimCarrier(), adverse, Ta, pull)
+    # The designer's own orbits: every carrier of missions/n5.yaml alone, with the planned
+    # cable force at its hook, at the flight's control rate (autopilot 60 Hz, JSBSim 120 Hz)
+    # and at 120 Hz, setpoints at 50 Hz.
+    from pathlib import Path
+
+    from nonstop_mav.mission import load_mission
+    from nonstop_mav.plan import make_plan
+
+    m = load_mission(Path(__file__).resolve().parents[1] / "missions" / "n5.yaml")
+    orbit = make_plan(m).orbit
+    for dt, k in ((1 / 60, 2), (1 / 120, 1)):
+        for i in range(m.n):
+            def target(t, i=i):
+                kin = orbit.at_time(np.array([t]))
+                return kin.pos_ned_m[0, i], kin.vel_ned_mps[0, i], kin.acc_ned_mps2[0, i]
+
+            def planned_pull(t, p, i=i):
+                kin = orbit.at_time(np.array([t]))
+                return -kin.tension_n[0, i] * (kin.q_frd[0, i] @ orbit.R_ned_from_frd.T)
+
+            car = JSBSimCarrier(m.aircraft.model, m.origin, dt_s=dt, fdm_steps=k)
+            t0 = time.perf_counter()
+            r = fly_target(car, target, (n + 1) * orbit.period_s, planned_pull, setpoint_period_s=1 / m.flight.setpoint_rate_hz)
+            cases.append((f"n5 carrier {i}, planned pull, {1 / dt:.0f} Hz", r.stats(orbit.period_s, (n + 1) * orbit.period_s),
+                          (n + 1) * orbit.period_s / (time.perf_counter() - t0)))
 
     print(f"hook tracking error over laps 2..{n + 1} (m); airspeed (m/s); x real time of the run")
     print(f"{'case':32s} {'RMS':>6s} {'max':>6s} | {'along':>6s} {'max':>6s} | {'cross':>6s} {'max':>6s} | "

@@ -14,8 +14,7 @@ import numpy as np
 
 from nonstop_mav.carriers.ideal import IdealCarrier, KinematicCarrier
 from nonstop_mav.mission import load_mission
-from nonstop_mav.paper import (PAPER_CABLE_DAMPING_NS_PER_M, PAPER_CABLE_STIFFNESS_N_PER_M, PAPER_LOAD_INERTIA_KGM2,
-                               PAPER_LOAD_MASS_KG, paper_setup_orbit)
+from nonstop_mav.paper import PAPER_CABLE_DAMPING_NS_PER_M, PAPER_CABLE_STIFFNESS_N_PER_M, PAPER_LOAD_INERTIA_KGM2, PAPER_LOAD_MASS_KG, paper_setup_orbit
 from nonstop_mav.plan import make_plan
 from nonstop_mav.plots import plot_flight
 from nonstop_mav.sim.flight import cables_for, flight_metrics, load_params, make_carriers, quasi_static_offset, simulate_orbit, write_csv

@@ -28,7 +28,7 @@ import scipy.optimize
 from .constraints import ConstraintReport, check_orbit
 from .design_problem import DesignProblem
 from .geometry import GRAVITY_MPS2, Grasp, Lemma1Warning, gravity_wrench, make_grasp
-from .kinematics import Orbit, TimeLaw, team_kinematics
+from .kinematics import Orbit, TimeLaw
 from .mission import Mission
 from .paper import paper_A
 from .periodic import TWO_PI, TrigSeries

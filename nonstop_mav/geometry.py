@@ -150,7 +150,7 @@ def lemma1_findings(b_frd_m: np.ndarray, N: np.ndarray) -> list[str]:
     The rank is what matters, so it is measured directly; the message names the cause.
     """
     b = np.asarray(b_frd_m, float)
-    n, k = b.shape[0], N.shape[1]
+    n = b.shape[0]
     scale = max(1.0, float(np.max(np.abs(b))))
     out = []
     for i in range(n):

@@ -13,16 +13,17 @@ from __future__ import annotations
 
 import math
 import threading
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
-import xml.etree.ElementTree as ET
 
 import jsbsim
 import numpy as np
 import yaml
 
 import nonstop_mav
+
 from .frames import GeodeticOrigin, ecef_to_ned_transform, ned_to_geodetic
 
 FT_M = 0.3048

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frames import cross
-
 from .geometry import GRAVITY_MPS2
 from .periodic import TWO_PI, TrigSeries
 

@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .jsbsim_boundary import JSBSimModelError, available_models, model_figures
 from .errors import InputError
 from .frames import GeodeticOrigin, euler_to_R
 from .geometry import GeometryError, Lemma1Warning, make_grasp
+from .jsbsim_boundary import JSBSimModelError, available_models, model_figures
 
 METHODS = ("fixed-wing", "paper")
 

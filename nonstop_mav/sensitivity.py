@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frames import cross
-
 from .geometry import GRAVITY_MPS2
 from .kinematics import Orbit, TeamKinematics
 

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frames import cross
-
 from .geometry import Grasp
 from .periodic import TrigSeries, certified_min
 

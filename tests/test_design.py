@@ -10,13 +10,13 @@ import yaml
 from nonstop_mav.constraints import check_orbit
 from nonstop_mav.design import _rest_lengths, _seeds, _setup, design_fixed_wing, design_paper
 from nonstop_mav.design_problem import DesignProblem
+from nonstop_mav.geometry import gravity_wrench, make_grasp
 from nonstop_mav.kinematics import Orbit, TimeLaw
 from nonstop_mav.mission import load_mission, parse_mission
 from nonstop_mav.paper import ring_attachments
 from nonstop_mav.periodic import TrigSeries
 from nonstop_mav.plan import load_plan, make_plan, save_plan, summary
 from nonstop_mav.verify import verify_forces
-from nonstop_mav.geometry import gravity_wrench, make_grasp
 
 ROOT = Path(__file__).resolve().parents[1]
 N10 = yaml.safe_load((ROOT / "missions" / "n10.yaml").read_text())

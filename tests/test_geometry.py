@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from nonstop_mav.geometry import (
     GeometryError,
     Lemma1Warning,
-    gravity_wrench,
     grasp_matrix,
+    gravity_wrench,
     make_grasp,
     skew,
 )

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from nonstop_mav.carriers.ideal import FixedCarrier, IdealCarrier, KinematicCarrier
+from nonstop_mav.carriers.ideal import FixedCarrier, IdealCarrier
 from nonstop_mav.mission import load_mission
 from nonstop_mav.paper import PAPER_CABLE_DAMPING_NS_PER_M, PAPER_CABLE_STIFFNESS_N_PER_M, PAPER_LOAD_INERTIA_KGM2, PAPER_LOAD_MASS_KG, paper_setup_orbit
 from nonstop_mav.plan import make_plan

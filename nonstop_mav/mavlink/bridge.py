@@ -20,8 +20,21 @@ import numpy as np
 
 from ..carriers.base import Carrier, CarrierState, Setpoint
 from ..frames import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
-from .conventions import (CARRIER_COMPID, IGNORE_ACC, IGNORE_POS, IGNORE_VEL, LOAD_SYSID, MODE_LOITER, MODE_MANUAL,
-                          MODE_NAMES, MODE_OFFBOARD, TELEMETRY_PERIODS_S, mavlink2, new_parser, parse_datagram)
+from .conventions import (
+    CARRIER_COMPID,
+    IGNORE_ACC,
+    IGNORE_POS,
+    IGNORE_VEL,
+    LOAD_SYSID,
+    MODE_LOITER,
+    MODE_MANUAL,
+    MODE_NAMES,
+    MODE_OFFBOARD,
+    TELEMETRY_PERIODS_S,
+    mavlink2,
+    new_parser,
+    parse_datagram,
+)
 from .tlog import EPOCH_US, TlogWriter
 
 M = mavlink2

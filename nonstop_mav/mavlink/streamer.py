@@ -26,8 +26,19 @@ import numpy as np
 from ..frames import GeodeticOrigin, ned_to_geodetic
 from ..kinematics import Orbit
 from .bridge import UdpSocket
-from .conventions import (IGNORE_YAW, IGNORE_YAW_RATE, LINK_LOST_AFTER_S, MODE_OFFBOARD, STREAMER_COMPID, STREAMER_SYSID,
-                          carrier_sysid, mavlink2, new_parser, parse_datagram, parse_udp_endpoint)
+from .conventions import (
+    IGNORE_YAW,
+    IGNORE_YAW_RATE,
+    LINK_LOST_AFTER_S,
+    MODE_OFFBOARD,
+    STREAMER_COMPID,
+    STREAMER_SYSID,
+    carrier_sysid,
+    mavlink2,
+    new_parser,
+    parse_datagram,
+    parse_udp_endpoint,
+)
 
 M = mavlink2
 

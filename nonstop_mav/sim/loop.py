@@ -17,8 +17,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..frames import cross
-
 from ..carriers.base import Carrier, CarrierState, Setpoint
 from .cables import Cables, cable_tensions
 from .rigid import LoadParams, LoadState, load_derivative, quat_to_R

@@ -10,8 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames import cross
-
 from ..geometry import GRAVITY_MPS2
 
 AIR_DENSITY_KGPM3 = 1.225

@@ -1,0 +1,50 @@
+"""The carrier autopilot on orbits the designer planned (issue 4's designer-orbit case).
+
+Every carrier of missions/n5.yaml in turn, alone (no load), flies its planned orbit with the
+planned cable force applied at its hook: the planned tension, pulling towards its attachment
+point on the held load. Setpoints at the mission's 50 Hz, autopilot at the flight rate.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nonstop_mav.carriers.jsbsim_carrier import fly_target
+from nonstop_mav.mission import load_mission
+from nonstop_mav.plan import make_plan
+from nonstop_mav.sim.flight import make_carriers
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def planned_target(orbit, i):
+    def target(t):
+        k = orbit.at_time(np.array([t]))
+        return k.pos_ned_m[0, i], k.vel_ned_mps[0, i], k.acc_ned_mps2[0, i]
+
+    def pull(t, hook_pos):
+        k = orbit.at_time(np.array([t]))
+        return -k.tension_n[0, i] * (k.q_frd[0, i] @ orbit.R_ned_from_frd.T)
+
+    return target, pull
+
+
+@pytest.fixture(scope="module")
+def runs():
+    m = load_mission(ROOT / "missions" / "n5.yaml")
+    orbit = make_plan(m).orbit
+    out = []
+    for i in range(m.n):
+        car = make_carriers("jsbsim", m, count=1)[0]
+        target, pull = planned_target(orbit, i)
+        r = fly_target(car, target, 6 * orbit.period_s, pull, setpoint_period_s=1.0 / m.flight.setpoint_rate_hz)
+        out.append(r.stats(orbit.period_s, 6 * orbit.period_s))
+    return m, out
+
+
+def test_every_n5_carrier_tracks_its_planned_orbit_under_the_planned_pull(runs):
+    m, stats = runs
+    for i, s in enumerate(stats):
+        assert s["rms_m"] <= 1.5 and s["max_m"] <= 4.0, (i, s)
+        assert s["airspeed_min_mps"] >= m.aircraft.airspeed_min_mps, (i, s)
