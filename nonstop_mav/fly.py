@@ -136,9 +136,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                     f"load error {pos_err:6.3f} m {att_err:5.2f} deg  modes {','.join(st.mode[:3] for st in rec.carriers)}")
                 next_progress += 5.0
             if not opts.lockstep:
-                lag = t_start_wall + rec.time_s / opts.speedup - time.perf_counter()
-                if lag > 0:
-                    time.sleep(lag)
+                host.idle_until(t_start_wall + rec.time_s / opts.speedup, rec.time_s)
     except KeyboardInterrupt:
         status = "interrupted"
     except _Abort:

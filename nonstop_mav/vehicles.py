@@ -106,6 +106,18 @@ class VehicleHost:
             b.publish(t1, states[i], float(tensions[i]))
         return states
 
+    def idle_until(self, wall_deadline: float, t: float) -> None:
+        """Wall-clock mode: until the next step is due, read setpoints the moment they arrive
+        (so their arrival, and the phase skew between carriers, is measured to the microsecond
+        rather than to the step)."""
+        while True:
+            left = wall_deadline - time.perf_counter()
+            if left <= 0:
+                return
+            ready, _, _ = select.select(self.socks, [], [], left)
+            for s in ready:
+                self.bridges[self.socks.index(s)].poll(t)
+
     def _wait_for_setpoints(self, t: float) -> None:
         """Lockstep: block until every live carrier holds the setpoint of instant t."""
         rate = self.rate_hz

@@ -136,6 +136,7 @@ class VehicleBridge:
         self.applied_time_s: float | None = None
         self.stats = BridgeStats()
         self._next = {name: 0.0 for name in TELEMETRY_PERIODS_S}
+        self._next_due = 0.0  # min of _next: most steps have nothing to send
         self._tension_n = 0.0
         self.link_down_at_s: float | None = None  # fault injection: the radio link dies then
         self.time_s = 0.0
@@ -174,9 +175,9 @@ class VehicleBridge:
         self.time_s = time_s
         self._tension_n = tension_n
         self._track_mode(time_s, st)
-        nxt = self._next
-        if time_s < min(nxt.values()):
+        if time_s + 1e-9 < self._next_due:
             return
+        nxt = self._next
         ms = int(round(time_s * 1000))
         for name, period in TELEMETRY_PERIODS_S.items():
             if time_s + 1e-9 < nxt[name]:
@@ -209,6 +210,7 @@ class VehicleBridge:
                                                    int(round(100 * st.throttle)), float(self.origin.alt_m - st.hook_pos_ned_m[2]), -v[2]), time_s)
             elif name == "NAMED_VALUE_FLOAT":
                 self._send(self.mav.named_value_float_encode(ms, b"TENSION", float(tension_n)), time_s)
+        self._next_due = min(nxt.values())
 
     def _track_mode(self, time_s: float, st: CarrierState) -> None:
         """The mode a ground station sees: the commanded one, or LOITER when the autopilot fell
@@ -290,7 +292,7 @@ class VehicleBridge:
         if t == "SET_POSITION_TARGET_LOCAL_NED":
             if msg.coordinate_frame != M.MAV_FRAME_LOCAL_NED:
                 return None
-            pos = None if mask & IGNORE_POS else np.array([msg.x, msg.y, msg.z], float)
+            pos = None if mask & IGNORE_POS else np.array([msg.x, msg.y, msg.z])
         else:
             frame = msg.coordinate_frame
             if frame not in (M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
@@ -299,12 +301,12 @@ class VehicleBridge:
             if not mask & IGNORE_POS:
                 alt = msg.alt + (self.origin.alt_m if frame == M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT else 0.0)
                 pos = geodetic_to_ned(self.origin, msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt)
-        vel = None if mask & IGNORE_VEL else np.array([msg.vx, msg.vy, msg.vz], float)
-        acc = None if mask & IGNORE_ACC else np.array([msg.afx, msg.afy, msg.afz], float)
+        vel = None if mask & IGNORE_VEL else (msg.vx, msg.vy, msg.vz)
+        acc = None if mask & IGNORE_ACC else (msg.afx, msg.afy, msg.afz)
         vals = [x for x in (pos, vel, acc) if x is not None]
-        if not vals or not all(np.all(np.isfinite(x)) for x in vals):
+        if not vals or not all(math.isfinite(v) for x in vals for v in x):
             return None
-        return Setpoint(msg.time_boot_ms / 1000.0, pos, vel, acc)
+        return Setpoint(msg.time_boot_ms / 1000.0, pos, None if vel is None else np.array(vel), None if acc is None else np.array(acc))
 
     def _command(self, msg, time_s: float) -> None:
         cmd = msg.command
