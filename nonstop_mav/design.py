@@ -17,6 +17,7 @@ certified minima (check_orbit), which is the verdict.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -71,7 +72,7 @@ def _orbit(m: Mission, grasp: Grasp, w: np.ndarray, lam: TrigSeries, lengths: np
 def _centred_time_law(orbit: Orbit, v_target_mps: float) -> TimeLaw:
     """The uniform time law whose geometric-mean ground speed over the orbit is v_target."""
     s = np.linspace(0.0, TWO_PI, 256, endpoint=False)
-    probe = Orbit(**{**orbit.__dict__, "time_law": TimeLaw.uniform(TWO_PI)})  # w = 1 rad/s
+    probe = dataclasses.replace(orbit, time_law=TimeLaw.uniform(TWO_PI))  # w = 1 rad/s
     speed = np.linalg.norm(probe.at_phase(s).vel_ned_mps, axis=-1)  # m per rad
     gm = math.sqrt(float(speed.max() * speed.min()))
     return TimeLaw.uniform(TWO_PI * gm / v_target_mps)
@@ -90,7 +91,7 @@ def design_paper(m: Mission) -> Design:
     lengths = _rest_lengths(m)
     v_mid = math.sqrt(m.aircraft.airspeed_min_mps * m.aircraft.airspeed_max_mps)
     orbit = _orbit(m, grasp, w, lam, lengths, TimeLaw.uniform(TWO_PI))
-    orbit = Orbit(**{**orbit.__dict__, "time_law": _centred_time_law(orbit, v_mid)})
+    orbit = dataclasses.replace(orbit, time_law=_centred_time_law(orbit, v_mid))
     report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
     return Design("paper", orbit, report, time.perf_counter() - t0, {"A": A})
 

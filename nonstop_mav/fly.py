@@ -27,13 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .frames import R_to_euler
 from .mavlink.bridge import LoadPublisher
 from .mavlink.conventions import default_endpoints
 from .mavlink.streamer import StreamerConfig, run_streamer_process
 from .plan import Plan, save_plan
 from .sim.flight import Recorder, auto_substeps, cables_for, flight_metrics, load_params, write_csv
 from .sim.loop import Simulation
-from .sim.rigid import LoadState, R_to_quat, quat_to_R
+from .sim.rigid import LoadState, R_to_quat, quat_to_R, rotation_angle_deg
 from .vehicles import VehicleHost, bind_ports
 
 
@@ -126,8 +127,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
             if rec.time_s + 1e-9 >= load_pub.next_s or (opts.progress and rec.time_s >= next_progress):
                 R = quat_to_R(ld.quat_wxyz)
                 pos_err = float(np.linalg.norm(ld.pos_ned_m - orbit.load_pos_ned_m))
-                att_err = float(np.degrees(np.arccos(np.clip((np.trace(orbit.R_ned_from_frd.T @ R) - 1) / 2, -1, 1))))
-                rpy = (float(np.arctan2(R[2, 1], R[2, 2])), float(np.arcsin(np.clip(-R[2, 0], -1, 1))), float(np.arctan2(R[1, 0], R[0, 0])))
+                att_err = rotation_angle_deg(R, orbit.R_ned_from_frd)
+                rpy = R_to_euler(R)
                 load_pub.publish(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, rpy, pos_err, att_err)
             worst_margin = min(worst_margin, min(st.airspeed_mps for st in rec.carriers) - ac.airspeed_min_mps)
             if opts.progress and rec.time_s >= next_progress:

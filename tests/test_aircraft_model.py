@@ -30,12 +30,7 @@ ALT_M = 500.0  # the altitude figures.yaml refers to
 G = 9.80665
 
 
-@pytest.fixture(autouse=True)
-def sandbox(tmp_path, monkeypatch):
-    """A fresh cwd per test; nothing may be written into it (JSBSim output is disabled)."""
-    monkeypatch.chdir(tmp_path)
-    yield
-    assert list(tmp_path.iterdir()) == []
+pytestmark = pytest.mark.usefixtures("sandbox")  # a fresh cwd per test, left empty
 
 
 @pytest.fixture(scope="module")

@@ -34,11 +34,7 @@ from nonstop_mav.carriers.jsbsim_carrier import (
 G = 9.80665
 
 
-@pytest.fixture(autouse=True)
-def sandbox(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    yield
-    assert list(tmp_path.iterdir()) == []
+pytestmark = pytest.mark.usefixtures("sandbox")  # a fresh cwd per test, left empty
 
 
 def _report(name, run, t0, t1):

@@ -212,8 +212,9 @@ class Streamer:
     def stream(self, stop_event=None) -> None:
         cfg = self.cfg
         period = 1.0 / cfg.rate_hz
-        next_hb = 0.0
-        next_hb_wall = 0.0
+        next_hb = 0.0  # in the phase clock
+        next_wall = 0.0  # before the vehicles' clock runs, heartbeats and setpoints go by the wall
+        next_keepalive = 0.0
         self.last_heard = [self.now()] * self.n
         while True:
             if stop_event is not None and stop_event.is_set():
@@ -222,30 +223,30 @@ class Streamer:
             if t >= cfg.duration_s + 2 * period:
                 break
             w = time.perf_counter()
-            if t >= next_hb or (t == 0.0 and w >= next_hb_wall):
+            if (t > 0.0 and t >= next_hb) or (t == 0.0 and w >= next_wall):
                 self._heartbeat_all()
-                next_hb = t + 1.0
-                next_hb_wall = w + 0.2
+                next_hb, next_wall = t + 1.0, w + 0.2
             if cfg.lockstep:
                 for i in range(self.n):
-                    limit = self.clock[i] + cfg.lead_s
-                    while self.tick_time(self.next_tick[i]) <= limit and self.tick_time(self.next_tick[i]) <= cfg.duration_s + period:
+                    limit = min(self.clock[i] + cfg.lead_s, cfg.duration_s + period)
+                    while self.tick_time(self.next_tick[i]) <= limit:
                         self._send_tick(i, self.next_tick[i])
                         self.next_tick[i] += 1
                 self._receive(0.005)
             else:
-                j = int(math.floor(t * cfg.rate_hz + 1e-9))
                 if t == 0.0:
-                    # Before the vehicles' clock runs, keep the first setpoint alive.
-                    if w >= next_hb_wall - 0.2 + period:
+                    if w >= next_keepalive:  # keep the first setpoint alive until the clock runs
                         for i in range(self.n):
                             self._send_tick(i, 0)
-                for i in range(self.n):
-                    if j >= self.next_tick[i] and t > 0.0:
-                        self._send_tick(i, j)
-                        self.next_tick[i] = j + 1
-                t_next = self.tick_time(j + 1)
-                self._receive(min(max((t_next - self.now()) / cfg.speedup, 0.0), 0.02))
+                        next_keepalive = w + period
+                    self._receive(0.005)
+                else:
+                    j = int(math.floor(t * cfg.rate_hz + 1e-9))
+                    for i in range(self.n):
+                        if j >= self.next_tick[i]:
+                            self._send_tick(i, j)
+                            self.next_tick[i] = j + 1
+                    self._receive(min(max((self.tick_time(j + 1) - self.now()) / cfg.speedup, 0.0), 0.02))
             self._watch_links()
         self.report.sim_time_s = self.now()
 

@@ -20,10 +20,11 @@ from typing import Callable
 import numpy as np
 
 from ..carriers.base import Carrier, Setpoint
+from ..frames import R_to_euler
 from ..kinematics import Orbit
 from .cables import Cables
 from .loop import Simulation
-from .rigid import LoadParams, LoadState, R_to_quat, quat_to_R
+from .rigid import LoadParams, LoadState, R_to_quat, quat_to_R, rotation_angle_deg
 
 
 @dataclass
@@ -149,10 +150,7 @@ def simulate_orbit(orbit: Orbit, load: LoadParams, cables: Cables, carriers: lis
 def load_errors(log: FlightLog, held_pos_ned_m: np.ndarray, held_R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step."""
     pos_err = np.linalg.norm(log.load_pos_ned_m - held_pos_ned_m, axis=1)
-    att_err = np.empty(len(log.time_s))
-    for k, q in enumerate(log.load_quat_wxyz):
-        c = (np.trace(held_R.T @ quat_to_R(q)) - 1.0) / 2.0
-        att_err[k] = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    att_err = np.array([rotation_angle_deg(quat_to_R(q), held_R) for q in log.load_quat_wxyz])
     return pos_err, att_err
 
 
@@ -200,9 +198,7 @@ def write_csv(log: FlightLog, path: str | Path, decimate: int = 1) -> None:
             w.writerow(head)
             for k in range(0, len(log.time_s), decimate):
                 R = quat_to_R(log.load_quat_wxyz[k])
-                roll = np.degrees(np.arctan2(R[2, 1], R[2, 2]))
-                pitch = np.degrees(np.arcsin(np.clip(-R[2, 0], -1, 1)))
-                yaw = np.degrees(np.arctan2(R[1, 0], R[0, 0]))
+                roll, pitch, yaw = np.degrees(R_to_euler(R))
                 row = [f"{log.time_s[k]:.4f}", *(f"{x:.5f}" for x in log.load_pos_ned_m[k]), *(f"{x:.7f}" for x in log.load_quat_wxyz[k]),
                        f"{roll:.4f}", f"{pitch:.4f}", f"{yaw:.4f}"]
                 for i in range(n):
