@@ -53,11 +53,12 @@ def one_aircraft(seconds: float, with_read: bool) -> float:
     return n * ac.dt_s / (time.perf_counter() - t0)
 
 
-def carriers(count: int, seconds: float) -> float:
+def carriers(count: int, seconds: float, control_hz: float = 120.0) -> float:
+    """count carriers stepped together; control_hz 60 is the flights' rate (JSBSim stays at 120 Hz)."""
     cars, targets = [], []
     for i in range(count):
         tgt = circle(2.0 * math.pi * i / count)
-        car = JSBSimCarrier()
+        car = JSBSimCarrier(dt_s=1.0 / control_hz, fdm_steps=int(round(120.0 / control_hz)))
         car.reset(*tgt(0.0), np.zeros(3), 0.0)
         cars.append(car)
         targets.append(tgt)
@@ -84,8 +85,11 @@ def main() -> None:
     r_bare = one_aircraft(args.seconds, with_read=False)
     rows = [("bare JSBSim skywalker_x8", r_bare), ("boundary: step + SI read", one_aircraft(args.seconds, with_read=True)),
             ("1 carrier with autopilot", carriers(1, args.seconds)),
-            (f"{args.carriers} carriers with autopilots", carriers(args.carriers, args.seconds / 4))]
-    print(f"simulated seconds per wall second at 120 Hz ({args.seconds:g} s simulated per case)")
+            (f"{args.carriers} carriers with autopilots", carriers(args.carriers, args.seconds / 4)),
+            ("1 carrier, autopilot at 60 Hz", carriers(1, args.seconds, 60.0)),
+            (f"{args.carriers} carriers, autopilots at 60 Hz", carriers(args.carriers, args.seconds / 4, 60.0))]
+    print(f"simulated seconds per wall second, JSBSim at 120 Hz ({args.seconds:g} s simulated per case; "
+          f"autopilot at 120 Hz unless stated: `fly` runs it at 60 Hz)")
     for name, r in rows:
         print(f"  {name:32s} {r:8.1f}x real time   {r / r_bare:6.3f} of bare   {r / 800.0:6.3f} of DESIGN's 800x")
 
