@@ -201,6 +201,41 @@ def test_bridge_survives_malformed_and_unaddressed_packets():
     sock.close()
 
 
+def test_ctrl_c_stops_cleanly_and_keeps_the_logs(tmp_path):
+    import os
+    import signal
+
+    ports = free_ports(5)
+    import yaml
+
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in ports]
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
+                          "--json", "--out", str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         cwd=ROOT, start_new_session=True)
+    try:
+        t0 = time.time()
+        while not (tmp_path / "out" / ".flight.tlog.part").exists() and time.time() - t0 < 60:
+            time.sleep(0.2)
+        time.sleep(6.0)  # well into the flight
+        os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C sends: the whole foreground group
+        t_int = time.time()
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130
+    assert time.time() - t_int < 10.0
+    assert "Traceback" not in err
+    s = json.loads(out)
+    assert s["status"] == "interrupted" and 0 < s["sim_time_s"] < 600
+    for f in ("flight.tlog", "flight.csv", "flight.png", "plan.json"):
+        assert (tmp_path / "out" / f).stat().st_size > 0
+    assert not (tmp_path / "out" / ".flight.tlog.part").exists()
+
+
 def test_cli_fly_json(tmp_path):
     ports = free_ports(5)
     import yaml

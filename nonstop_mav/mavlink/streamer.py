@@ -275,9 +275,16 @@ class Streamer:
 
 
 def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, ready_event=None) -> None:
-    """Entry point of the streamer's own process (it loads the plan file the flight wrote)."""
+    """Entry point of the streamer's own process (it loads the plan file the flight wrote).
+
+    Ctrl-C reaches the whole process group; the flight decides, and stops this process
+    through stop_event, so the report still comes back.
+    """
+    import signal
+
     from ..plan import load_plan
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         plan = load_plan(plan_path)
         s = Streamer(plan.orbit, plan.mission.origin, cfg)
