@@ -201,17 +201,22 @@ def test_bridge_survives_malformed_and_unaddressed_packets():
     sock.close()
 
 
+def cli_mission(tmp_path):
+    """missions/n5.yaml with its carriers on free ports, written to tmp_path."""
+    import yaml
+
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    return mf
+
+
 def test_ctrl_c_stops_cleanly_and_keeps_the_logs(tmp_path):
     import os
     import signal
 
-    ports = free_ports(5)
-    import yaml
-
-    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
-    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in ports]
-    mf = tmp_path / "m.yaml"
-    mf.write_text(yaml.safe_dump(d))
+    mf = cli_mission(tmp_path)
     p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
                           "--json", "--out", str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          cwd=ROOT, start_new_session=True)
@@ -237,13 +242,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_logs(tmp_path):
 
 
 def test_cli_fly_json(tmp_path):
-    ports = free_ports(5)
-    import yaml
-
-    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
-    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in ports]
-    mf = tmp_path / "m.yaml"
-    mf.write_text(yaml.safe_dump(d))
+    mf = cli_mission(tmp_path)
     r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "10", "--gcs", "off",
                         "--json", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr

@@ -128,14 +128,15 @@ def simulate_orbit(orbit: Orbit, load: LoadParams, cables: Cables, carriers: lis
     out = Recorder()
     out.add(rec, k0.pos_ned_m[0])
     steps = int(round(duration_s / sim.dt_s))
+    # The plan at every step, evaluated once on the whole array rather than step by step. The
+    # running sum repeats the simulation clock's own additions, so the times are its times.
+    kin = orbit.at_time(np.concatenate([[0.0], np.cumsum(np.full(steps, sim.dt_s))]))
     next_report = progress_every_s
-    kin = k0  # the plan at the current time: this step's setpoints, the last step's reference
-    for _ in range(steps):
+    for k in range(steps):
         t = sim.time_s
-        sps = [Setpoint(t, kin.pos_ned_m[0, i], kin.vel_ned_mps[0, i], kin.acc_ned_mps2[0, i]) for i in range(orbit.n)]
+        sps = [Setpoint(t, kin.pos_ned_m[k, i], kin.vel_ned_mps[k, i], kin.acc_ned_mps2[k, i]) for i in range(orbit.n)]
         rec = sim.step(sps)
-        kin = orbit.at_time(np.array([sim.time_s]))
-        out.add(rec, kin.pos_ned_m[0])
+        out.add(rec, kin.pos_ned_m[k + 1])
         if progress is not None and sim.time_s >= next_report:
             progress(sim.time_s, sim)
             next_report += progress_every_s
