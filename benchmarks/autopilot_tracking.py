@@ -16,18 +16,20 @@ along-track, cross-track and vertical parts, and the airspeed range.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from nonstop_mav.carriers.jsbsim_carrier import (
-    JSBSimCarrier,
-    circle,
-    fly_target,
-    inclined_orbit,
-    perturbed_airframe,
-    pull_towards,
-)
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # the test harness (tests/harness.py) flies the targets
+
+from harness import circle, fly_target, inclined_orbit, perturbed_airframe, pull_towards  # noqa: E402
+
+from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier  # noqa: E402
+from nonstop_mav.mission import load_mission  # noqa: E402
+from nonstop_mav.planner.plan import make_plan  # noqa: E402
 
 
 def main() -> None:
@@ -60,12 +62,7 @@ def main() -> None:
     # The designer's own orbits: every carrier of missions/n5.yaml alone, with the planned
     # cable force at its hook, at the flight's control rate (autopilot 60 Hz, JSBSim 120 Hz)
     # and at 120 Hz, setpoints at 50 Hz.
-    from pathlib import Path
-
-    from nonstop_mav.mission import load_mission
-    from nonstop_mav.plan import make_plan
-
-    m = load_mission(Path(__file__).resolve().parents[1] / "missions" / "n5.yaml")
+    m = load_mission(ROOT / "missions" / "n5.yaml")
     orbit = make_plan(m).orbit
     for dt, k in ((1 / 60, 2), (1 / 120, 1)):
         for i in range(m.n):

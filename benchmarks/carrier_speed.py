@@ -1,8 +1,8 @@
 """How fast the JSBSim carriers run: simulated seconds per wall-clock second at 120 Hz.
 
 Measured in one process, one after the other:
-  bare      the skywalker_x8 FDM alone (fdm.run() in a loop), the reference DESIGN.md quotes
-            (about 800x real time for a small aircraft on this machine);
+  bare      the skywalker_x8 FDM alone (fdm.run() in a loop), the reference every ratio is
+            given against (a small aircraft steps about 800x real time on this machine);
   boundary  the same plus reading the full SI state through the boundary each step;
   1 carrier a JSBSimCarrier with its autopilot, a setpoint every step (the worst case);
   N carriers N of them stepped together, round robin (the load simulation's pattern).
@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 from nonstop_mav.carriers.base import Setpoint
+from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft
 from nonstop_mav.carriers.jsbsim_carrier import DEFAULT_ORIGIN, JSBSimCarrier
-from nonstop_mav.jsbsim_boundary import JSBSimAircraft
 
 
 def circle(phase: float, radius_m=60.0, speed_mps=16.0, alt_m=100.0):
@@ -91,7 +91,7 @@ def main() -> None:
     print(f"simulated seconds per wall second, JSBSim at 120 Hz ({args.seconds:g} s simulated per case; "
           f"autopilot at 120 Hz unless stated: `fly` runs it at 60 Hz)")
     for name, r in rows:
-        print(f"  {name:32s} {r:8.1f}x real time   {r / r_bare:6.3f} of bare   {r / 800.0:6.3f} of DESIGN's 800x")
+        print(f"  {name:32s} {r:8.1f}x real time   {r / r_bare:6.3f} of bare")
 
 
 if __name__ == "__main__":

@@ -20,14 +20,20 @@ from pathlib import Path
 
 import numpy as np
 
+from nonstop_mav.carriers.autopilot.fixed_wing import FixedWingAutopilot
+from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft
+from nonstop_mav.flight.fly import FlyOptions, fly
+from nonstop_mav.mavlink.bridge import VehicleBridge
+from nonstop_mav.mission import load_mission
+from nonstop_mav.physics.geodesy import GeodeticOrigin
+from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.sim.load import LoadSim
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def bare_jsbsim_rtf(seconds: float = 20.0) -> float:
     """Real-time factor of one bare JSBSim X8 stepped at 120 Hz (no autopilot)."""
-    from nonstop_mav.frames import GeodeticOrigin
-    from nonstop_mav.jsbsim_boundary import JSBSimAircraft
-
     ac = JSBSimAircraft("skywalker_x8", GeodeticOrigin(47.3977, 8.5456, 488.0), None, 1.0 / 120.0)
     ac.set_state((0.0, 0.0, -100.0), (18.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     ac.set_controls(0.0, 0.0, 0.0, 0.67)
@@ -40,12 +46,6 @@ def bare_jsbsim_rtf(seconds: float = 20.0) -> float:
 
 def timed_flight(plan, seconds: float, out: Path):
     """One lockstep flight with timers around the parts of a step."""
-    import nonstop_mav.autopilot as AP
-    import nonstop_mav.fly as F
-    import nonstop_mav.jsbsim_boundary as JB
-    import nonstop_mav.mavlink.bridge as BR
-    import nonstop_mav.sim.loop as L
-
     acc: dict[str, float] = {}
     originals = []
 
@@ -61,14 +61,14 @@ def timed_flight(plan, seconds: float, out: Path):
                 acc[key] = acc.get(key, 0.0) + time.perf_counter() - t
         setattr(cls, name, g)
 
-    wrap(AP.FixedWingAutopilot, "update", "autopilots")
-    wrap(JB.JSBSimAircraft, "step", "JSBSim")
-    wrap(L.Simulation, "advance_load", "load integrator")
-    wrap(BR.VehicleBridge, "poll", "MAVLink bridges")
-    wrap(BR.VehicleBridge, "publish", "MAVLink bridges")
-    wrap(BR.VehicleBridge, "apply_due", "MAVLink bridges")
+    wrap(FixedWingAutopilot, "update", "autopilots")
+    wrap(JSBSimAircraft, "step", "JSBSim")
+    wrap(LoadSim, "advance", "load integrator")
+    wrap(VehicleBridge, "poll", "MAVLink bridges")
+    wrap(VehicleBridge, "publish", "MAVLink bridges")
+    wrap(VehicleBridge, "apply_due", "MAVLink bridges")
     try:
-        s = F.fly(plan, F.FlyOptions(duration_s=seconds, lockstep=True, gcs=None, out=out, progress=False), log=lambda x: None)
+        s = fly(plan, FlyOptions(duration_s=seconds, lockstep=True, gcs=None, out=out, progress=False), log=lambda x: None)
     finally:
         for cls, name, f in originals:
             setattr(cls, name, f)
@@ -76,16 +76,12 @@ def timed_flight(plan, seconds: float, out: Path):
 
 
 def main() -> None:
-    from nonstop_mav.fly import FlyOptions, fly
-    from nonstop_mav.mission import load_mission
-    from nonstop_mav.plan import make_plan
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=40.0)
     args = ap.parse_args()
     bare = bare_jsbsim_rtf()
-    print(f"bare JSBSim X8 at 120 Hz: {bare:.0f}x real time (DESIGN.md measured about 800x)")
+    print(f"bare JSBSim X8 at 120 Hz: {bare:.0f}x real time")
     with tempfile.TemporaryDirectory() as tmp:
         for name, target in (("n5", 10.0), ("n10", 5.0)):
             plan = make_plan(load_mission(ROOT / "missions" / f"{name}.yaml"))

@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from nonstop_mav.geometry import gravity_wrench, make_grasp
-from nonstop_mav.paper import PAPER_LOAD_MASS_KG, paper_n5_attachments, paper_orbit, ring_attachments
-from nonstop_mav.verify import verify_problem1
+from nonstop_mav.paper.geometry import gravity_wrench, make_grasp
+from nonstop_mav.paper.linear import PAPER_LOAD_MASS_KG, paper_n5_attachments, paper_orbit, ring_attachments
+from nonstop_mav.paper.verify import verify_problem1
 
 
 def run(setup: str, seeds: int) -> np.ndarray:

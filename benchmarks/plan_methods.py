@@ -19,8 +19,9 @@ import numpy as np
 import yaml
 
 from nonstop_mav.mission import load_mission, parse_mission
-from nonstop_mav.paper import ring_attachments
-from nonstop_mav.plan import make_plan, summary
+from nonstop_mav.paper.linear import ring_attachments
+from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.report import summary
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -69,6 +70,8 @@ def main() -> None:
         for method in ("paper", "fixed-wing"):
             d = copy.deepcopy(src)
             d.setdefault("design", {})["method"] = method
+            if method == "paper":  # the kindest uniform time law for a fixed-wing (the paper's 2 pi s would crawl)
+                d["design"]["period_s"] = "airspeed"
             m = parse_mission(d)
             t0 = time.perf_counter()
             plan = make_plan(m)

@@ -16,6 +16,12 @@ from pathlib import Path
 
 from . import __version__
 from .errors import InputError
+from .flight.fly import FlyOptions, fly
+from .mission import load_mission
+from .planner.plan import make_plan
+from .planner.plan_file import load_plan, save_plan
+from .planner.report import format_table, summary
+from .plots import plot_orbit_3d, plot_profiles
 
 
 def json_safe(obj):
@@ -43,10 +49,6 @@ def _out_dir(arg: str | None) -> Path | None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from .mission import load_mission
-    from .plan import format_table, make_plan, save_plan, summary
-    from .plots import plot_orbit_3d, plot_profiles
-
     m = load_mission(args.mission)
     out = _out_dir(args.out)
     plan = make_plan(m)
@@ -66,10 +68,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    from .fly import FlyOptions, fly
-    from .mission import load_mission
-    from .plan import load_plan, make_plan
-
     if args.speedup <= 0:
         raise InputError(f"--speedup: must be > 0, got {args.speedup:g}")
     if args.duration is not None and args.duration <= 0:
@@ -96,6 +94,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
 
 def format_flight(s: dict) -> str:
+    if "sim_time_s" not in s:  # nothing flew
+        return f"flight {s['mission']}: {s['status']}; {s['carriers']} carriers; wrote {', '.join(s['files'].values())}"
     p, a = s["load_position_error_m"], s["load_attitude_error_deg"]
     lines = [
         f"flight {s['mission']}: {s['status']}; {s['carriers']} {s['carrier_model']} carriers, {s['clock']}",
@@ -135,8 +135,6 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--quiet", action="store_true", help="no progress lines")
     f.set_defaults(func=cmd_fly)
     return ap
-
-
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -16,12 +16,15 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .carriers.models import AircraftModelError, available_models, model_figures
 from .errors import InputError
-from .frames import GeodeticOrigin, euler_to_R
-from .geometry import GeometryError, Lemma1Warning, make_grasp
-from .jsbsim_boundary import JSBSimModelError, available_models, model_figures
+from .mavlink.conventions import GCS_DEFAULT, SETPOINT_RATE_HZ_DEFAULT
+from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
+from .physics.geodesy import GeodeticOrigin
+from .physics.rotations import euler_to_R
 
 METHODS = ("fixed-wing", "paper")
+REST_LENGTHS = ("given", "pretensioned")
 
 
 @dataclass(frozen=True)
@@ -46,12 +49,19 @@ class LoadConfig:
 
 @dataclass(frozen=True)
 class CableConfig:
-    """Cables: unstretched length per carrier, or a range the designer may choose from."""
+    """Cables: unstretched length per carrier, or a range the designer may choose from.
+
+    rest_length: "given" flies length_m as the rest length literally; "pretensioned" (only
+    meaningful for a plan that ignores stretch, method paper) shortens each line by its
+    planned phase-0 tension over k, so the planned length carries the planned tension at the
+    start and the stretch offset the paper discusses is hidden.
+    """
 
     length_m: np.ndarray | None  # (n,) fixed rest lengths, or None with a range
     length_range_m: tuple[float, float] | None
     stiffness_n_per_m: float
     damping_ns_per_m: float
+    rest_length: str = "given"
 
 
 @dataclass(frozen=True)
@@ -74,18 +84,23 @@ class AircraftConfig:
 
 @dataclass(frozen=True)
 class DesignConfig:
+    """method: "fixed-wing" (the designer) or "paper" (the paper's linear solution);
+    period_s (method paper only): the orbit period in s, or "airspeed" for the uniform time
+    law whose geometric-mean carrier speed is mid-band; None: the paper's 2 pi s."""
+
     method: str = "fixed-wing"
     harmonics: int | None = None  # lambda(s) harmonics; None: chosen by the designer
     time_law_harmonics: int = 2
     tilt_sensitivity_max_deg_per_m: float = 60.0  # load tilt per metre of carrier error along a cable
+    period_s: float | str | None = None
 
 
 @dataclass(frozen=True)
 class FlightConfig:
     duration_s: float = 120.0
-    setpoint_rate_hz: float = 50.0
+    setpoint_rate_hz: float = SETPOINT_RATE_HZ_DEFAULT
     carriers: tuple[str, ...] | None = None  # MAVLink connection strings, one per carrier
-    gcs: str | None = "udpout:127.0.0.1:14550"
+    gcs: str | None = GCS_DEFAULT
 
 
 @dataclass(frozen=True)
@@ -185,11 +200,15 @@ def load_mission(path: str | Path) -> Mission:
     """Read and validate a mission file; raises InputError listing every problem."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(f"{path}: no such mission file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a mission file") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not a text file (byte {e.start} is not UTF-8)") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -236,7 +255,7 @@ def parse_mission(data: Any) -> Mission:
 
     design = DesignConfig()
     if "design" in top:
-        dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m"))
+        dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m", "period_s"))
         if dd is not None:
             method = r.string(dd, "method", "design", default="fixed-wing")
             if method is not None and method not in METHODS:
@@ -244,15 +263,27 @@ def parse_mission(data: Any) -> Mission:
             h = r.number(dd, "harmonics", "design", default=None, integer=True, ge=1, le=4)
             th = r.number(dd, "time_law_harmonics", "design", default=2, integer=True, ge=0, le=6)
             tilt = r.number(dd, "tilt_sensitivity_max_deg_per_m", "design", default=DesignConfig.tilt_sensitivity_max_deg_per_m, gt=0)
+            period = None
+            if "period_s" in dd:
+                v = dd["period_s"]
+                if method != "paper":
+                    r.err("design.period_s", "only for method paper (the fixed-wing designer chooses the period)")
+                elif v == "airspeed":
+                    period = "airspeed"
+                elif isinstance(v, str):
+                    r.err("design.period_s", f"must be a number of seconds or 'airspeed', got {_kind(v)}")
+                else:
+                    period = r.number(dd, "period_s", "design", gt=0, le=3600)
             design = DesignConfig(method=method or "fixed-wing", harmonics=h, time_law_harmonics=th if th is not None else 2,
-                                  tilt_sensitivity_max_deg_per_m=float(tilt or DesignConfig.tilt_sensitivity_max_deg_per_m))
+                                  tilt_sensitivity_max_deg_per_m=float(tilt or DesignConfig.tilt_sensitivity_max_deg_per_m),
+                                  period_s=period)
 
     flight = FlightConfig()
     if "flight" in top:
         fd = r.section(top["flight"], "flight", (), ("duration_s", "setpoint_rate_hz", "carriers", "gcs"))
         if fd is not None:
-            dur = r.number(fd, "duration_s", "flight", default=120.0, gt=0, le=86400)
-            rate = r.number(fd, "setpoint_rate_hz", "flight", default=50.0, gt=0, le=500)
+            dur = r.number(fd, "duration_s", "flight", default=FlightConfig.duration_s, gt=0, le=86400)
+            rate = r.number(fd, "setpoint_rate_hz", "flight", default=FlightConfig.setpoint_rate_hz, gt=0, le=500)
             carriers = None
             if "carriers" in fd:
                 c = fd["carriers"]
@@ -267,7 +298,8 @@ def parse_mission(data: Any) -> Mission:
             gcs = fd.get("gcs", FlightConfig.gcs)
             if gcs is not None and not (isinstance(gcs, str) and gcs):
                 r.err("flight.gcs", f"must be a MAVLink connection string or null, got {_kind(gcs)}")
-            flight = FlightConfig(duration_s=float(dur or 120.0), setpoint_rate_hz=float(rate or 50.0), carriers=carriers, gcs=gcs)
+            flight = FlightConfig(duration_s=float(dur or FlightConfig.duration_s), setpoint_rate_hz=float(rate or FlightConfig.setpoint_rate_hz),
+                                  carriers=carriers, gcs=gcs)
 
     if r.errors:
         raise InputError(r.errors)
@@ -339,11 +371,14 @@ def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
 
 def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
     n_err = len(r.errors)
-    d = r.section(d, "cables", ("length_m", "stiffness_n_per_m", "damping_ns_per_m"))
+    d = r.section(d, "cables", ("length_m", "stiffness_n_per_m", "damping_ns_per_m"), ("rest_length",))
     if d is None:
         return None
     k = r.number(d, "stiffness_n_per_m", "cables", gt=0)
     c = r.number(d, "damping_ns_per_m", "cables", ge=0)
+    rest = r.string(d, "rest_length", "cables", default="given")
+    if rest is not None and rest not in REST_LENGTHS:
+        r.err("cables.rest_length", f"must be one of {', '.join(REST_LENGTHS)}, got {rest!r}")
     length, rng = None, None
     if "length_m" in d:
         v = d["length_m"]
@@ -372,7 +407,7 @@ def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
                 length = np.full(n, float(x))
     if len(r.errors) > n_err or k is None or c is None or (length is None and rng is None):
         return None
-    return CableConfig(length_m=length, length_range_m=rng, stiffness_n_per_m=float(k), damping_ns_per_m=float(c))
+    return CableConfig(length_m=length, length_range_m=rng, stiffness_n_per_m=float(k), damping_ns_per_m=float(c), rest_length=rest)
 
 
 def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
@@ -385,7 +420,7 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     model = r.string(d, "model", "aircraft")
     if model is not None and model not in available_models():
         have = ", ".join(available_models()) or "none"
-        r.err("aircraft.model", f"no aircraft model {model!r} in aircraft/ (available: {have})")
+        r.err("aircraft.model", f"no aircraft model {model!r} on the aircraft search path (available: {have})")
         model = None
     vmin = r.number(d, "airspeed_min_mps", "aircraft", gt=0, le=100)
     vmax = r.number(d, "airspeed_max_mps", "aircraft", gt=0, le=150)
@@ -405,7 +440,7 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     if mass is None and model is not None and len(r.errors) == n_err:
         try:
             mass = model_figures(model).mass_kg
-        except (JSBSimModelError, ValueError, OSError, AttributeError) as e:
+        except AircraftModelError as e:
             r.err("aircraft.model", f"cannot read the model's mass: {e}")
     if len(r.errors) > n_err:
         return None

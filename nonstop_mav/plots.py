@@ -10,8 +10,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .kinematics import Orbit  # noqa: E402
 from .mission import Mission  # noqa: E402
+from .planner.kinematics import Orbit  # noqa: E402
+from .sim.log import FlightLog  # noqa: E402
+from .sim.metrics import load_errors  # noqa: E402
 
 
 def plot_orbit_3d(orbit: Orbit, path: Path, title: str = "") -> None:
@@ -78,10 +80,8 @@ def plot_profiles(orbit: Orbit, m: Mission, path: Path, title: str = "") -> None
     plt.close(fig)
 
 
-def plot_flight(log, orbit: Orbit, path: Path, title: str = "", airspeed_limits=None, tension_limits=None) -> None:
+def plot_flight(log: FlightLog, orbit: Orbit, path: Path, title: str = "", airspeed_limits=None, tension_limits=None) -> None:
     """Load position and attitude error, cable tensions and airspeeds against time."""
-    from .sim.flight import load_errors
-
     pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
     t = log.time_s
     fig, axs = plt.subplots(4, 1, figsize=(10, 11), sharex=True)

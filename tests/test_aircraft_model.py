@@ -13,16 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from nonstop_mav.autopilot import rotation_ned_from_frd
+from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft, make_fdm
 from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier
-from nonstop_mav.frames import GeodeticOrigin, geodetic_to_ned
-from nonstop_mav.jsbsim_boundary import (
-    JSBSimAircraft,
-    JSBSimModelError,
-    available_models,
-    make_fdm,
-    model_figures,
-)
+from nonstop_mav.carriers.models import AircraftModelError, available_models, model_figures
+from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
+from nonstop_mav.physics.rotations import euler_to_R
 
 MODEL = "skywalker_x8"
 SEA_LEVEL = GeodeticOrigin(47.3977, 8.5456, 0.0)
@@ -46,13 +41,13 @@ def test_model_is_listed_and_loads_without_warnings():
 
 
 def test_unknown_or_broken_models_raise_clearly(tmp_path_factory):
-    with pytest.raises(JSBSimModelError, match="unknown aircraft model 'no_such_plane'.*skywalker_x8"):
+    with pytest.raises(AircraftModelError, match="unknown aircraft model 'no_such_plane'.*skywalker_x8"):
         make_fdm("no_such_plane")
     d = tmp_path_factory.mktemp("planes")
     (d / "broken").mkdir()
     (d / "broken" / "broken.xml").write_text("<fdm_config name='broken'><metrics></metrics></fdm_config>")
     assert available_models(d) == ["broken"]
-    with pytest.raises(JSBSimModelError, match="could not load 'broken'"):
+    with pytest.raises(AircraftModelError, match="could not load 'broken'"):
         make_fdm("broken", d)
 
 
@@ -89,7 +84,7 @@ def test_hook_force_and_moment_are_what_the_cross_product_gives():
         ac.set_hook_force_ned_n(f_ned)
         ac.set_state((0.0, 0.0, -ALT_M), (15.0, 0.0, 0.0), rpy, (0.0, 0.0, 0.0))
         s = ac.read()
-        R = np.array(rotation_ned_from_frd(*s.rpy_rad))
+        R = euler_to_R(*s.rpy_rad)
         f_frd = R.T @ f_ned
         np.testing.assert_allclose(s.hook_force_frd_n, f_frd, atol=1e-9)
         np.testing.assert_allclose(s.hook_moment_frd_nm, np.cross(r_frd, f_frd), atol=1e-9)
@@ -170,9 +165,9 @@ def test_trims_level_at_min_cruise_and_max_speed(figures):
     # the elevator trims up as speed falls, the throttle rises towards the top speed
     assert results["V_min"].commands.elevator < results["cruise"].commands.elevator < results["V_max"].commands.elevator
     assert results["V_max"].commands.throttle > 0.9
-    with pytest.raises(JSBSimModelError):
+    with pytest.raises(AircraftModelError):
         car.trim(*_level(0.92 * figures.stall_speed_mps))  # beyond elevon travel
-    with pytest.raises(JSBSimModelError):
+    with pytest.raises(AircraftModelError):
         car.trim(*_level(1.04 * figures.max_level_speed_mps))  # beyond full throttle
 
 

@@ -2,34 +2,26 @@
 with and without a cable pull and wind, the fallback when targets stop, and the type_mask cases.
 
 The tracking error is the 3-D distance of the tow hook from the time-parametrised target, also
-split into along-track, cross-track and vertical parts; measured figures are printed (pytest -s).
+split into along-track, cross-track and vertical parts; measured figures are printed (pytest -s)
+and written beside each bound (bounds are about twice the measured value: the runs are
+deterministic, the margin is for other JSBSim and numpy builds).
 A sandbox (tmp cwd) per test checks that nothing is written into the working directory.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from nonstop_mav.autopilot import (
-    AutopilotConfig,
-    FixedWingAutopilot,
-    Measurement,
-    Table1D,
-    ThrustMap,
-    solve_demand,
-)
+from harness import circle, fly_target, inclined_orbit, perturbed_airframe, pull_towards
+
+from nonstop_mav.carriers.autopilot.airframe import Table1D, ThrustMap, solve_demand
+from nonstop_mav.carriers.autopilot.fixed_wing import AutopilotConfig, FixedWingAutopilot
 from nonstop_mav.carriers.base import Carrier, Setpoint
-from nonstop_mav.carriers.jsbsim_carrier import (
-    JSBSimCarrier,
-    circle,
-    fly_target,
-    inclined_orbit,
-    perturbed_airframe,
-    pull_towards,
-)
+from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier, default_autopilot_config
 
 G = 9.80665
 
@@ -60,13 +52,13 @@ def test_the_jsbsim_carrier_implements_the_interface():
 
 def test_circle_60m_16mps_five_laps_after_one_to_converge():
     """Started 28 m off the target and flying the wrong way; one lap to converge, then five laps
-    measured: RMS <= 1.0 m, max <= 2.5 m."""
+    measured."""
     target, T = circle()
     car = JSBSimCarrier()
     car.reset(np.array([40.0, -20.0, -95.0]), np.array([18.0, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)
     run = fly_target(car, target, 6.0 * T, reset=False)
     st = _report("circle 60 m / 16 m/s, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 1.0 and st["max_m"] <= 2.5
+    assert st["rms_m"] <= 0.2 and st["max_m"] <= 0.75  # measured 0.098 m and 0.379 m
     assert all(m == "OFFBOARD" for m in run.modes)
 
 
@@ -77,13 +69,13 @@ def test_reset_starts_in_the_planned_state_without_a_transient():
     car = JSBSimCarrier()
     circ = fly_target(car, target, 2.0)
     assert car.trim_residual < 1e-4
-    assert circ.stats()["max_m"] < 0.02
+    assert circ.stats()["max_m"] < 0.006  # measured 0.0028 m
     orbit, _ = inclined_orbit()
     force = pull_towards((0.0, 0.0, -60.0), 6.0)
     run = fly_target(car, orbit, 2.0, force)
     print(f"start transient, first 2 s: circle max {circ.stats()['max_m']:.4f} m; loaded orbit max {run.stats()['max_m']:.3f} m "
           "(the trim holds the planned acceleration; the orbit's changing bank is not in it)")
-    assert run.stats()["max_m"] < 0.2
+    assert run.stats()["max_m"] < 0.23  # measured 0.113 m
 
 
 def test_setpoints_at_10_hz_stay_phase_locked():
@@ -92,7 +84,7 @@ def test_setpoints_at_10_hz_stay_phase_locked():
     target, T = circle()
     run = fly_target(JSBSimCarrier(), target, 2.0 * T, setpoint_period_s=0.1)
     st = _report("circle, setpoints at 10 Hz", run, 0.0, 2 * T)
-    assert st["rms_m"] < 0.1 and abs(st["along_mean_m"]) < 0.05
+    assert st["rms_m"] < 0.1 and abs(st["along_mean_m"]) < 0.09  # measured 0.052 m and 0.045 m
 
 
 def test_circle_in_a_steady_5mps_crosswind():
@@ -100,21 +92,21 @@ def test_circle_in_a_steady_5mps_crosswind():
     car = JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0))  # air moving east across the circle
     run = fly_target(car, target, 6.0 * T)
     st = _report("circle in a 5 m/s crosswind, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 1.5
+    assert st["rms_m"] <= 0.55 and st["max_m"] <= 0.95  # measured 0.287 m and 0.472 m
     assert st["airspeed_min_mps"] > car.figures.stall_speed_mps * 1.1
 
 
 def test_inclined_elliptic_orbit_with_a_6N_pull_down_and_inwards():
     """The designer-like orbit: speed 15 to 20.5 m/s, climb and descent to 8 deg, a 6 N cable
     pulling towards a load 40 m below the centre (down and inwards), fed forward from the hook's
-    load cell. RMS <= 1.5 m, max <= 4 m, airspeed never below 14 m/s."""
+    load cell; airspeed never below 14 m/s."""
     orbit, T = inclined_orbit()
     force = pull_towards((0.0, 0.0, -60.0), 6.0)
     car = JSBSimCarrier()
     run = fly_target(car, orbit, 6.0 * T, force)
     st = _report("inclined elliptic orbit, 6 N pull, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 1.5 and st["max_m"] <= 4.0
-    assert run.airspeed_mps.min() >= 14.0
+    assert st["rms_m"] <= 0.45 and st["max_m"] <= 0.8  # measured 0.239 m and 0.392 m
+    assert run.airspeed_mps.min() >= 14.0  # measured 14.96 m/s
 
 
 def test_tracking_survives_a_wrong_airframe_model():
@@ -126,7 +118,7 @@ def test_tracking_survives_a_wrong_airframe_model():
     orbit, T = inclined_orbit()
     run = fly_target(car, orbit, 4.0 * T, pull_towards((0.0, 0.0, -60.0), 6.0))
     st = _report("inclined orbit, 6 N pull, wrong model, laps 2-4", run, T, 4 * T)
-    assert st["rms_m"] <= 1.5 and st["max_m"] <= 4.0
+    assert st["rms_m"] <= 1.3 and st["max_m"] <= 2.3  # measured 0.654 m and 1.156 m
 
 
 def test_targets_stopping_switch_to_loiter_around_the_last_one():
@@ -137,7 +129,7 @@ def test_targets_stopping_switch_to_loiter_around_the_last_one():
     fly_target(car, target, 20.0)
     last = target(car.state.time_s - car.dt_s)[0]
     t_stop = car.state.time_s
-    cfg = car.config
+    cfg = car.controller.cfg
     states = []
     for _ in range(int(90.0 / car.dt_s)):
         car.set_setpoint(None)
@@ -151,9 +143,9 @@ def test_targets_stopping_switch_to_loiter_around_the_last_one():
     va = [s.airspeed_mps for s in states]
     print(f"loiter: radius {min(r):.2f}-{max(r):.2f} m (set {cfg.loiter_radius_m}), height error "
           f"{min(alt):+.2f}..{max(alt):+.2f} m, airspeed {min(va):.2f}-{max(va):.2f} m/s")
-    assert abs(min(r) - cfg.loiter_radius_m) < 3.0 and abs(max(r) - cfg.loiter_radius_m) < 3.0
-    assert max(abs(a) for a in alt) < 1.0
-    assert min(va) > 1.3 * car.figures.stall_speed_mps
+    assert abs(min(r) - cfg.loiter_radius_m) < 2.0 and abs(max(r) - cfg.loiter_radius_m) < 2.0  # measured 59.03-60.83 m
+    assert max(abs(a) for a in alt) < 0.15  # measured 0.07 m
+    assert min(va) > 1.3 * car.figures.stall_speed_mps  # a limit: 12.1 m/s; measured 13.68 m/s
     # a new setpoint resumes tracking
     car.set_setpoint(Setpoint(car.state.time_s, *target(car.state.time_s)))
     assert car.step(np.zeros(3)).mode == "OFFBOARD"
@@ -174,7 +166,7 @@ def test_position_only_setpoints_track_a_moving_target():
         errs.append(np.linalg.norm(st.hook_pos_ned_m - target(st.time_s)[0]))
     rms = float(np.sqrt(np.mean(np.square(errs[int(T / car.dt_s):]))))
     print(f"position-only setpoints at 10 Hz: RMS {rms:.3f} m, max {max(errs):.3f} m")
-    assert rms < 1.5 and max(errs) < 4.0
+    assert rms < 0.08 and max(errs) < 1.5  # measured 0.037 m and 0.736 m (the first setpoints, before the stream's motion is known)
 
 
 def test_velocity_only_setpoints_hold_the_velocity():
@@ -184,7 +176,7 @@ def test_velocity_only_setpoints_hold_the_velocity():
     for _ in range(int(30.0 / car.dt_s)):
         car.set_setpoint(Setpoint(car.state.time_s, vel_ned_mps=v_cmd))
         st = car.step(np.zeros(3))
-    np.testing.assert_allclose(st.hook_vel_ned_mps, v_cmd, atol=0.1)
+    np.testing.assert_allclose(st.hook_vel_ned_mps, v_cmd, atol=0.025)  # measured at most 0.012 m/s off
 
 
 def test_a_stationary_position_target_is_circled():
@@ -195,8 +187,8 @@ def test_a_stationary_position_target_is_circled():
         car.set_setpoint(Setpoint(car.state.time_s, pos_ned_m=point))
         st = car.step(np.zeros(3))
         assert st.airspeed_mps > 1.3 * car.figures.stall_speed_mps
-    assert np.linalg.norm((st.hook_pos_ned_m - point)[:2]) == pytest.approx(car.config.loiter_radius_m, abs=3.0)
-    assert st.hook_pos_ned_m[2] == pytest.approx(point[2], abs=1.0)
+    assert np.linalg.norm((st.hook_pos_ned_m - point)[:2]) == pytest.approx(car.controller.cfg.loiter_radius_m, abs=0.01)  # measured 0.0023 m off
+    assert st.hook_pos_ned_m[2] == pytest.approx(point[2], abs=0.01)  # measured 0.0035 m off
 
 
 # --- the controller's pieces, without JSBSim ---------------------------------------------------------------
@@ -215,7 +207,7 @@ def test_table_inverse_and_thrust_map():
 
 def test_level_and_turning_demands_match_the_closed_forms():
     am = JSBSimCarrier().airframe
-    cfg = AutopilotConfig()
+    cfg = AutopilotConfig().demand_limits
     V, rho = 16.0, 1.225
     q = 0.5 * rho * V * V
     d = solve_demand(am, cfg, (0.0, 0.0, -G), (0.0, 0.0, 0.0), (V, 0.0, 0.0), q)
@@ -234,15 +226,30 @@ def test_level_and_turning_demands_match_the_closed_forms():
     assert d2.bank_rad < d.bank_rad and d2.lift_n > am.mass_kg * G
 
 
-def test_autopilot_outputs_stay_inside_their_limits():
-    """Absurd targets (far away, fast) saturate the commands, never exceed them."""
-    am = JSBSimCarrier().airframe
-    ap = FixedWingAutopilot(am, AutopilotConfig())
-    ap.set_setpoint(0.0, (5000.0, -3000.0, -900.0), (40.0, 0.0, -20.0), (0.0, 30.0, 0.0))
-    m = Measurement(0.1, (0.0, 0.0, -100.0), (12.0, 0.0, 3.0), (12.0, 0.0, 3.0), (1.2, -0.5, 0.3), (2.0, -1.0, 0.5),
-                    12.0, 0.5 * 1.2 * 144.0, 0.3, 0.2)
-    c = ap.update(m)
-    assert -1.0 <= c.aileron <= 1.0 and -1.0 <= c.elevator <= 1.0 and -1.0 <= c.rudder <= 1.0
-    assert 0.0 <= c.throttle <= 1.0
-    assert abs(ap.last_debug["bank_cmd"]) <= AutopilotConfig().bank_max_rad + 1e-12
-    assert ap.last_debug["alpha_cmd"] <= AutopilotConfig().alpha_max_rad + 1e-12
+def test_the_bank_limit_holds_in_flight_against_an_absurd_target():
+    """A target far away, fast and accelerating asks for more than the airframe should give: the
+    autopilot's bank limit, not the demand, decides how far the JSBSim aircraft rolls. With the
+    limit at 30 deg the flown roll stays near it; the same target with the limit lifted to 80 deg
+    rolls the aircraft to 55 deg (measured; the acceleration limit caps the demand there)."""
+    target = (np.array([-500.0, 3000.0, -900.0]), np.array([40.0, 0.0, -20.0]), np.array([0.0, 30.0, 0.0]))
+
+    def max_roll_deg(bank_max_deg):
+        def factory(am, fig):
+            return FixedWingAutopilot(am, dataclasses.replace(default_autopilot_config(fig), bank_max_rad=math.radians(bank_max_deg)))
+        car = JSBSimCarrier(controller_factory=factory)
+        car.reset(np.array([0.0, 0.0, -100.0]), np.array([17.0, 0.0, 0.0]), np.zeros(3), np.zeros(3))
+        roll, speed = [], []
+        for _ in range(int(40.0 / car.dt_s)):
+            car.set_setpoint(Setpoint(car.state.time_s, *target))
+            st = car.step(np.zeros(3))
+            roll.append(abs(st.roll_rad))
+            speed.append(st.airspeed_mps)
+            assert abs(car.controller.diagnostics.bank_cmd_rad) <= math.radians(bank_max_deg) + 1e-12
+        return math.degrees(max(roll)), min(speed), car.controller.cfg
+
+    roll30, vmin, cfg = max_roll_deg(30.0)
+    roll80, _, _ = max_roll_deg(80.0)
+    print(f"absurd target: max roll {roll30:.2f} deg with a 30 deg limit, {roll80:.2f} deg with 80 deg; airspeed min {vmin:.2f} m/s")
+    assert 28.0 <= roll30 <= 35.0  # measured 32.67 deg: the limit binds, a body-roll overshoot of 2.7 deg
+    assert roll80 > 45.0  # measured 55.31 deg: without the limit the same flight rolls far beyond 35
+    assert vmin > cfg.airspeed_min_mps  # measured 15.49 m/s against the 10.71 m/s floor

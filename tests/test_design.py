@@ -7,16 +7,18 @@ import numpy as np
 import pytest
 import yaml
 
-from nonstop_mav.constraints import check_orbit
-from nonstop_mav.design import _rest_lengths, _seeds, _setup, design_fixed_wing, design_paper
-from nonstop_mav.design_problem import DesignProblem
-from nonstop_mav.geometry import gravity_wrench, make_grasp
-from nonstop_mav.kinematics import Orbit, TimeLaw
 from nonstop_mav.mission import load_mission, parse_mission
-from nonstop_mav.paper import ring_attachments
-from nonstop_mav.periodic import TrigSeries
-from nonstop_mav.plan import load_plan, make_plan, save_plan, summary
-from nonstop_mav.verify import verify_forces
+from nonstop_mav.paper.geometry import gravity_wrench, make_grasp
+from nonstop_mav.paper.linear import ring_attachments
+from nonstop_mav.paper.periodic import TrigSeries
+from nonstop_mav.paper.verify import verify_forces
+from nonstop_mav.planner.constraints import check_orbit
+from nonstop_mav.planner.designer import _rest_lengths, _seeds, _setup, design_fixed_wing, design_paper, make_orbit
+from nonstop_mav.planner.kinematics import TimeLaw
+from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.plan_file import load_plan, save_plan
+from nonstop_mav.planner.problem import DesignProblem
+from nonstop_mav.planner.report import summary
 
 ROOT = Path(__file__).resolve().parents[1]
 N10 = yaml.safe_load((ROOT / "missions" / "n10.yaml").read_text())
@@ -48,7 +50,7 @@ def test_structured_jacobian_matches_finite_differences(with_ratio):
 
 
 def counter_rotating_ring(m, h, vA, vB, LA, V):
-    """DESIGN.md section 2's exact family on an even ring: two interleaved groups turning in
+    """The exact family on an even ring (docs/design.md): two interleaved groups turning in
     opposite directions on cones of different height, equal horizontal tension, each carrier
     on a horizontal circle at constant speed. Cable lengths make both groups equally fast."""
     n, b = m.n, m.load.attachments_frd_m
@@ -64,8 +66,7 @@ def counter_rotating_ring(m, h, vA, vB, LA, V):
     ellA = LA + TA / k
     LB = ellA * TB / TA - TB / k  # same stretched length per unit tension: same speed
     omega = V / (ellA * h / TA)
-    return Orbit(b, TrigSeries(coef), np.where(A, LA, LB), k, TimeLaw.uniform(2 * np.pi / omega),
-                 m.load.position_ned_m, m.load.R_ned_from_frd, m.wind_ned_mps, m.aircraft.mass_kg)
+    return make_orbit(m, TrigSeries(coef), np.where(A, LA, LB), TimeLaw.uniform(2 * np.pi / omega), stretch_planned=True)
 
 
 def test_even_ring_closed_form_and_the_designer_is_at_least_as_good():
@@ -118,7 +119,7 @@ def test_n5_is_flyable_and_the_paper_method_is_not(n5_plan):
 def test_plan_is_deterministic_and_round_trips_bit_for_bit(n5_plan, tmp_path):
     again = make_plan(n5_plan.mission)
     assert np.array_equal(again.orbit.force.coef, n5_plan.orbit.force.coef)
-    assert np.array_equal(again.orbit.rest_length_m, n5_plan.orbit.rest_length_m)
+    assert np.array_equal(again.orbit.length_m, n5_plan.orbit.length_m)
     assert np.array_equal(again.orbit.time_law.tau.coef, n5_plan.orbit.time_law.tau.coef)
     save_plan(n5_plan, tmp_path / "plan.json")
     back = load_plan(tmp_path / "plan.json")

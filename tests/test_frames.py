@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from nonstop_mav.frames import GeodeticOrigin, R_to_euler, euler_to_R, geodetic_to_ned, ned_to_geodetic
+from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
+from nonstop_mav.physics.rotations import R_to_euler, euler_to_R
 
 
 def test_ned_geodetic_round_trip_and_scale():

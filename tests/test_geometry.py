@@ -7,14 +7,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from nonstop_mav.geometry import (
-    GeometryError,
-    Lemma1Warning,
-    grasp_matrix,
-    gravity_wrench,
-    make_grasp,
-    skew,
-)
+from nonstop_mav.paper.geometry import GeometryError, Lemma1Warning, grasp_matrix, gravity_wrench, make_grasp
+from nonstop_mav.physics.rotations import skew
 
 coord = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from nonstop_mav.geometry import GRAVITY_MPS2
-from nonstop_mav.kinematics import Orbit, TimeLaw, team_kinematics
-from nonstop_mav.periodic import TrigSeries
+from nonstop_mav.paper.periodic import TrigSeries
+from nonstop_mav.physics.cable import CableSpec
+from nonstop_mav.physics.constants import GRAVITY_MPS2
+from nonstop_mav.planner.kinematics import Orbit, TimeLaw, team_kinematics
 
 
 def cone_forces(T, beta, s, sign=1.0):
@@ -77,8 +78,9 @@ def test_velocity_and_acceleration_are_time_derivatives_of_position():
     coef = rng.normal(size=(5, n, 3))
     coef[0, :, 2] -= 8.0  # cables pull upward: tensions stay well away from zero
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    orbit = Orbit(b_frd_m=rng.normal(size=(n, 3)), force=TrigSeries(coef), rest_length_m=np.array([50.0, 60, 70, 80]),
-                  stiffness_n_per_m=5.0, time_law=TimeLaw(TrigSeries(np.array([2.5, 0.2, 0.1]))),
+    lengths = np.array([50.0, 60, 70, 80])
+    orbit = Orbit(b_frd_m=rng.normal(size=(n, 3)), force=TrigSeries(coef), length_m=lengths, cables=CableSpec(lengths, 5.0, 1.0),
+                  stretch_planned=True, time_law=TimeLaw(TrigSeries(np.array([2.5, 0.2, 0.1]))),
                   load_pos_ned_m=np.array([10.0, -5.0, -40.0]), R_ned_from_frd=R, wind_ned_mps=np.zeros(3), carrier_mass_kg=3.0)
     t = np.linspace(0.0, 2 * orbit.period_s, 97)
     h = 1e-4
@@ -87,4 +89,4 @@ def test_velocity_and_acceleration_are_time_derivatives_of_position():
     np.testing.assert_allclose((kp.vel_ned_mps - km.vel_ned_mps) / (2 * h), k0.acc_ned_mps2, atol=1e-5 * np.abs(k0.acc_ned_mps2).max())
     # Stretched cable: the hook sits at rest length + T / k from the attachment.
     att = orbit.attachment_ned_m()
-    np.testing.assert_allclose(np.linalg.norm(k0.pos_ned_m - att, axis=-1), orbit.rest_length_m + k0.tension_n / 5.0, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(k0.pos_ned_m - att, axis=-1), lengths + k0.tension_n / 5.0, rtol=1e-12)

@@ -59,13 +59,15 @@ CASES = [
     (mutate("cables.length_m", -10), "cables.length_m: must be > 0, got -10"),
     (mutate("cables.stiffness_n_per_m", 0), "cables.stiffness_n_per_m: must be > 0, got 0"),
     (mutate("aircraft.airspeed_min_mps", 30), "aircraft.airspeed_min_mps: must be below airspeed_max_mps (30 >= 25)"),
-    (mutate("aircraft.model", "cessna_9000"), "aircraft.model: no aircraft model 'cessna_9000' in aircraft/"),
+    (mutate("aircraft.model", "cessna_9000"), "aircraft.model: no aircraft model 'cessna_9000' on the aircraft search path (available: skywalker_x8)"),
     (mutate("aircraft.bank_max_deg", 85), "aircraft.bank_max_deg: must be < 80, got 85"),
     (mutate("aircraft.tension_min_n", 20), "aircraft.tension_min_n: must be below tension_max_n (20 >= 14)"),
     (mutate("aircraft.separation_min_m", delete=True), "aircraft.separation_min_m: missing"),
     (mutate("wind.ned_mps", [0, 40, 0]), "wind.ned_mps: a 40.0 m/s wind is beyond any small fixed-wing carrier"),
     (mutate("wind", {"north_mps": 3}), "wind.north_mps: unknown key (expected one of: ned_mps)"),
     (mutate("design.method", "magic"), "design.method: must be one of fixed-wing, paper, got 'magic'"),
+    (mutate("design.period_s", 6.28), "design.period_s: only for method paper"),
+    (mutate("cables.rest_length", "short"), "cables.rest_length: must be one of given, pretensioned, got 'short'"),
     (mutate("flight.setpoint_rate_hz", 0), "flight.setpoint_rate_hz: must be > 0, got 0"),
     (mutate("flight.carriers", ["udp:127.0.0.1:1"]), "flight.carriers: has 1 entries but the load has 5 attachments"),
     (mutate("origin.lat_deg", 123.0), "origin.lat_deg: must be <= 90, got 123.0"),
@@ -98,6 +100,42 @@ def test_not_a_mapping_and_bad_yaml(tmp_path):
         load_mission(bad)
     with pytest.raises(InputError, match="no such mission file"):
         load_mission(tmp_path / "missing.yaml")
+    with pytest.raises(InputError, match="is a directory, not a mission file"):
+        load_mission(tmp_path)
+
+
+def test_paper_mission_period_keys():
+    d = yaml.safe_load((ROOT / "missions" / "paper-n5.yaml").read_text())
+    assert load_mission(ROOT / "missions" / "paper-n5.yaml").design.period_s is None  # the paper's 2 pi s
+    for value, expect in ((12.5, 12.5), ("airspeed", "airspeed")):
+        d["design"]["period_s"] = value
+        assert parse_mission(d).design.period_s == expect
+    d["design"]["period_s"] = "slow"
+    with pytest.raises(InputError, match="design.period_s: must be a number of seconds or 'airspeed', got the string 'slow'"):
+        parse_mission(d)
+    d["design"]["period_s"] = -1
+    with pytest.raises(InputError, match="design.period_s: must be > 0, got -1"):
+        parse_mission(d)
+
+
+def test_a_binary_mission_file_is_one_line_exit_2(tmp_path):
+    f = tmp_path / "m.yaml"
+    f.write_bytes(b"name: n5\n\xff\xfe\x00binary\x89PNG")
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "plan", str(f)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == f"nonstop-mav: error: {f}: not a text file (byte 9 is not UTF-8)"
+
+
+def test_reading_a_mission_needs_no_jsbsim_runtime():
+    """The mission checks its aircraft model from the model files alone: with the jsbsim module
+    made unimportable, missions still load (and the carrier mass still comes from the model)."""
+    code = ("import sys; sys.modules['jsbsim'] = None\n"
+            "from nonstop_mav.mission import load_mission\n"
+            f"m = load_mission({str(ROOT / 'missions' / 'n5.yaml')!r})\n"
+            "print(m.aircraft.mass_kg, 'jsbsim' in sys.modules and sys.modules['jsbsim'] is not None)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["3.364", "False"]
 
 
 def test_cli_bad_input_exit_code_2_without_traceback(tmp_path):

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nonstop_mav.carriers.jsbsim_carrier import fly_target
+from harness import fly_target
+
+from nonstop_mav.carriers.factory import make_carriers
 from nonstop_mav.mission import load_mission
-from nonstop_mav.plan import make_plan
-from nonstop_mav.sim.flight import make_carriers
+from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,7 +37,7 @@ def runs():
     orbit = make_plan(m).orbit
     out = []
     for i in range(m.n):
-        car = make_carriers("jsbsim", m, count=1)[0]
+        car = make_carriers("jsbsim", 1, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)[0]
         target, pull = planned_target(orbit, i)
         r = fly_target(car, target, 6 * orbit.period_s, pull, setpoint_period_s=1.0 / m.flight.setpoint_rate_hz)
         out.append(r.stats(orbit.period_s, 6 * orbit.period_s))
@@ -46,5 +47,10 @@ def runs():
 def test_every_n5_carrier_tracks_its_planned_orbit_under_the_planned_pull(runs):
     m, stats = runs
     for i, s in enumerate(stats):
-        assert s["rms_m"] <= 1.5 and s["max_m"] <= 4.0, (i, s)
-        assert s["airspeed_min_mps"] >= m.aircraft.airspeed_min_mps, (i, s)
+        print(f"carrier {i}: RMS {s['rms_m']:.3f} m, max {s['max_m']:.3f} m, along RMS {s['along_rms_m']:.3f} m, "
+              f"airspeed {s['airspeed_min_mps']:.2f}-{s['airspeed_max_mps']:.2f} m/s")
+    rms = max(s["rms_m"] for s in stats)
+    mx = max(s["max_m"] for s in stats)
+    along = max(s["along_rms_m"] for s in stats)
+    assert rms <= 0.32 and mx <= 0.5 and along <= 0.24, stats  # measured worst 0.164, 0.249 and 0.116 m
+    assert min(s["airspeed_min_mps"] for s in stats) >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s

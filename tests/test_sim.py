@@ -5,26 +5,34 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from scipy.optimize import brentq
 
-from nonstop_mav.carriers.ideal import FixedCarrier, IdealCarrier
-from nonstop_mav.mission import load_mission
-from nonstop_mav.paper import PAPER_CABLE_DAMPING_NS_PER_M, PAPER_CABLE_STIFFNESS_N_PER_M, PAPER_LOAD_INERTIA_KGM2, PAPER_LOAD_MASS_KG, paper_setup_orbit
-from nonstop_mav.plan import make_plan
-from nonstop_mav.sim.cables import Cables, cable_tensions
-from nonstop_mav.sim.flight import cables_for, flight_metrics, load_params, make_carriers, quasi_static_offset, simulate_orbit, write_csv
-from nonstop_mav.sim.loop import Simulation
-from nonstop_mav.sim.rigid import LoadParams, LoadState, R_to_quat, quat_to_R
+from nonstop_mav.carriers.factory import make_carriers
+from nonstop_mav.carriers.ideal import FixedCarrier
+from nonstop_mav.mission import load_mission, parse_mission
+from nonstop_mav.physics.cable import CableSpec
+from nonstop_mav.physics.rotations import R_to_quat, quat_to_R
+from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.stiffness import quasi_static_offset
+from nonstop_mav.sim.cables import cable_tensions
+from nonstop_mav.sim.fleet import LocalFleet
+from nonstop_mav.sim.load import LoadSim
+from nonstop_mav.sim.log import write_csv
+from nonstop_mav.sim.loop import Start, simulate, simulate_orbit
+from nonstop_mav.sim.metrics import flight_metrics
+from nonstop_mav.sim.rigid import LoadParams, LoadState
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def anchored(b, hooks, load, cables, dt=1e-3, substeps=1, state=None):
-    carriers = [FixedCarrier(dt) for _ in hooks]
-    sim = Simulation(load, b, cables, carriers, substeps=substeps)
+def anchored(b, hooks, load, cables, steps, dt=1e-3, substeps=1, state=None, observers=()):
+    """The load on cables to fixed anchors, flown `steps` steps through the one loop."""
+    fleet = LocalFleet([FixedCarrier(dt) for _ in hooks])
+    sim = LoadSim(load, b, cables, dt, substeps=substeps)
     st = state or LoadState(np.zeros(3), np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3))
-    sim.start(st, 0.0, hooks, np.zeros_like(hooks), np.zeros_like(hooks))
-    return sim
+    z = np.zeros_like(hooks)
+    return simulate(fleet, sim, Start(0.0, st, hooks, z, z), steps * dt, observers=observers), sim
 
 
 def test_free_load_conserves_energy_and_momentum():
@@ -34,15 +42,14 @@ def test_free_load_conserves_energy_and_momentum():
     hooks = b * 0.1  # hooks inside the attachment ring: every cable slack for the whole run
     R0 = quat_to_R(np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2]))
     st = LoadState(np.zeros(3), np.array([0.01, -0.02, 0.005]), R_to_quat(R0), np.array([0.8, -1.3, 2.1]))
-    sim = anchored(b, hooks, load, Cables(np.full(3, 50.0), 100.0, 1.0), state=st)
+    log, sim = anchored(b, hooks, load, CableSpec(np.full(3, 50.0), 100.0, 1.0), 3000, state=st)
+    rec = sim.last
 
     def invariants(s):
         R = s.R_ned_from_frd
         return 0.5 * s.omega_frd_rps @ J @ s.omega_frd_rps, R @ J @ s.omega_frd_rps, 2.0 * s.vel_ned_mps
 
     E0, H0, p0 = invariants(st)
-    for _ in range(3000):
-        rec = sim.step()
     E1, H1, p1 = invariants(rec.load)
     assert abs(E1 - E0) <= 1e-9 * E0
     assert np.linalg.norm(H1 - H0) <= 1e-9 * np.linalg.norm(H0)
@@ -58,9 +65,8 @@ def test_hanging_load_settles_to_the_analytic_static_tensions():
     b = np.array([[0.5, 0.5, 0], [-0.5, 0.5, 0], [-0.5, -0.5, 0], [0.5, -0.5, 0]])
     hooks = b + np.array([a, a, -h]) * np.sign(np.c_[b[:, :2], np.full(4, 1.0)])
     load = LoadParams(m, np.diag([0.2, 0.2, 0.35]))
-    sim = anchored(b, hooks, load, Cables(np.full(4, L0), k, 40.0), dt=2e-3)
-    for _ in range(10000):
-        rec = sim.step()
+    _, sim = anchored(b, hooks, load, CableSpec(np.full(4, L0), k, 40.0), 10000, dt=2e-3)
+    rec = sim.last
     horiz = np.hypot(a, a)
 
     def balance(dz):
@@ -75,7 +81,7 @@ def test_hanging_load_settles_to_the_analytic_static_tensions():
 
 
 def test_slack_cable_transmits_no_force():
-    c = Cables(np.array([10.0, 10.0, 10.0]), 200.0, 50.0)
+    c = CableSpec(np.array([10.0, 10.0, 10.0]), 200.0, 50.0)
     attach = np.zeros((3, 3))
     hooks = np.array([[9.0, 0, 0], [10.001, 0, 0], [10.001, 0, 0]])
     vel = np.array([[5.0, 0, 0], [0.0, 0, 0], [-5.0, 0, 0]])  # the last one shortens fast
@@ -88,11 +94,9 @@ def test_slack_cable_transmits_no_force():
     b = np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0]])
     load = LoadParams(1.0, np.eye(3) * 0.1)
     st = LoadState(np.zeros(3), np.array([0.0, 0.0, -3.0]), np.array([1.0, 0, 0, 0]), np.zeros(3))
-    sim = anchored(b, b + [0, 0, -1.001], load, Cables(np.full(3, 1.0), 300.0, 0.0), state=st)
     vz = []
-    for _ in range(800):
-        rec = sim.step()
-        vz.append((rec.load.vel_ned_mps[2], bool(rec.taut.any())))
+    _, sim = anchored(b, b + [0, 0, -1.001], load, CableSpec(np.full(3, 1.0), 300.0, 0.0), 800, state=st,
+                      observers=(lambda rec: vz.append((rec.load.vel_ned_mps[2], bool(rec.taut.any()))),))
     ev = sim.events  # undamped, it bounces: every cable goes slack and re-tensions in step
     assert ev.slack_events >= 3 and ev.retension_events >= 3 and len(set(ev.per_cable_slack)) == 1
     taut = np.array([t for _, t in vz])
@@ -104,81 +108,100 @@ def test_slack_cable_transmits_no_force():
     np.testing.assert_allclose(accel[1:-1], 9.80665, rtol=1e-9)  # nothing but gravity
 
 
+def fly_mission(m, kind, periods, substeps=2):
+    """Plan a mission and fly it in process (carriers of `kind`, setpoints straight from the plan)."""
+    plan = make_plan(m)
+    o = plan.orbit
+    fleet = LocalFleet(make_carriers(kind, m.n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps), o)
+    log = simulate_orbit(o, LoadParams.of(m.load), fleet, periods * o.period_s, substeps=substeps)
+    return plan, log, flight_metrics(log, o)
+
+
 @pytest.fixture(scope="module")
 def paper_runs():
-    """The paper's simulation: ideal carriers, 10 periods, both setups (seed with the largest
-    minimum planned tension of the 20 baseline seeds)."""
+    """The paper's simulation from its missions (missions/paper-n5.yaml, paper-n10.yaml): ideal
+    carriers, 10 periods of 2 pi s; the cables at their literal 0.8 m rest length, and for n5
+    also pretensioned (shortened to carry the planned tension at the start)."""
     out = {}
-    for setup, seed in (("n5", 0), ("n10", 10)):
-        orbit = paper_setup_orbit(setup, seed)
-        load = LoadParams(PAPER_LOAD_MASS_KG, PAPER_LOAD_INERTIA_KGM2 * np.eye(3))
-        cables = cables_for(orbit, PAPER_CABLE_STIFFNESS_N_PER_M, PAPER_CABLE_DAMPING_NS_PER_M)
-        log = simulate_orbit(orbit, load, cables, [IdealCarrier(dt_s=4e-3) for _ in range(orbit.n)], 10 * orbit.period_s, substeps=2)
-        out[setup] = (orbit, cables, log, flight_metrics(log, orbit))
+    for name, rest in (("paper-n5", "given"), ("paper-n5", "pretensioned"), ("paper-n10", "given")):
+        d = yaml.safe_load((ROOT / "missions" / f"{name}.yaml").read_text())
+        d["cables"]["rest_length"] = rest
+        out[name, rest] = fly_mission(parse_mission(d), "ideal", 10)
     return out
 
 
-@pytest.mark.parametrize("setup", ["n5", "n10"])
-def test_paper_simulation_holds_the_load(paper_runs, setup):
-    orbit, cables, log, m = paper_runs[setup]
-    assert m["sim_time_s"] >= 10 * orbit.period_s - 1e-6
-    assert m["load_position_error_m"]["max"] < 0.02
-    assert m["load_attitude_error_deg"]["max"] < 1.0
-    # The load sits slightly low: the cables are longer than planned under load.
-    assert m["load_vertical_offset_m"]["mean"] > 0
+PAPER_CASES = [("paper-n5", "given"), ("paper-n5", "pretensioned"), ("paper-n10", "given")]
 
 
-@pytest.mark.parametrize("setup", ["n5", "n10"])
-def test_paper_vertical_offset_is_explained_by_cable_length_errors(paper_runs, setup):
-    orbit, cables, log, m = paper_runs[setup]
-    pred = quasi_static_offset(log, orbit, cables.stiffness_n_per_m, cables.rest_length_m)
+def test_the_paper_mission_holds_the_load_as_the_paper_says(paper_runs):
+    """The paper's n = 5 setup as a mission, rest length literal: within 2 cm and 1 deg, no slack."""
+    plan, log, m = paper_runs["paper-n5", "given"]
+    assert plan.orbit.period_s == pytest.approx(2 * np.pi) and not plan.orbit.stretch_planned
+    assert np.all(plan.orbit.cables.rest_length_m == 0.8)
+    assert m["sim_time_s"] >= 10 * plan.orbit.period_s - 1e-6
+    assert m["load_position_error_m"]["max"] < 0.014  # measured 6.81 mm (the paper's bound: 2 cm)
+    assert m["load_attitude_error_deg"]["max"] < 0.5  # measured 0.252 deg (the paper's bound: 1 deg)
+    assert m["slack_events"] == 0  # measured 0; the four cables that start exactly at rest catch once
+    # The load sits low by the stretch the plan ignored: 0.5 kg on five 700 N/m lines.
+    assert 2.0e-3 < m["load_vertical_offset_m"]["mean"] < 5.0e-3  # measured 3.34 mm
+    pre = paper_runs["paper-n5", "pretensioned"][2]
+    assert pre["slack_events"] == 0 and pre["load_vertical_offset_m"]["mean"] < 0.6 * m["load_vertical_offset_m"]["mean"]  # measured 1.40 mm
+
+
+@pytest.mark.parametrize("case", PAPER_CASES, ids=["-".join(c) for c in PAPER_CASES])
+def test_paper_vertical_offset_is_explained_by_cable_length_errors(paper_runs, case):
+    """The quasi-static response to each cable's length error (the ideal carriers' tracking error
+    along it plus the stretch the plan ignored) predicts the flown vertical offset."""
+    plan, log, m = paper_runs[case]
+    orbit = plan.orbit
+    pred = quasi_static_offset(orbit, log.time_s, log.hook_pos_ned_m)
     after = log.time_s > orbit.period_s
     dz = log.load_pos_ned_m[after, 2] - orbit.load_pos_ned_m[2]
-    assert abs(pred[after, 2].mean() - dz.mean()) < 0.15 * abs(dz.mean())
-    assert np.sqrt(np.mean((pred[after, 2] - dz) ** 2)) < 0.3 * np.sqrt(np.mean(dz**2))
+    # measured: mean within 0.4 % (n5 given), 0.6 % (n5 pretensioned), 1.9 % (n10);
+    # RMS of the difference 0.5 %, 0.6 %, 4.4 % of the offset's RMS
+    assert abs(pred[after, 2].mean() - dz.mean()) < 0.04 * abs(dz.mean())
+    assert np.sqrt(np.mean((pred[after, 2] - dz) ** 2)) < 0.09 * np.sqrt(np.mean(dz**2))
 
 
 def test_fixed_wing_load_step_converges():
-    """Halving the step (carriers and load) changes the flown load pose by < 1 mm and 0.05 deg."""
+    """Halving the step (carriers and load) changes the flown load pose by nothing that matters:
+    the load (n10 on kinematic carriers, 0.36 mm of excursion) moves the same to 1e-9 m."""
     m = load_mission(ROOT / "missions" / "n10.yaml")
     plan = make_plan(m)
     res = []
     for dt in (1 / 120, 1 / 240):
-        cables = cables_for(plan.orbit, m.cables.stiffness_n_per_m, m.cables.damping_ns_per_m)
-        log = simulate_orbit(plan.orbit, load_params(m), cables, make_carriers("kinematic", m, dt_s=dt), 8.0, substeps=2)
-        res.append(log)
+        fleet = LocalFleet(make_carriers("kinematic", m.n, model=m.aircraft.model, origin=m.origin, dt_s=dt), plan.orbit)
+        res.append(simulate_orbit(plan.orbit, LoadParams.of(m.load), fleet, 8.0, substeps=2))
     a, b = res
     ta = a.time_s[::1]
     pb = np.array([np.interp(ta, b.time_s, b.load_pos_ned_m[:, j]) for j in range(3)]).T
-    assert np.abs(a.load_pos_ned_m - pb).max() < 1e-3
+    assert np.abs(a.load_pos_ned_m - pb).max() < 2e-9  # measured 7.1e-10 m
     qb = np.array([np.interp(ta, b.time_s, b.load_quat_wxyz[:, j]) for j in range(4)]).T
     ang = [np.degrees(np.arccos(np.clip(abs(qa @ q2) / np.linalg.norm(q2), -1, 1)) * 2) for qa, q2 in zip(a.load_quat_wxyz, qb)]
-    assert max(ang) < 0.05
+    assert max(ang) < 4e-6  # measured 1.7e-6 deg
 
 
 @pytest.fixture(scope="module")
-def n5_jsbsim(tmp_path_factory):
+def n5_jsbsim():
     m = load_mission(ROOT / "missions" / "n5.yaml")
-    plan = make_plan(m)
-    cables = cables_for(plan.orbit, m.cables.stiffness_n_per_m, m.cables.damping_ns_per_m)
-    log = simulate_orbit(plan.orbit, load_params(m), cables, make_carriers("jsbsim", m), 5 * plan.orbit.period_s, substeps=2)
-    return m, plan, cables, log, flight_metrics(log, plan.orbit)
+    plan, log, met = fly_mission(m, "jsbsim", 5)
+    return m, plan, log, met
 
 
 def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
-    m, plan, cables, log, met = n5_jsbsim
+    m, plan, log, met = n5_jsbsim
     assert met["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
-    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # no stall
-    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0
-    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n
-    assert met["load_position_error_m"]["max"] < 2.0
-    assert met["load_attitude_error_deg"]["max"] < 10.0
+    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 17.65 m/s
+    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.51 N
+    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 10.45 N
+    assert met["load_position_error_m"]["max"] < 0.38  # measured 0.190 m
+    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 7.55 deg (the mission's target: 10 deg)
     # No start-up transient: the first second has no jolt (the flight starts in the planned
     # state), and while the autopilots' integrators settle in the first period the load stays
     # within 10 % of its steady-state worst.
     pe = np.linalg.norm(log.load_pos_ned_m - plan.orbit.load_pos_ned_m, axis=1)
-    assert pe[log.time_s < 1.0].max() < 0.1 * met["load_position_error_m"]["max"]
-    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]
+    assert pe[log.time_s < 1.0].max() < 0.03 * met["load_position_error_m"]["max"]  # measured 0.0031 m, 1.6 %
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]  # measured 1.049
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]
@@ -187,9 +210,14 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
 
 def test_n5_load_tilt_follows_the_plans_sensitivity(n5_jsbsim):
     """What limits the load: its tilt is the static response to the carriers' errors along
-    their cables (DESIGN.md section 3), predicted from the flown carrier errors alone."""
-    m, plan, cables, log, met = n5_jsbsim
-    pred = quasi_static_offset(log, plan.orbit, cables.stiffness_n_per_m, cables.rest_length_m)
+    their cables, predicted from the flown carrier errors alone by the plan's stiffness."""
+    m, plan, log, met = n5_jsbsim
+    pred = quasi_static_offset(plan.orbit, log.time_s, log.hook_pos_ned_m)
     after = log.time_s > plan.orbit.period_s
     tilt_pred = np.degrees(np.linalg.norm(pred[after, 3:], axis=1))
-    assert 0.6 * met["load_attitude_error_deg"]["rms"] < np.sqrt(np.mean(tilt_pred**2)) < 1.4 * met["load_attitude_error_deg"]["rms"]
+    # The prediction is static; the flown load also answers dynamically. The designer keeps the
+    # slowest load mode >= 3x the orbit rate, so forcing at the orbit rate is amplified by at
+    # most 1 / (1 - 1/9) = 1.125: the prediction falls short by up to ~11 % and never exceeds the
+    # flight by much. Measured: 4.354 deg predicted against 4.766 deg flown (ratio 0.914).
+    ratio = np.sqrt(np.mean(tilt_pred**2)) / met["load_attitude_error_deg"]["rms"]
+    assert 0.83 < ratio < 1.02

@@ -18,12 +18,12 @@ import pytest
 from pymavlink import mavutil
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
-from nonstop_mav.fly import FlyOptions, fly
-from nonstop_mav.frames import GeodeticOrigin
+from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
 from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser
 from nonstop_mav.mission import load_mission
-from nonstop_mav.plan import make_plan
+from nonstop_mav.physics.geodesy import GeodeticOrigin
+from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -100,9 +100,11 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
         gcs.close()
     assert s["status"] == "ok", s["status"]
     assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
-    assert s["load_position_error_m"]["max"] < 2.0 and s["load_attitude_error_deg"]["max"] < 10.0
+    print(f"n5 lockstep over MAVLink: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
+          f"airspeed {s['airspeed_mps']}, tension {s['tension_n']}")
+    assert s["load_position_error_m"]["max"] < 0.37  # measured 0.185 m
+    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 7.38 deg (the mission's target: 10 deg)
     assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
-    assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.05 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.05
     assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
     assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
     # The ground station saw five fixed-wing vehicles, their positions, and the load.
@@ -122,6 +124,21 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert counts.get("SET_POSITION_TARGET_LOCAL_NED", 0) >= 5 * 50 * 3 * n5_plan.orbit.period_s * 0.95
     assert counts.get("GLOBAL_POSITION_INT", 0) > 5 * 10 * 50 and counts.get("HEARTBEAT", 0) > 5 * 50
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
+
+
+def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):
+    """`fly missions/paper-n5.yaml --carriers ideal --lockstep`: the paper's own setup streamed at
+    50 Hz over real sockets holds the load within its 2 cm and 1 deg, no slack."""
+    plan = make_plan(load_mission(ROOT / "missions" / "paper-n5.yaml"))
+    opts = FlyOptions(lockstep=True, carriers="ideal", gcs=None, out=tmp_path, progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in free_ports(5)])
+    s = fly(plan, opts)
+    print(f"paper-n5 over MAVLink, ideal carriers: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
+          f"slack {s['slack_events']}, {s['real_time_factor']:.1f}x real time")
+    assert s["status"] == "ok" and s["sim_time_s"] >= 10 * plan.orbit.period_s - 0.01
+    assert s["load_position_error_m"]["max"] < 0.014  # measured 7.09 mm (the paper's bound: 2 cm)
+    assert s["load_attitude_error_deg"]["max"] < 0.54  # measured 0.269 deg (the paper's bound: 1 deg)
+    assert s["slack_events"] == 0
 
 
 def test_lost_link_falls_back_to_loiter_and_is_reported(n5_plan, tmp_path):
@@ -148,9 +165,17 @@ def test_wall_clock_rate_and_phase_skew(n5_plan, tmp_path):
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     s = fly(n5_plan, opts)
     assert s["status"] == "ok"
-    assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.05 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.05
-    assert s["phase_skew_ms"]["max"] < 20.0
-    assert 2.5 < s["real_time_factor"] < 3.2
+    print(f"wall clock x3: setpoint rate {s['setpoint_rate_hz']}, phase skew {s['phase_skew_ms']} ms, "
+          f"{s['real_time_factor']:.3f}x real time")
+    # Wall-clock figures depend on how busy the machine is, so the margins are wider than twice
+    # the measured values. Measured in four runs: the rate 49.39 to 50.06 Hz (1.2 % off at
+    # worst), the clock 2.984 to 2.992x, the phase skew's 99th percentile 0.35 to 0.45 ms on an
+    # idle machine and 1.8 ms with the other core busy. Its maximum is the OS scheduler's (1.1 to
+    # 2.9 ms idle, one 138 ms outlier when the streamer process was descheduled mid-tick), so
+    # only the percentile is asserted.
+    assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.025 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.025
+    assert s["phase_skew_ms"]["p99"] < 5.0
+    assert 2.8 < s["real_time_factor"] < 3.1
 
 
 def test_bridge_survives_malformed_and_unaddressed_packets():

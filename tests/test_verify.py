@@ -3,16 +3,10 @@
 import numpy as np
 import pytest
 
-from nonstop_mav.geometry import gravity_wrench, make_grasp
-from nonstop_mav.paper import (
-    PAPER_LOAD_MASS_KG,
-    paper_A,
-    paper_n5_attachments,
-    paper_orbit,
-    ring_attachments,
-)
-from nonstop_mav.periodic import TrigSeries, certified_min
-from nonstop_mav.verify import force_series, verify_problem1
+from nonstop_mav.paper.geometry import gravity_wrench, make_grasp
+from nonstop_mav.paper.linear import PAPER_LOAD_MASS_KG, paper_A, paper_n5_attachments, paper_orbit, ring_attachments
+from nonstop_mav.paper.periodic import TrigSeries, certified_min
+from nonstop_mav.paper.verify import force_series, verify_problem1
 
 
 def test_trig_series_derivatives_and_bounds():
@@ -80,10 +74,23 @@ def test_force_series_matches_pointwise_forces():
 
 
 def test_paper_A_is_the_best_conditioned_of_its_draws():
-    A = paper_A(9, np.random.default_rng(0))
+    """Against an independent reference: the 1000 candidates drawn one at a time from the same
+    seeded stream, each one's condition number from the closed-form singular values of a k x 2
+    matrix (the eigenvalues of its 2 x 2 Gram matrix), the smallest kept."""
+    k = 9
+    A = paper_A(k, np.random.default_rng(0))
+    rng = np.random.default_rng(0)
+    best, best_cond = None, np.inf
+    for _ in range(1000):
+        C = rng.random((k, 2))
+        a, b, c = C[:, 0] @ C[:, 0], C[:, 0] @ C[:, 1], C[:, 1] @ C[:, 1]
+        disc = np.sqrt((a - c) ** 2 + 4 * b * b)
+        cond = np.sqrt((a + c + disc) / (a + c - disc))
+        if cond < best_cond:
+            best, best_cond = C, cond
     assert A.shape == (9, 2) and np.all((A >= 0) & (A <= 1))
-    cands = np.random.default_rng(0).random((1000, 9, 2))
-    assert np.linalg.cond(A) == pytest.approx(np.linalg.cond(cands).min())
+    assert np.array_equal(A, best)
+    assert np.linalg.cond(A) == pytest.approx(best_cond, rel=1e-9)
 
 
 @pytest.mark.parametrize("setup", ["n5", "n10"])

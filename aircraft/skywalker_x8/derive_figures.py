@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from nonstop_mav.jsbsim_boundary import aero_coefficients, model_figures
+from nonstop_mav.carriers.models import aero_coefficients, model_figures
 
 HERE = Path(__file__).resolve().parent
 RHO = 1.225 * (1.0 - 2.25577e-5 * 500.0) ** 4.2559  # ISA density at 500 m

@@ -1,15 +1,20 @@
-"""The one small interface between the simulation loop and a carrier.
+"""The one small interface between the simulation and a carrier, and what flows across it.
 
 The load-and-cable integrator only ever sees this: it reads each carrier's tow-hook position
 and velocity, computes the cable force, and hands the force on the carrier back in step().
-Implementations: the paper's ideal point-mass carrier and the JSBSim aircraft with its
-autopilot. Positions refer to the tow hook, the point where the cable ends.
+Implementations: the paper's ideal point-mass carrier, a kinematic (perfect) tracker, a fixed
+anchor, and the JSBSim aircraft with its autopilot. Positions refer to the tow hook, the point
+where the cable ends. tests/test_carrier_interface.py checks every implementation against it.
+
+A TargetSource gives every carrier's hook target at any time (the plan's orbit is one); the
+streamer and the in-process fleet fly whatever source they are handed.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -29,13 +34,29 @@ class Setpoint:
 
 
 @dataclass(frozen=True)
+class AeroState:
+    """Air data and propulsion of a winged carrier: alpha_rad, beta_rad (angle of attack and
+    sideslip), rpm, thrust_n, current_a (motor current), elevon_rad (left, right deflection,
+    trailing edge down positive)."""
+
+    alpha_rad: float
+    beta_rad: float
+    rpm: float
+    thrust_n: float
+    current_a: float
+    elevon_rad: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class CarrierState:
     """What a carrier reports after each step.
 
     hook_pos_ned_m / hook_vel_ned_mps: the tow hook (cable end) in local NED (m, m/s).
     vel_ned_mps: velocity of the aircraft reference point over ground; airspeed_mps: true
-    airspeed; roll/pitch/yaw_rad: attitude of the body FRD frame in NED (3-2-1 Euler).
-    mode: the autopilot's flight mode ("OFFBOARD", "LOITER", ...).
+    airspeed; roll/pitch/yaw_rad: attitude of the body FRD frame in NED (3-2-1 Euler);
+    body_rates_frd_rps: (p, q, r); throttle: 0..1; mode: the flight mode ("OFFBOARD",
+    "LOITER", ...); target_pos_ned_m: the hook position its controller tracked (None if it
+    has none); aero: air data and propulsion (None for carriers without wings).
     """
 
     time_s: float
@@ -46,9 +67,11 @@ class CarrierState:
     roll_rad: float = 0.0
     pitch_rad: float = 0.0
     yaw_rad: float = 0.0
+    body_rates_frd_rps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     throttle: float = 0.0
     mode: str = "OFFBOARD"
-    extra: dict = field(default_factory=dict)
+    target_pos_ned_m: tuple[float, float, float] | None = None
+    aero: AeroState | None = None
 
 
 class Carrier(ABC):
@@ -74,3 +97,14 @@ class Carrier(ABC):
     @abstractmethod
     def state(self) -> CarrierState:
         """The state after the last reset or step."""
+
+
+class TargetSource(Protocol):
+    """Hook targets of n carriers at any time: what a streamer streams and a fleet flies."""
+
+    @property
+    def n(self) -> int: ...
+
+    def targets(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(pos_ned_m, vel_ned_mps, acc_ned_mps2) at times t_s (T,): each (T, n, 3)."""
+        ...

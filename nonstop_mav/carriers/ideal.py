@@ -1,4 +1,5 @@
-"""The paper's ideal carrier (section V) and a fixed anchor, behind the Carrier interface.
+"""The paper's ideal carrier (section V), a perfect tracker and a fixed anchor, behind the
+Carrier interface.
 
 IdealCarrier: a gravity-compensated point mass M driven by the paper's tracking controller,
 the cable force left uncompensated (a disturbance the controller rejects):

@@ -1,16 +1,16 @@
-"""A JSBSim fixed-wing aircraft flown by the project's autopilot, behind the Carrier interface.
+"""A JSBSim fixed-wing aircraft flown by a pluggable controller, behind the Carrier interface.
 
 Positions refer to the tow hook. reset() puts the aircraft straight into the flight state that
 flies the planned acceleration against the planned cable force: attitude, body rates, surfaces
 and throttle are trimmed on the JSBSim model itself (a Newton iteration on JSBSim's own force
 and moment balance) and the propeller is brought to its steady speed, so the load simulation
-sees no start-up transient. step() feeds the cable force to the hook, runs the autopilot on the
-current state and advances JSBSim one dt.
+sees no start-up transient. step() feeds the cable force to the hook, runs the controller on the
+current state and advances JSBSim one dt. The controller is the project's fixed-wing autopilot
+unless a controller factory is given (autopilot.base.Controller is the interface).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -19,24 +19,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..autopilot import (
-    G_MPS2,
-    AirframeModel,
-    AutopilotConfig,
-    Commands,
-    FixedWingAutopilot,
-    Measurement,
-    Table1D,
-    ThrustMap,
-    body_axes,
-    euler_from_axes,
-    path_axes,
-    rotation_ned_from_frd,
-    solve_demand,
-)
-from ..frames import GeodeticOrigin
-from ..jsbsim_boundary import JSBSimAircraft, JSBSimModelError, ModelFigures, aero_coefficients, model_figures
-from .base import Carrier, CarrierState, Setpoint
+from ..physics.constants import GRAVITY_MPS2
+from ..physics.geodesy import GeodeticOrigin
+from ..physics.rotations import euler_to_R_rows
+from .autopilot.airframe import AirframeModel, DemandLimits, Table1D, ThrustMap, body_axes, euler_from_axes, solve_demand
+from .autopilot.base import Commands, Controller, Measurement
+from .autopilot.fixed_wing import AutopilotConfig, FixedWingAutopilot
+from .base import AeroState, Carrier, CarrierState, Setpoint
+from .jsbsim_aircraft import JSBSimAircraft
+from .models import AircraftModelError, ModelFigures, aero_coefficients, model_figures
 
 DEFAULT_MODEL = "skywalker_x8"
 DEFAULT_ORIGIN = GeodeticOrigin(47.3977, 8.5456, 488.0)
@@ -87,6 +78,10 @@ def _airframe(model: str, aircraft_dir: str, dt_s: float) -> tuple[AirframeModel
     return am, fig
 
 
+ControllerFactory = Callable[[AirframeModel, ModelFigures], Controller]
+"""Builds a carrier's controller from what is known of its airframe (called at every reset)."""
+
+
 def default_autopilot_config(fig: ModelFigures) -> AutopilotConfig:
     """Limits from the model's figures: 15 % margin over stall (the angle-of-attack limit is the
     stall protection; the speed floor trades height for speed), 5 % under the top speed."""
@@ -96,6 +91,11 @@ def default_autopilot_config(fig: ModelFigures) -> AutopilotConfig:
         airspeed_max_mps=0.95 * fig.max_level_speed_mps,
         loiter_airspeed_mps=fig.cruise_speed_mps,
     )
+
+
+def fixed_wing_autopilot(airframe: AirframeModel, fig: ModelFigures) -> Controller:
+    """The default controller: the project's fixed-wing autopilot with the model's limits."""
+    return FixedWingAutopilot(airframe, default_autopilot_config(fig))
 
 
 @dataclass(frozen=True)
@@ -113,150 +113,27 @@ class TrimPoint:
     residual: float
 
 
-@dataclass(frozen=True)
-class TrackingRun:
-    """A flown target: per step time_s (n,), hook position error err_ned_m (n, 3) (flown minus
-    target), the same split into err_path_m (n, 3) = (along-track, cross-track right, vertical
-    down) of the target's velocity, airspeed_mps (n,), modes (n,)."""
-
-    time_s: np.ndarray
-    err_ned_m: np.ndarray
-    err_path_m: np.ndarray
-    airspeed_mps: np.ndarray
-    modes: tuple[str, ...]
-
-    def stats(self, t_from_s: float = 0.0, t_to_s: float = np.inf) -> dict:
-        """RMS and max of the 3-D error and RMS/max |.| per path axis over [t_from, t_to)."""
-        sel = (self.time_s >= t_from_s) & (self.time_s < t_to_s)
-        e3 = np.linalg.norm(self.err_ned_m[sel], axis=1)
-        ep = self.err_path_m[sel]
-        out = {"rms_m": float(np.sqrt(np.mean(e3**2))), "max_m": float(e3.max()),
-               "airspeed_min_mps": float(self.airspeed_mps[sel].min()), "airspeed_max_mps": float(self.airspeed_mps[sel].max())}
-        for i, name in enumerate(("along", "cross", "vertical")):
-            out[f"{name}_rms_m"] = float(np.sqrt(np.mean(ep[:, i] ** 2)))
-            out[f"{name}_max_m"] = float(np.abs(ep[:, i]).max())
-            out[f"{name}_mean_m"] = float(ep[:, i].mean())
-        return out
-
-
-TargetFn = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
-ForceFn = Callable[[float, np.ndarray], np.ndarray]
-
-
-def fly_target(carrier: Carrier, target: TargetFn, duration_s: float, hook_force: ForceFn | None = None,
-               setpoint_period_s: float | None = None, t0_s: float = 0.0, reset: bool = True) -> TrackingRun:
-    """Fly `carrier` after a time-parametrised target for duration_s and record the errors.
-
-    target(t) -> (pos_ned_m, vel_ned_mps, acc_ned_mps2) of the hook; hook_force(t, hook_pos_ned_m)
-    -> the force on the carrier (N, NED; default none). Setpoints (pos, vel and acc, all three)
-    are sent every setpoint_period_s (default: every step). With reset, the carrier starts in
-    the target's state at t0_s.
-    """
-    force = hook_force or (lambda t, p: np.zeros(3))
-    if reset:
-        p, v, a = target(t0_s)
-        carrier.reset(p, v, a, force(t0_s, p), t0_s)
-    period = setpoint_period_s or carrier.dt_s
-    n = int(round(duration_s / carrier.dt_s))
-    ts, err, errp, va, modes = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), []
-    next_sp = carrier.state.time_s
-    for k in range(n):
-        st = carrier.state
-        t = st.time_s
-        if t >= next_sp - 1e-9:
-            carrier.set_setpoint(Setpoint(t, *target(t)))
-            next_sp += period
-        st = carrier.step(force(t, st.hook_pos_ned_m))
-        p, v, _ = target(st.time_s)
-        e = st.hook_pos_ned_m - p
-        ax = path_axes(tuple(v), tuple(st.vel_ned_mps))
-        ts[k], err[k], va[k] = st.time_s, e, st.airspeed_mps
-        errp[k] = (float(np.dot(e, ax[0])), float(np.dot(e, ax[1])), float(np.dot(e, ax[2])))
-        modes.append(st.mode)
-    return TrackingRun(ts, err, errp, va, tuple(modes))
-
-
-# --- reference targets of the designer's character (tests, benchmarks) ---------------------------------------
-
-
-def circle(radius_m=60.0, speed_mps=16.0, alt_m=100.0):
-    """A horizontal circle flown clockwise (seen from above) at constant speed; period."""
-    w = speed_mps / radius_m
-
-    def target(t):
-        c, s = math.cos(w * t), math.sin(w * t)
-        return (np.array([radius_m * c, radius_m * s, -alt_m]), np.array([-speed_mps * s, speed_mps * c, 0.0]),
-                np.array([-speed_mps * w * c, -speed_mps * w * s, 0.0]))
-    return target, 2.0 * math.pi / w
-
-
-def inclined_orbit(a_m=56.0, b_m=50.0, inclination_deg=8.0, mean_speed_mps=16.8, speed_swing_mps=2.6, alt_m=100.0):
-    """An ellipse in a plane tilted by inclination_deg (climb and descent within +-8 deg), flown
-    with a periodic time law that is slowest at the top: speed 15.0 to 20.5 m/s, bank up to 35
-    deg, roughly trading speed for height as a good designer's orbit would. A negative
-    speed_swing_mps makes it fastest at the top instead, an orbit that must shed energy faster
-    than drag allows on the way down. Returns (target, period).
-    """
-    i = math.radians(inclination_deg)
-    e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, math.cos(i), -math.sin(i)])
-    c = np.array([0.0, 0.0, -alt_m])
-    om = mean_speed_mps / math.sqrt(a_m * b_m)
-    eps = speed_swing_mps / mean_speed_mps
-
-    def target(t):
-        tau = om * t
-        s, sd, sdd = tau + eps * math.cos(tau), om * (1.0 - eps * math.sin(tau)), -om * om * eps * math.cos(tau)
-        p = a_m * math.cos(s) * e1 + b_m * math.sin(s) * e2
-        dp = -a_m * math.sin(s) * e1 + b_m * math.cos(s) * e2
-        ddp = -a_m * math.cos(s) * e1 - b_m * math.sin(s) * e2
-        return c + p, dp * sd, ddp * sd * sd + dp * sdd
-    return target, 2.0 * math.pi / om
-
-
-def pull_towards(point_ned_m, tension_n):
-    """A cable of constant tension pulling the hook towards a point (the load below the orbit)."""
-    point = np.asarray(point_ned_m, float)
-
-    def force(t, hook_pos_ned_m):
-        d = point - hook_pos_ned_m
-        return tension_n * d / np.linalg.norm(d)
-    return force
-
-
-def perturbed_airframe(am: AirframeModel) -> AirframeModel:
-    """The controller's model off by what a real identification might miss: lift -10 %, drag
-    +25 %, pitch stiffness +20 %, control power -20 %, roll damping +20 %, side force -30 %,
-    inertia +25 %, thrust -15 %, mass +5 % (for robustness tests)."""
-    return dataclasses.replace(
-        am, mass_kg=1.05 * am.mass_kg, inertia_kgm2=tuple(1.25 * v for v in am.inertia_kgm2),
-        cl_alpha=Table1D(am.cl_alpha.x, tuple(0.9 * v for v in am.cl_alpha.y)),
-        cd_alpha=Table1D(am.cd_alpha.x, tuple(1.25 * v for v in am.cd_alpha.y)),
-        cm_alpha=Table1D(am.cm_alpha.x, tuple(1.2 * v for v in am.cm_alpha.y)),
-        cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
-        thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
-                             tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
-
-
 class JSBSimCarrier(Carrier):
-    """A JSBSim aircraft with the project's autopilot; positions refer to its tow hook.
+    """A JSBSim aircraft flown by a controller; positions refer to its tow hook.
 
-    model: folder name under aircraft/ (or aircraft_dir); origin: the local NED origin;
-    wind_ned_mps: steady wind (air velocity over ground, NED). CarrierState.extra carries
-    alpha_rad, beta_rad, rpm, current_a, thrust_n, elevon_rad, the autopilot's commands and the
-    target it tracked (target_pos_ned_m, target_vel_ned_mps).
+    model: a model on the aircraft search path (or in aircraft_dir); origin: the local NED
+    origin; wind_ned_mps: steady wind (air velocity over ground, NED); controller_factory:
+    builds the controller from the airframe model and the model's figures at every reset
+    (default: fixed_wing_autopilot). CarrierState.aero carries the air data and propulsion.
     """
 
     def __init__(self, model: str = DEFAULT_MODEL, origin: GeodeticOrigin = DEFAULT_ORIGIN,
                  aircraft_dir: str | Path | None = None, dt_s: float = 1.0 / 120.0,
-                 wind_ned_mps=(0.0, 0.0, 0.0), config: AutopilotConfig | None = None, fdm_steps: int = 1) -> None:
-        """dt_s: the autopilot's (and this carrier's) step; JSBSim runs fdm_steps times per step."""
+                 wind_ned_mps=(0.0, 0.0, 0.0), controller_factory: ControllerFactory = fixed_wing_autopilot,
+                 fdm_steps: int = 1) -> None:
+        """dt_s: the controller's (and this carrier's) step; JSBSim runs fdm_steps times per step."""
         adir = str(Path(aircraft_dir).resolve()) if aircraft_dir is not None else None
         self.fdm_steps = int(fdm_steps)
         self.airframe, self.figures = _airframe(model, adir, dt_s / self.fdm_steps)
         self.aircraft = JSBSimAircraft(model, origin, adir, dt_s / self.fdm_steps)
         self.dt_s = dt_s
-        self.config = config or default_autopilot_config(self.figures)
-        self.autopilot = FixedWingAutopilot(self.airframe, self.config)
+        self.controller_factory = controller_factory
+        self.controller = controller_factory(self.airframe, self.figures)
         self.wind_ned_mps = (0.0, 0.0, 0.0)
         self.set_wind(wind_ned_mps)
         self._hook_force = (0.0, 0.0, 0.0)
@@ -272,18 +149,18 @@ class JSBSimCarrier(Carrier):
 
     def reset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0) -> CarrierState:
         self._commands = self.trim(pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s).commands
-        self.autopilot = FixedWingAutopilot(self.airframe, self.config)
+        self.controller = self.controller_factory(self.airframe, self.figures)
         # hold the planned state as the target until the first setpoint arrives
-        self.autopilot.set_setpoint(time_s, pos_ned_m, vel_ned_mps, acc_ned_mps2, arrival_time_s=time_s)
+        self.controller.set_setpoint(time_s, pos_ned_m, vel_ned_mps, acc_ned_mps2, arrival_time_s=time_s)
         self._observe()
-        self.autopilot.preload(self._commands, self._measurement())
+        self.controller.preload(self._commands, self._measurement())
         self._state = self._carrier_state()
         return self._state
 
     def set_setpoint(self, sp: Setpoint | None) -> None:
         if sp is None:
-            return  # nothing arrived: the autopilot's timeout takes over
-        self.autopilot.set_setpoint(sp.time_s, sp.pos_ned_m, sp.vel_ned_mps, sp.acc_ned_mps2,
+            return  # nothing arrived: the controller's timeout takes over
+        self.controller.set_setpoint(sp.time_s, sp.pos_ned_m, sp.vel_ned_mps, sp.acc_ned_mps2,
                                     arrival_time_s=self.aircraft.time_s)
 
     def step(self, hook_force_ned_n) -> CarrierState:
@@ -293,7 +170,7 @@ class JSBSimCarrier(Carrier):
         if f != self._hook_force:
             self._hook_force = f
             self.aircraft.set_hook_force_ned_n(f)
-        c = self.autopilot.update(self._measurement())  # the load cell reads this step's force
+        c = self.controller.update(self._measurement())  # the load cell reads this step's force
         self._commands = c
         self.aircraft.set_controls(c.aileron, c.elevator, c.rudder, c.throttle)
         for _ in range(self.fdm_steps):
@@ -313,7 +190,7 @@ class JSBSimCarrier(Carrier):
     def _observe(self) -> None:
         """Read JSBSim once and place the hook (NED position and velocity) from the CG state."""
         s = self.aircraft.read()
-        R = rotation_ned_from_frd(*s.rpy_rad)
+        R = euler_to_R_rows(*s.rpy_rad)
         r = self.airframe.hook_frd_m
         w = s.pqr_rps
         wxr = (w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0])
@@ -330,16 +207,12 @@ class JSBSimCarrier(Carrier):
 
     def _carrier_state(self) -> CarrierState:
         s, pos, vel = self._obs
-        c = self._commands
-        dbg = self.autopilot.last_debug
         return CarrierState(
             time_s=s.time_s, hook_pos_ned_m=np.array(pos), hook_vel_ned_mps=np.array(vel),
             vel_ned_mps=np.array(s.vel_ned_mps), airspeed_mps=s.airspeed_mps,
-            roll_rad=s.rpy_rad[0], pitch_rad=s.rpy_rad[1], yaw_rad=s.rpy_rad[2], throttle=c.throttle,
-            mode=self.autopilot.mode,
-            extra={"alpha_rad": s.alpha_rad, "beta_rad": s.beta_rad, "pqr_rps": s.pqr_rps, "rpm": s.rpm, "current_a": s.current_a,
-                   "thrust_n": s.thrust_n, "elevon_rad": s.elevon_rad, "commands": c,
-                   "target_pos_ned_m": dbg.get("target_pos"), "target_vel_ned_mps": dbg.get("target_vel")},
+            roll_rad=s.rpy_rad[0], pitch_rad=s.rpy_rad[1], yaw_rad=s.rpy_rad[2], body_rates_frd_rps=s.pqr_rps,
+            throttle=self._commands.throttle, mode=self.controller.mode, target_pos_ned_m=self.controller.target_pos_ned_m,
+            aero=AeroState(s.alpha_rad, s.beta_rad, s.rpm, s.thrust_n, s.current_a, s.elevon_rad),
         )
 
     def trim(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0,
@@ -350,25 +223,26 @@ class JSBSimCarrier(Carrier):
         Unknowns: roll, pitch, yaw, elevator, aileron, throttle. Equations: the body-axis specific
         force JSBSim computes (aerodynamics, thrust and the cable force) equals a - g, and its
         angular accelerations vanish (the body rates are those of the flight-path rotation).
-        Start: the autopilot's own inversion.
-        Raises JSBSimModelError when no trim exists (e.g. below the stall speed or beyond full
+        Start: the point-mass inversion (autopilot.airframe.solve_demand).
+        Raises AircraftModelError when no trim exists (e.g. below the stall speed or beyond full
         throttle); self.trim_residual is the final residual norm.
         """
         hook_pos, hook_vel, acc = (np.asarray(v, float) for v in (pos_ned_m, vel_ned_mps, acc_ned_mps2))
         self._hook_force = tuple(float(v) for v in hook_force_ned_n)
         self.aircraft.set_hook_force_ned_n(self._hook_force)
-        ac, am, cfg = self.aircraft, self.airframe, self.config
+        ac, am = self.aircraft, self.airframe
+        limits = DemandLimits.of_airframe(am)
         m = am.mass_kg
         F = self._hook_force
-        f_req = (acc[0] - F[0] / m, acc[1] - F[1] / m, acc[2] - G_MPS2 - F[2] / m)  # from aero + thrust
-        sf_ned = np.array([acc[0], acc[1], acc[2] - G_MPS2])
+        f_req = (acc[0] - F[0] / m, acc[1] - F[1] / m, acc[2] - GRAVITY_MPS2 - F[2] / m)  # from aero + thrust
+        sf_ned = np.array([acc[0], acc[1], acc[2] - GRAVITY_MPS2])
         v_air = tuple(hook_vel - np.asarray(self.wind_ned_mps))
         # first guess from the point-mass inversion; density from JSBSim at the planned height
         ac.set_controls(0.0, 0.0, 0.0, 0.5)
         ac.set_state(hook_pos, hook_vel, (0.0, 0.0, math.atan2(v_air[1], v_air[0])), (0.0, 0.0, 0.0), time_s)
         qbar = ac.read().qbar_pa
-        d = solve_demand(am, cfg, f_req, tuple(acc), v_air, qbar, limit=False)
-        d = solve_demand(am, cfg, f_req, tuple(acc), v_air, qbar, d.thrust_n, d.elevator_rad, limit=False)
+        d = solve_demand(am, limits, f_req, tuple(acc), v_air, qbar)
+        d = solve_demand(am, limits, f_req, tuple(acc), v_air, qbar, d.thrust_n, d.elevator_rad)
         rpy0 = euler_from_axes(*body_axes(d))
         throttle0 = am.thrust_map.throttle_for(math.sqrt(sum(v * v for v in v_air)), d.thrust_n)
         dmax = am.surface_max_rad
@@ -377,7 +251,7 @@ class JSBSimCarrier(Carrier):
         omega_ned = np.asarray(d.omega_ned_rps)
 
         def residual(x):
-            R = np.asarray(rotation_ned_from_frd(*x[:3]))
+            R = np.asarray(euler_to_R_rows(*x[:3]))
             w_b = R.T @ omega_ned
             pos_cg = hook_pos - R @ r_hook
             vel_cg = hook_vel - R @ np.cross(w_b, r_hook)
@@ -405,7 +279,7 @@ class JSBSimCarrier(Carrier):
             res = residual(x)
         self.trim_residual = float(np.linalg.norm(res))
         if self.trim_residual > 1e-3:
-            raise JSBSimModelError(f"cannot trim for the planned state (residual {self.trim_residual:.3g}): "
+            raise AircraftModelError(f"cannot trim for the planned state (residual {self.trim_residual:.3g}): "
                                    f"airspeed, load factor or cable force beyond the aircraft's envelope")
         ac.time_s = float(time_s)
         s = ac.read()

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..carriers.base import Carrier, CarrierState, Setpoint
-from ..frames import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
+from ..physics.geodesy import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
 from .conventions import (
     CARRIER_COMPID,
     IGNORE_ACC,
@@ -187,7 +187,7 @@ class VehicleBridge:
                 self.heartbeat(time_s)
             elif name == "SYS_STATUS":
                 sensors = M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_GPS
-                cur = st.extra.get("current_a", 0.0)
+                cur = st.aero.current_a if st.aero is not None else 0.0
                 self._send(self.mav.sys_status_encode(sensors, sensors, sensors, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0), time_s)
             elif name == "SYSTEM_TIME":
                 self.system_time(time_s)
@@ -202,8 +202,7 @@ class VehicleBridge:
                 p, v = st.hook_pos_ned_m, st.vel_ned_mps
                 self._send(self.mav.local_position_ned_encode(ms, p[0], p[1], p[2], v[0], v[1], v[2]), time_s)
             elif name == "ATTITUDE":
-                pqr = st.extra.get("pqr_rps", (0.0, 0.0, 0.0))
-                self._send(self.mav.attitude_encode(ms, st.roll_rad, st.pitch_rad, st.yaw_rad, *pqr), time_s)
+                self._send(self.mav.attitude_encode(ms, st.roll_rad, st.pitch_rad, st.yaw_rad, *st.body_rates_frd_rps), time_s)
             elif name == "VFR_HUD":
                 v = st.vel_ned_mps
                 self._send(self.mav.vfr_hud_encode(st.airspeed_mps, math.hypot(v[0], v[1]), int(round(math.degrees(st.yaw_rad))) % 360,
@@ -368,10 +367,9 @@ class VehicleBridge:
 class LoadPublisher:
     """The load's pose for ground stations: a MAV_TYPE_GENERIC vehicle, system id 100."""
 
-    def __init__(self, origin: GeodeticOrigin, outlet: Outlet, held_pos_ned_m: np.ndarray):
+    def __init__(self, origin: GeodeticOrigin, outlet: Outlet):
         self.origin, self.outlet = origin, outlet
         self.mav = new_parser(LOAD_SYSID, 1)
-        self.held = np.asarray(held_pos_ned_m, float)
         self._next_hb = 0.0
         self._next_pos = 0.0
 
@@ -381,6 +379,8 @@ class LoadPublisher:
         return min(self._next_hb, self._next_pos)
 
     def publish(self, time_s: float, pos_ned_m, vel_ned_mps, rpy_rad, pos_err_m: float, att_err_deg: float) -> None:
+        """The load's pose (m, m/s, rad; NED) and its errors from the held pose (m, deg), as
+        GLOBAL_POSITION_INT, ATTITUDE and NAMED_VALUE_FLOAT POS_ERR / ATT_ERR at 10 Hz."""
         ms = int(round(time_s * 1000))
         out = []
         if time_s + 1e-9 >= self._next_hb:

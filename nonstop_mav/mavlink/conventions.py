@@ -1,4 +1,4 @@
-"""MAVLink conventions of nonstop-mav (DESIGN.md section 5), in one place.
+"""MAVLink conventions of nonstop-mav, in one place: ids, ports, modes, masks, rates, the tick grid.
 
 - MAVLink 2 (pymavlink's v20 common dialect).
 - Carrier i (0-based) is system id i + 1, component 1 (MAV_COMP_ID_AUTOPILOT1),
@@ -9,12 +9,15 @@
   shows it beside the carriers.
 - Ground stations listen on udp 14550.
 - time_boot_ms carries the simulation clock (all simulated vehicles boot together at t = 0);
-  the streamer stamps each setpoint with the phase-clock time it is for.
+  the streamer stamps each setpoint with the phase-clock time it is for: setpoint j is for
+  tick_ms(j, rate) (the tick grid, shared by the streamer and the vehicles that wait for it).
 
 Custom modes (HEARTBEAT.custom_mode, MAV_CMD_DO_SET_MODE param2), shown by name in STATUSTEXT:
 """
 
 from __future__ import annotations
+
+import math
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -24,6 +27,7 @@ LOAD_SYSID = 100
 CARRIER_COMPID = mavlink2.MAV_COMP_ID_AUTOPILOT1
 GCS_DEFAULT = "udpout:127.0.0.1:14550"
 CARRIER_BASE_PORT = 14600  # carrier i listens on 127.0.0.1:(14601 + i) unless the mission says otherwise
+SETPOINT_RATE_HZ_DEFAULT = 50.0
 
 MODE_MANUAL = 0
 MODE_OFFBOARD = 1  # follow SET_POSITION_TARGET_* (PX4 OFFBOARD, ArduPilot GUIDED)
@@ -57,6 +61,16 @@ TELEMETRY_PERIODS_S = {
 
 def carrier_sysid(i: int) -> int:
     return i + 1
+
+
+def tick_ms(j: int, rate_hz: float) -> int:
+    """time_boot_ms of setpoint tick j at rate_hz (ticks start at t = 0)."""
+    return int(round(j * 1000.0 / rate_hz))
+
+
+def tick_index(time_s: float, rate_hz: float) -> int:
+    """The last tick at or before time_s (a tick exactly at time_s counts, to rounding)."""
+    return int(math.floor(time_s * rate_hz + 1e-9))
 
 
 def default_endpoints(n: int) -> list[str]:

@@ -1,11 +1,12 @@
-"""The planner side of MAVLink: stream a plan as SET_POSITION_TARGET_* to every carrier.
+"""The planner side of MAVLink: stream hook targets as SET_POSITION_TARGET_* to every carrier.
 
-The streamer faces any MAVLink vehicles reachable by udpout connection strings, simulated or
-not. It announces itself (1 Hz HEARTBEAT), waits for each carrier's heartbeat, takes control
+The streamer knows no plans: it is handed a TargetSource (carriers.base; the plan's orbit is
+one) and faces any MAVLink vehicles reachable by udpout connection strings, simulated or not.
+It announces itself (1 Hz HEARTBEAT), waits for each carrier's heartbeat, takes control
 (MAV_CMD_DO_SET_MODE to OFFBOARD, arm; each retried until acknowledged, with the first setpoint
-already streaming, as PX4 requires), then streams position, velocity and acceleration from the
-plan at the setpoint rate, all carriers on one shared phase clock, and reports a carrier whose
-heartbeats stop for LINK_LOST_AFTER_S.
+already streaming, as PX4 requires), then streams position, velocity and acceleration at the
+setpoint rate, all carriers on one shared phase clock (the tick grid of conventions), and
+reports a carrier whose heartbeats stop for LINK_LOST_AFTER_S.
 
 Clocks: with wall_clock the phase clock is the vehicles' clock (time_boot_ms of their
 telemetry, the simulation clock for simulated vehicles) extrapolated with the wall clock times
@@ -23,14 +24,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..frames import GeodeticOrigin, ned_to_geodetic
-from ..kinematics import Orbit
+from ..carriers.base import TargetSource
+from ..physics.geodesy import GeodeticOrigin, ned_to_geodetic
 from .bridge import UdpSocket
 from .conventions import (
     IGNORE_YAW,
     IGNORE_YAW_RATE,
     LINK_LOST_AFTER_S,
     MODE_OFFBOARD,
+    SETPOINT_RATE_HZ_DEFAULT,
     STREAMER_COMPID,
     STREAMER_SYSID,
     carrier_sysid,
@@ -38,6 +40,8 @@ from .conventions import (
     new_parser,
     parse_datagram,
     parse_udp_endpoint,
+    tick_index,
+    tick_ms,
 )
 
 M = mavlink2
@@ -46,7 +50,7 @@ M = mavlink2
 @dataclass
 class StreamerConfig:
     endpoints: list[str]
-    rate_hz: float = 50.0
+    rate_hz: float = SETPOINT_RATE_HZ_DEFAULT
     frame: str = "local"  # "local" (SET_POSITION_TARGET_LOCAL_NED) or "global" (..._GLOBAL_INT)
     lockstep: bool = False
     speedup: float = 1.0
@@ -67,8 +71,10 @@ class StreamReport:
 
 
 class Streamer:
-    def __init__(self, orbit: Orbit, origin: GeodeticOrigin, cfg: StreamerConfig, log=None):
-        self.orbit, self.origin, self.cfg = orbit, origin, cfg
+    """Streams `targets` (hook targets in local NED at `origin`) to the vehicles of cfg.endpoints."""
+
+    def __init__(self, targets: TargetSource, origin: GeodeticOrigin, cfg: StreamerConfig, log=None):
+        self.targets, self.origin, self.cfg = targets, origin, cfg
         self.n = len(cfg.endpoints)
         self.log = log or (lambda s: print(s, file=sys.stderr, flush=True))
         self.socks = []
@@ -134,23 +140,23 @@ class Streamer:
 
     # --- setpoints
     def tick_time(self, j: int) -> float:
-        return round(j * 1000.0 / self.cfg.rate_hz) / 1000.0
+        return tick_ms(j, self.cfg.rate_hz) / 1000.0
 
     def _tick(self, j: int):
         if j not in self._ticks:
             if len(self._ticks) > 4096:
                 self._ticks.clear()
-            # Vectorise a block of ticks at once: the plan is evaluated on whole arrays.
+            # Vectorise a block of ticks at once: the targets are evaluated on whole arrays.
             js = np.arange(j, j + 32)
-            kin = self.orbit.at_time(np.array([self.tick_time(k) for k in js]))
+            pos, vel, acc = self.targets.targets(np.array([self.tick_time(k) for k in js]))
             for k_i, k in enumerate(js):
-                self._ticks[int(k)] = (kin.pos_ned_m[k_i], kin.vel_ned_mps[k_i], kin.acc_ned_mps2[k_i])
+                self._ticks[int(k)] = (pos[k_i], vel[k_i], acc[k_i])
         return self._ticks[j]
 
     def _setpoint_msg(self, i: int, j: int):
         pos, vel, acc = self._tick(j)
         p, v, a = pos[i], vel[i], acc[i]
-        ms = int(round(self.tick_time(j) * 1000))
+        ms = tick_ms(j, self.cfg.rate_hz)
         mask = IGNORE_YAW | IGNORE_YAW_RATE
         if self.cfg.frame == "global":
             lat, lon, alt = ned_to_geodetic(self.origin, p)
@@ -241,7 +247,7 @@ class Streamer:
                         next_keepalive = w + period
                     self._receive(0.005)
                 else:
-                    j = int(math.floor(t * cfg.rate_hz + 1e-9))
+                    j = tick_index(t, cfg.rate_hz)
                     for i in range(self.n):
                         if j >= self.next_tick[i]:
                             self._send_tick(i, j)
@@ -272,25 +278,3 @@ class Streamer:
             for s in self.socks:
                 s.close()
         return self.report
-
-
-def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, ready_event=None) -> None:
-    """Entry point of the streamer's own process (it loads the plan file the flight wrote).
-
-    Ctrl-C reaches the whole process group; the flight decides, and stops this process
-    through stop_event, so the report still comes back.
-    """
-    import signal
-
-    from ..plan import load_plan
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        plan = load_plan(plan_path)
-        s = Streamer(plan.orbit, plan.mission.origin, cfg)
-        if ready_event is not None:
-            ready_event.set()
-        rep = s.run(stop_event)
-    except Exception as e:  # noqa: BLE001 - the parent reports it as the run's status
-        rep = StreamReport(status=f"streamer failed: {type(e).__name__}: {e}")
-    result_queue.put(rep.__dict__)

@@ -1,2 +1,3 @@
-"""The load-and-cable simulation: a 6-DoF rigid load on tension-only spring-damper cables,
-coupled to pluggable carriers (nonstop_mav.carriers) in one loop."""
+"""The simulation: the rigid load (rigid), its cables (cables), the load-and-cable physics between
+the hooks (load), fleets of carriers behind one interface (fleet), the one loop (loop), the
+flight log and CSV (log) and the flight's figures (metrics)."""

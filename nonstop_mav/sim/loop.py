@@ -1,185 +1,112 @@
-"""The one simulation loop: a rigid load on cables, carriers behind the Carrier interface.
+"""The one simulation loop: a fleet of carriers (any hosting) pulling a rigid load on cables.
 
-Each step of length dt (the carriers' own step):
-1. every carrier gets the cable force of the step's start on its hook (zero-order hold, as
-   JSBSim applies external forces) and advances dt;
-2. the load is integrated over the same dt with RK4 substeps, the hooks moving between their
-   old and new states on a cubic Hermite curve (positions and velocities both match), so a
-   stiff cable sees smooth end motion;
-3. slack and re-tension events are counted from the tensions at the step's end.
+    states = fleet.reset(planned hook states, cable forces)      # once
+    every step: fleet.step(t, cable forces) -> states -> load.advance(states) -> record, observers
 
-The load and cable code never knows which kind of carrier it pulls on.
+The same loop runs the in-process flights (sim.fleet.LocalFleet, tests and benchmarks) and the
+MAVLink flights of `nonstop-mav fly` (flight.host.MavlinkFleet). Observers see every step
+(progress lines, the load's telemetry); Ctrl-C ends the loop with the log kept.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import sys
+import time
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from ..carriers.base import Carrier, CarrierState, Setpoint
-from .cables import Cables, cable_tensions
-from .rigid import LoadParams, LoadState, load_derivative, quat_to_R
+from ..carriers.base import TargetSource
+from ..physics.rotations import R_to_quat, quat_to_R, rotation_angle_deg
+from ..planner.kinematics import Orbit
+from .fleet import Fleet
+from .load import LoadSim, StepRecord
+from .log import FlightLog, Recorder
+from .rigid import LoadParams, LoadState
+
+Observer = Callable[[StepRecord], None]
 
 
-@dataclass
-class StepRecord:
-    """What happened in one step (SI, NED): the load after it, and every carrier and cable."""
+@dataclass(frozen=True)
+class Start:
+    """Where a flight starts (SI, NED): time_s, the load's state, and every hook's position,
+    velocity and acceleration (n, 3) that the carriers start out flying."""
 
     time_s: float
     load: LoadState
-    carriers: list[CarrierState]
-    tension_n: np.ndarray
-    taut: np.ndarray
+    hook_pos_ned_m: np.ndarray
+    hook_vel_ned_mps: np.ndarray
+    hook_acc_ned_mps2: np.ndarray
 
 
-@dataclass
-class EventCounts:
-    slack_events: int = 0
-    retension_events: int = 0
-    per_cable_slack: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+def planned_start(orbit: Orbit, time_s: float = 0.0) -> Start:
+    """The planned state at time_s: the load at rest at its held pose, every hook on its orbit.
+
+    With a plan that includes the stretch the cables then carry the planned tension; a plan that
+    ignores it (the paper's) starts its cables at the planned length instead.
+    """
+    pos, vel, acc = orbit.targets(np.array([time_s]))
+    held = LoadState(orbit.load_pos_ned_m.copy(), np.zeros(3), R_to_quat(orbit.R_ned_from_frd), np.zeros(3))
+    return Start(time_s, held, pos[0], vel[0], acc[0])
 
 
-class Simulation:
-    """Load + cables + carriers, stepped at the carriers' dt with `substeps` RK4 load substeps."""
+def simulate(fleet: Fleet, load_sim: LoadSim, start: Start, duration_s: float, *, targets: TargetSource | None = None,
+             observers: tuple[Observer, ...] = (), stop: Callable[[], bool] | None = None) -> FlightLog:
+    """Fly `fleet` with the load for duration_s from `start`; the log, with `targets` (the plan)
+    beside the flown hooks. stop() True, or Ctrl-C, ends the flight early (log.interrupted)."""
+    forces = load_sim.hook_forces_at(start.load, start.hook_pos_ned_m, start.hook_vel_ned_mps)
+    states = fleet.reset(start.hook_pos_ned_m, start.hook_vel_ned_mps, start.hook_acc_ned_mps2, forces, start.time_s)
+    rec = load_sim.start(start.load, start.time_s, states)
+    recorder = Recorder()
+    recorder.add(rec)
+    interrupted = False
+    try:
+        for _ in range(int(round(duration_s / load_sim.dt_s))):
+            rec = load_sim.advance(fleet.step(load_sim.time_s, load_sim.hook_forces()))
+            recorder.add(rec)
+            for observe in observers:
+                observe(rec)
+            if stop is not None and stop():
+                interrupted = True
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    ev = load_sim.events
+    return recorder.log(ev.slack_events, ev.retension_events, targets, interrupted)
 
-    def __init__(self, load: LoadParams, b_frd_m: np.ndarray, cables: Cables, carriers: list[Carrier] | None,
-                 wind_ned_mps=(0.0, 0.0, 0.0), substeps: int = 4, dt_s: float | None = None):
-        """carriers None: they are stepped elsewhere (start(reset=...), advance_load); dt_s then
-        gives the step."""
-        dts = {c.dt_s for c in carriers} if carriers else {dt_s}
-        if len(dts) != 1 or None in dts:
-            raise ValueError(f"all carriers must share one step, got {sorted(dts, key=str)}")
-        self.dt_s = dts.pop()
-        self.load, self.b = load, np.asarray(b_frd_m, float)
-        self.cables, self.carriers = cables, carriers
-        self.wind = np.asarray(wind_ned_mps, float)
-        self.substeps = int(substeps)
-        self.J_inv = load.inertia_inv
-        # [b_i]x stacked two ways, so the cross products of the hot path are single matmuls:
-        # torque_frd = sum_i b_i x g_i = B_row @ g.ravel(),  omega x b_i = -B_col @ omega.
-        bx = np.array([[[0.0, -bz, by], [bz, 0.0, -bx_], [-by, bx_, 0.0]] for bx_, by, bz in self.b])
-        self._B_row = np.concatenate(list(bx), axis=1)  # (3, 3n)
-        self._B_col = np.concatenate(list(bx), axis=0)  # (3n, 3)
-        self._herm = None
-        self.events = EventCounts(per_cable_slack=np.zeros(len(self.b), int))
-        self.y = None
-        self.time_s = 0.0
 
-    # --- set-up
-    def start(self, load_state: LoadState, time_s: float, carrier_pos, carrier_vel, carrier_acc, reset=None) -> StepRecord:
-        """Place the load and reset every carrier to its given hook state; the carriers start
-        already flying against the cable force this geometry produces. reset(forces) -> states
-        replaces the carriers' own reset when they live elsewhere."""
-        self.y = load_state.as_vector()
-        self.time_s = float(time_s)
-        attach, attach_v = self._attachments(self.y)
-        T, u, taut = cable_tensions(attach, attach_v, np.asarray(carrier_pos, float), np.asarray(carrier_vel, float), self.cables)
-        f = T[:, None] * u
-        if reset is not None:
-            states = reset(-f)
-        else:
-            states = [c.reset(carrier_pos[i], carrier_vel[i], carrier_acc[i], -f[i], time_s) for i, c in enumerate(self.carriers)]
-        self._taut = taut
-        self._u = u
-        self._hooks = (np.array([s.hook_pos_ned_m for s in states], float), np.array([s.hook_vel_ned_mps for s in states], float))
-        self._last = StepRecord(self.time_s, LoadState.from_vector(self.y), states, T, taut)
-        return self._last
+def simulate_orbit(orbit: Orbit, load: LoadParams, fleet: Fleet, duration_s: float, *, substeps: int | None = None,
+                   observers: tuple[Observer, ...] = ()) -> FlightLog:
+    """Fly `orbit` from its planned start with an in-process fleet and the orbit's cables.
 
-    # --- physics
-    def _attachments(self, y):
-        """Attachment points and their velocities, NED (n, 3) each."""
-        R = quat_to_R(y[6:10])
-        n = self.b.shape[0]
-        return y[0:3] + self.b @ R.T, y[3:6] - (self._B_col @ y[10:13]).reshape(n, 3) @ R.T
+    substeps None: auto_substeps (converged: halving h changes nothing that matters, see tests).
+    """
+    load_sim = LoadSim(load, orbit.b_frd_m, orbit.cables, fleet.dt_s, orbit.wind_ned_mps, substeps)
+    return simulate(fleet, load_sim, planned_start(orbit), duration_s, targets=orbit, observers=observers)
 
-    def _deriv(self, y, hooks, hooks_v):
-        """dy/dt of the load with the hooks at (hooks, hooks_v); the hot path, kept lean."""
-        R = quat_to_R(y[6:10])
-        n = self.b.shape[0]
-        rb = self.b @ R.T  # attachment offsets, NED
-        wxb = (-(self._B_col @ y[10:13])).reshape(n, 3) @ R.T  # R (omega x b_i)
-        d = hooks - (y[0:3] + rb)
-        L = np.sqrt(np.einsum("ij,ij->i", d, d))
-        u = d / L[:, None]
-        Ldot = np.einsum("ij,ij->i", u, hooks_v - (y[3:6] + wxb))
-        c = self.cables
-        T = np.maximum(c.stiffness_n_per_m * (L - c.rest_length_m) + c.damping_ns_per_m * Ldot, 0.0)
-        T[L <= c.rest_length_m] = 0.0  # slack: no force, whatever the damper says
-        f = T[:, None] * u
-        torque_frd = self._B_row @ (f @ R).ravel()  # sum_i b_i x (R^T f_i)
-        return load_derivative(y, f.sum(axis=0), torque_frd, self.load, self.wind, self.J_inv)
 
-    def _hermite_weights(self):
-        """Hermite weights at the substep times used by RK4 (fixed dt and substeps)."""
-        if self._herm is None:
-            h = self.dt_s / self.substeps
-            taus = [(k * h, k * h + 0.5 * h, (k + 1) * h) for k in range(self.substeps)]
-            self._herm = []
-            for trip in taus:
-                row = []
-                for tau in trip:
-                    s_ = tau / self.dt_s
-                    dt = self.dt_s
-                    wp = (2 * s_**3 - 3 * s_**2 + 1, (s_**3 - 2 * s_**2 + s_) * dt, -2 * s_**3 + 3 * s_**2, (s_**3 - s_**2) * dt)
-                    wv = ((6 * s_**2 - 6 * s_) / dt, 3 * s_**2 - 4 * s_ + 1, (-6 * s_**2 + 6 * s_) / dt, 3 * s_**2 - 2 * s_)
-                    row.append((wp, wv))
-                self._herm.append(row)
-        return self._herm
+class Progress:
+    """An observer that prints one line every `every_s` simulated seconds: time, real-time
+    factor, the smallest airspeed margin so far, the load's errors and the carriers' modes."""
 
-    def step(self, setpoints: list[Setpoint | None] | None = None) -> StepRecord:
-        """Advance one dt. setpoints (one per carrier, None = nothing new) are handed over first."""
-        if setpoints is not None:
-            for c, sp in zip(self.carriers, setpoints):
-                c.set_setpoint(sp)
-        f = self.hook_forces()
-        return self.advance_load([c.step(f[i]) for i, c in enumerate(self.carriers)])
+    def __init__(self, orbit: Orbit, airspeed_min_mps: float, every_s: float = 5.0, say=None):
+        self.orbit, self.vmin, self.every_s = orbit, airspeed_min_mps, every_s
+        self.say = say or (lambda s: print(s, file=sys.stderr, flush=True))
+        self.next_s = every_s
+        self.margin = np.inf
+        self.t0_wall: float | None = None
 
-    def hook_forces(self) -> np.ndarray:
-        """The cable force ON each carrier at the step's start (n, 3), N, NED: what the
-        carriers hold over the coming step."""
-        return -self._last.tension_n[:, None] * self._u
-
-    def advance_load(self, new_states: list[CarrierState]) -> StepRecord:
-        """Integrate the load over one dt, given every carrier's state at the step's end (the
-        carriers were stepped, here or elsewhere, with hook_forces())."""
-        p0, v0 = self._hooks
-        p1 = np.array([s.hook_pos_ned_m for s in new_states])
-        v1 = np.array([s.hook_vel_ned_mps for s in new_states])
-        h = self.dt_s / self.substeps
-        y = self.y
-        if self.substeps == 1:
-            # Hermite at the ends is the data itself; only the midpoint needs the cubic.
-            stages = [((p0, v0), (0.5 * (p0 + p1) + (0.125 * h) * (v0 - v1), (1.5 / h) * (p1 - p0) - 0.25 * (v0 + v1)), (p1, v1))]
-        else:
-            def at(w):
-                (a, b, c, d), (e, f, g, k) = w
-                return a * p0 + b * v0 + c * p1 + d * v1, e * p0 + f * v0 + g * p1 + k * v1
-
-            stages = [(at(wa), at(wm), at(wb)) for wa, wm, wb in self._hermite_weights()]
-        deriv = self._deriv
-        for (ha, hva), (hm, hvm), (hb, hvb) in stages:
-            k1 = deriv(y, ha, hva)
-            k2 = deriv(y + (0.5 * h) * k1, hm, hvm)
-            k3 = deriv(y + (0.5 * h) * k2, hm, hvm)
-            k4 = deriv(y + h * k3, hb, hvb)
-            y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-            y[6:10] /= np.sqrt(y[6:10] @ y[6:10])
-        self.y = y
-        self.time_s += self.dt_s
-        self._hooks = (p1, v1)
-        attach, attach_v = self._attachments(y)
-        T, u, taut = cable_tensions(attach, attach_v, p1, v1, self.cables)
-        if not np.array_equal(taut, self._taut):
-            went_slack = self._taut & ~taut
-            self.events.slack_events += int(went_slack.sum())
-            self.events.retension_events += int((~self._taut & taut).sum())
-            self.events.per_cable_slack += went_slack.astype(int)
-            self._taut = taut
-        self._u = u
-        self._last = StepRecord(self.time_s, LoadState(y[0:3], y[3:6], y[6:10], y[10:13]), new_states, T, taut)
-        return self._last
-
-    @property
-    def last(self) -> StepRecord:
-        return self._last
+    def __call__(self, rec: StepRecord) -> None:
+        if self.t0_wall is None:
+            self.t0_wall = time.perf_counter() - 1e-9
+        self.margin = min(self.margin, min(st.airspeed_mps for st in rec.carriers) - self.vmin)
+        if rec.time_s < self.next_s:
+            return
+        self.next_s += self.every_s
+        ld = rec.load
+        pos_err = float(np.linalg.norm(ld.pos_ned_m - self.orbit.load_pos_ned_m))
+        att_err = rotation_angle_deg(quat_to_R(ld.quat_wxyz), self.orbit.R_ned_from_frd)
+        rtf = rec.time_s / (time.perf_counter() - self.t0_wall)
+        self.say(f"t = {rec.time_s:7.1f} s  {rtf:6.1f}x real time  airspeed margin {self.margin:5.2f} m/s  "
+                 f"load error {pos_err:6.3f} m {att_err:5.2f} deg  modes {','.join(st.mode[:3] for st in rec.carriers)}")

@@ -10,9 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import GRAVITY_MPS2
-
-AIR_DENSITY_KGPM3 = 1.225
+from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2
+from ..physics.rotations import quat_to_R
 
 
 @dataclass(frozen=True)
@@ -27,6 +26,11 @@ class LoadParams:
     @property
     def inertia_inv(self) -> np.ndarray:
         return np.linalg.inv(self.inertia_frd_kgm2)
+
+    @staticmethod
+    def of(load_config) -> "LoadParams":
+        """The parameters of a mission's load (mission.LoadConfig)."""
+        return LoadParams(load_config.mass_kg, load_config.inertia_kgm2, load_config.drag_area_m2)
 
 
 @dataclass(frozen=True)
@@ -50,41 +54,6 @@ class LoadState:
         return quat_to_R(self.quat_wxyz)
 
 
-def quat_to_R(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def R_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (Shepperd's method)."""
-    tr = np.trace(R)
-    k = int(np.argmax([tr, R[0, 0], R[1, 1], R[2, 2]]))
-    if k == 0:
-        w = 0.5 * np.sqrt(1 + tr)
-        q = np.array([w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)])
-    else:
-        i, j, m = (k - 1), k % 3, (k + 1) % 3
-        v = np.zeros(3)
-        v[i] = 0.5 * np.sqrt(1 + R[i, i] - R[j, j] - R[m, m])
-        w = (R[m, j] - R[j, m]) / (4 * v[i])
-        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
-        v[m] = (R[m, i] + R[i, m]) / (4 * v[i])
-        q = np.concatenate([[w], v])
-    q = q / np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
-
-
-def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """The angle (deg) of the rotation taking attitude R_b to R_a (0 when equal)."""
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
-
-
 def load_derivative(y: np.ndarray, force_ned_n: np.ndarray, torque_frd_nm: np.ndarray, p: LoadParams,
                     wind_ned_mps: np.ndarray, J_inv: np.ndarray) -> np.ndarray:
     """dy/dt of the 13-vector (pos, vel, quat, omega) under an external force (NED, at the CoM,
@@ -95,7 +64,7 @@ def load_derivative(y: np.ndarray, force_ned_n: np.ndarray, torque_frd_nm: np.nd
     acc[2] += p.gravity_mps2
     if p.drag_area_m2 > 0.0:
         va = y[3:6] - wind_ned_mps
-        acc -= 0.5 * AIR_DENSITY_KGPM3 * p.drag_area_m2 * np.sqrt(va @ va) * va / p.mass_kg
+        acc -= 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * p.drag_area_m2 * np.sqrt(va @ va) * va / p.mass_kg
     out[3:6] = acc
     w, x, yy, z = y[6:10]
     ox, oy, oz = y[10:13]

@@ -3,7 +3,8 @@
 - the linear solution lambda(s) = A (cos s, sin s) (paper eq. linear_solution);
 - its choice of A: the lowest condition number of 1000 random k x 2 matrices with entries
   uniform in [0, 1], drawn from a seeded generator;
-- its two simulation setups (section V): n = 5 with randomised attachments and n = 10 on a ring.
+- its two simulation setups (section V): n = 5 with randomised attachments and n = 10 on a ring,
+  with their load, cable and period figures (missions/paper-n5.yaml writes one out).
 
 The paper works in a z-up load frame; here the load frame is FRD (z down), so the paper's
 attachment height r' (0..1 m above the centre of mass) becomes b_z = -r'.
@@ -19,6 +20,11 @@ PAPER_LOAD_MASS_KG = 0.5
 PAPER_LOAD_INERTIA_KGM2 = 0.01
 PAPER_RADIUS_M = 1.2
 PAPER_TRIALS = 1000
+PAPER_CABLE_STIFFNESS_N_PER_M = 700.0
+PAPER_CABLE_DAMPING_NS_PER_M = 1.0
+PAPER_REST_LENGTH_M = 0.8
+PAPER_PERIOD_S = 2.0 * np.pi
+"""The paper's simulation (section V) runs at t = s: one period is 2 pi seconds."""
 
 
 def paper_A(k: int, rng: np.random.Generator, trials: int = PAPER_TRIALS) -> np.ndarray:
@@ -49,29 +55,3 @@ def ring_attachments(n: int, radius_m: float = PAPER_RADIUS_M, z_m: float = 0.0)
     """n attachments evenly on a horizontal ring (the paper's n = 10 case), (n, 3) m FRD."""
     ang = 2.0 * np.pi * np.arange(n) / n
     return np.column_stack([radius_m * np.cos(ang), radius_m * np.sin(ang), np.full(n, z_m)])
-
-
-PAPER_CABLE_STIFFNESS_N_PER_M = 700.0
-PAPER_CABLE_DAMPING_NS_PER_M = 1.0
-PAPER_REST_LENGTH_M = 0.8
-
-
-def paper_setup_orbit(setup: str, seed: int):
-    """The orbit of the paper's own simulation (section V): the linear solution with the
-    paper's A on its n = 5 or n = 10 geometry, 0.8 m cables planned without stretch (as the
-    paper's planner does), time t = s (one period is 2 pi s), load held at the origin, level.
-
-    Returns (Orbit, LoadParams-ready mass and inertia) for nonstop_mav.sim.
-    """
-    from .geometry import gravity_wrench, make_grasp
-    from .kinematics import Orbit, TimeLaw
-    from .verify import force_series
-
-    rng = np.random.default_rng(seed)
-    b = paper_n5_attachments(rng) if setup == "n5" else ring_attachments(10)
-    grasp = make_grasp(b, warn=False)
-    lam = paper_orbit(grasp.k, rng)
-    u = force_series(grasp, gravity_wrench(PAPER_LOAD_MASS_KG), lam)
-    return Orbit(b_frd_m=b, force=u, rest_length_m=np.full(len(b), PAPER_REST_LENGTH_M), stiffness_n_per_m=None,
-                 time_law=TimeLaw.uniform(2 * np.pi), load_pos_ned_m=np.zeros(3), R_ned_from_frd=np.eye(3),
-                 wind_ned_mps=np.zeros(3), carrier_mass_kg=0.01)

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mission import AircraftConfig, LoadConfig
+from ..paper.periodic import certified_min
 from .kinematics import Orbit, TeamKinematics, pairwise_distance
-from .mission import AircraftConfig, LoadConfig
-from .periodic import certified_min
-from .sensitivity import load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
+from .stiffness import load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
 
 CONSTRAINTS = (
     "airspeed_min",
@@ -68,8 +68,8 @@ class LoadModel:
     @staticmethod
     def of(orbit: Orbit, load: LoadConfig, tilt_max_deg_per_m: float) -> "LoadModel":
         R = orbit.R_ned_from_frd
-        k = orbit.stiffness_n_per_m if orbit.stiffness_n_per_m is not None else 1e6
-        return LoadModel(orbit.b_frd_m, R, k, load.mass_kg, R @ load.inertia_kgm2 @ R.T, 2 * np.pi / orbit.period_s, tilt_max_deg_per_m)
+        return LoadModel(orbit.b_frd_m, R, orbit.cables.stiffness_n_per_m, load.mass_kg, R @ load.inertia_kgm2 @ R.T,
+                         2 * np.pi / orbit.period_s, tilt_max_deg_per_m)
 
 
 def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:

@@ -1,7 +1,7 @@
 """The carrier's own fixed-wing flight controller: a moving position target in, surfaces out.
 
-Pure Python on floats (no JSBSim, no numpy in the loop: it runs at the simulation rate for every
-carrier). The structure, outermost first:
+Pure Python on floats (no JSBSim, no numpy in the loop: it runs at the control rate of every
+carrier). It implements autopilot.base.Controller. The structure, outermost first:
 
 1. Target. A time-parametrised target (pos, vel, acc in local NED), as SET_POSITION_TARGET_LOCAL
    _NED carries it, extrapolated from the setpoint's time to now, so a carrier stays phase-locked
@@ -29,166 +29,20 @@ carrier). The structure, outermost first:
 Limits: bank, angle of attack (i.e. a lift-coefficient ceiling), airspeed floor and ceiling (the
 speed floor takes precedence over position), throttle range, surface travel.
 
-Conventions: NED, body FRD, SI. Outputs are JSBSim-style normalised commands: aileron > 0 rolls
-right, elevator > 0 is trailing edge down (nose down), rudder > 0 yaws right, throttle in [0, 1].
+Conventions: NED, body FRD, SI; outputs as autopilot.base.Commands.
 """
 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-G_MPS2 = 9.80665
-
-
-# --- small float helpers (numpy per call would cost more than the whole control law) -------------------
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _add(a, b, s=1.0):
-    return (a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2])
-
-
-def _scale(a, s):
-    return (a[0] * s, a[1] * s, a[2] * s)
-
-
-def _norm(a):
-    return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-
-
-def _unit(a, fallback=(1.0, 0.0, 0.0)):
-    n = _norm(a)
-    return _scale(a, 1.0 / n) if n > 1e-9 else fallback
-
-
-def _clip(x, lo, hi):
-    return lo if x < lo else hi if x > hi else x
-
-
-def rotation_ned_from_frd(roll: float, pitch: float, yaw: float):
-    """Rows of R_ned_from_frd (3-2-1 Euler), as nested tuples."""
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    return ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-            (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-            (-sp, cp * sr, cp * cr))
-
-
-def _mul_t(R, v):
-    return (R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2],
-            R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2],
-            R[0][2] * v[0] + R[1][2] * v[1] + R[2][2] * v[2])
-
-
-@dataclass(frozen=True)
-class Table1D:
-    """Piecewise-linear y(x), clamped at the ends (as JSBSim tables)."""
-
-    x: tuple[float, ...]
-    y: tuple[float, ...]
-
-    def __call__(self, v: float) -> float:
-        x, y = self.x, self.y
-        if v <= x[0]:
-            return y[0]
-        if v >= x[-1]:
-            return y[-1]
-        i = bisect_right(x, v) - 1
-        t = (v - x[i]) / (x[i + 1] - x[i])
-        return y[i] + t * (y[i + 1] - y[i])
-
-    def inverse(self, target: float, lo: float, hi: float) -> float:
-        """x in [lo, hi] with y(x) = target, for y rising on [lo, hi]; clamped to the ends."""
-        ya, yhi = self(lo), self(hi)
-        if target <= ya:
-            return lo
-        if target >= yhi:
-            return hi
-        x, y = self.x, self.y
-        i = bisect_right(x, lo)
-        xa = lo
-        while True:  # walk the segments up from lo until y passes the target
-            xb, yb = (x[i], y[i]) if i < len(x) and x[i] < hi else (hi, yhi)
-            if yb >= target:
-                return xa + (target - ya) * (xb - xa) / (yb - ya)
-            xa, ya, i = xb, yb, i + 1
-
-
-@dataclass(frozen=True)
-class ThrustMap:
-    """Steady propeller thrust (N) over airspeed (m/s) x throttle (0..1); rising in throttle
-    above the throttle of strongest windmill braking."""
-
-    airspeeds_mps: tuple[float, ...]
-    throttles: tuple[float, ...]
-    thrust_n: tuple[tuple[float, ...], ...]  # [airspeed][throttle]
-
-    def thrust(self, airspeed: float, throttle: float) -> float:
-        v = self.airspeeds_mps
-        i = _clip(bisect_right(v, airspeed) - 1, 0, len(v) - 2)
-        t = _clip((airspeed - v[i]) / (v[i + 1] - v[i]), 0.0, 1.0)
-        row = [a + t * (b - a) for a, b in zip(self.thrust_n[i], self.thrust_n[i + 1])]
-        return Table1D(self.throttles, tuple(row))(throttle)
-
-    def throttle_for(self, airspeed: float, thrust_n: float) -> float:
-        v = self.airspeeds_mps
-        i = _clip(bisect_right(v, airspeed) - 1, 0, len(v) - 2)
-        t = _clip((airspeed - v[i]) / (v[i + 1] - v[i]), 0.0, 1.0)
-        row = [a + t * (b - a) for a, b in zip(self.thrust_n[i], self.thrust_n[i + 1])]
-        th = self.throttles
-        # a windmilling propeller brakes hardest at some part throttle (at zero the ESC stops
-        # it): below that throttle thrust is not rising, so the search starts there
-        k0 = min(range(len(row)), key=row.__getitem__)
-        if thrust_n <= row[k0]:
-            return th[k0]
-        for k in range(k0, len(th) - 1):
-            if thrust_n <= row[k + 1]:
-                return th[k] + (thrust_n - row[k]) / (row[k + 1] - row[k]) * (th[k + 1] - th[k])
-        return th[-1]
-
-
-@dataclass(frozen=True)
-class AirframeModel:
-    """What the controller knows about its airframe (SI; coefficients as the aircraft model's).
-
-    Coefficient names follow the usual convention: rates are non-dimensional (p b / 2V, q c / 2V,
-    r b / 2V); de, da are the virtual elevator and aileron (rad, elevator trailing edge down and
-    aileron roll-right positive); cd_de2 multiplies de^2. inertia_kgm2 = (Ixx, Iyy, Izz, Ixz) with
-    Ixz the product of inertia (the tensor holds -Ixz). hook_frd_m: tow hook relative to the CG.
-    """
-
-    mass_kg: float
-    wing_area_m2: float
-    span_m: float
-    chord_m: float
-    inertia_kgm2: tuple[float, float, float, float]
-    cl_alpha: Table1D
-    cl_de: float
-    cd_alpha: Table1D
-    cd_de2: float
-    cm_alpha: Table1D
-    cm_q: float
-    cm_de: float
-    croll_beta: float
-    croll_p: float
-    croll_r: float
-    croll_da: float
-    cy_beta: float
-    cy_p: float
-    cy_r: float
-    surface_max_rad: float
-    alpha_stall_rad: float
-    thrust_map: ThrustMap
-    hook_frd_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+from ...physics.constants import GRAVITY_MPS2
+from ...physics.rotations import euler_to_R_rows
+from .airframe import AirframeModel, DemandLimits, path_axes, solve_demand
+from .base import Commands, Controller, Measurement
+from .vec import add, clip, cross3, dot, mul_t, norm, scale, unit
 
 
 @dataclass(frozen=True)
@@ -229,37 +83,9 @@ class AutopilotConfig:
     loiter_airspeed_mps: float = 16.0
     min_target_speed_mps: float = 8.0
 
-
-class Measurement(NamedTuple):
-    """The controller's inputs (an estimator's output on a real aircraft; truth in simulation).
-
-    hook_pos_ned_m, hook_vel_ned_mps: the tow hook; vel_ned_mps: CG over ground; rpy_rad,
-    pqr_rps: attitude (3-2-1) and body rates (FRD); airspeed_mps (true), qbar_pa (dynamic
-    pressure, what the pitot measures), alpha_rad, beta_rad; wind_ned_mps: wind estimate;
-    hook_force_ned_n: the cable force on the carrier (load cell).
-    """
-
-    time_s: float
-    hook_pos_ned_m: tuple[float, float, float]
-    hook_vel_ned_mps: tuple[float, float, float]
-    vel_ned_mps: tuple[float, float, float]
-    rpy_rad: tuple[float, float, float]
-    pqr_rps: tuple[float, float, float]
-    airspeed_mps: float
-    qbar_pa: float
-    alpha_rad: float
-    beta_rad: float
-    wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    hook_force_ned_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-class Commands(NamedTuple):
-    """Normalised surface and throttle commands (JSBSim conventions, see module docstring)."""
-
-    aileron: float
-    elevator: float
-    rudder: float
-    throttle: float
+    @property
+    def demand_limits(self) -> DemandLimits:
+        return DemandLimits(self.bank_max_rad, self.alpha_min_rad, self.alpha_max_rad, self.cl_min)
 
 
 class Target(NamedTuple):
@@ -270,88 +96,19 @@ class Target(NamedTuple):
     acc_ned_mps2: tuple[float, float, float]
 
 
-class Demand(NamedTuple):
-    """The flight state that realises a specific-force demand (used by the controller and by a
-    carrier's reset): wind-axis bank, angle of attack, thrust, and the feed-forward body rates."""
+class Diagnostics(NamedTuple):
+    """What the last update computed (SI, NED): commanded acceleration, position error in path
+    axes (along, cross, vertical), commanded and measured wind-axis bank, commanded angle of
+    attack and thrust, and the target it tracked."""
 
+    a_cmd_ned_mps2: tuple[float, float, float]
+    e_path_m: tuple[float, float, float]
+    bank_cmd_rad: float
     bank_rad: float
-    alpha_rad: float
-    thrust_n: float
-    elevator_rad: float
-    lift_n: float
-    x_wind: tuple[float, float, float]
-    y_wind0: tuple[float, float, float]
-    z_wind0: tuple[float, float, float]
-    omega_ned_rps: tuple[float, float, float]
-
-
-def wind_axes(v_air_ned):
-    """x along the air velocity; y0, z0 the wings-level right and down axes (no bank)."""
-    x = _unit(v_air_ned)
-    down = (0.0, 0.0, 1.0)
-    z0 = _unit(_add(down, x, -_dot(down, x)), (0.0, 0.0, 1.0))
-    return x, _cross(z0, x), z0
-
-
-def body_axes(d: Demand):
-    """Body x, y, z (NED) of zero sideslip at the demand's bank and angle of attack."""
-    mu, a = d.bank_rad, d.alpha_rad
-    cm, sm = math.cos(mu), math.sin(mu)
-    yw = _add(_scale(d.y_wind0, cm), d.z_wind0, sm)
-    zw = _add(_scale(d.y_wind0, -sm), d.z_wind0, cm)
-    ca, sa = math.cos(a), math.sin(a)
-    return _add(_scale(d.x_wind, ca), zw, -sa), yw, _add(_scale(d.x_wind, sa), zw, ca)
-
-
-def euler_from_axes(xb, yb, zb):
-    """3-2-1 Euler angles of the body whose axes (in NED) are xb, yb, zb."""
-    return math.atan2(yb[2], zb[2]), math.asin(_clip(-xb[2], -1.0, 1.0)), math.atan2(xb[1], xb[0])
-
-
-def solve_demand(model: AirframeModel, cfg: AutopilotConfig, f_req_ned, a_ned, v_air_ned, qbar_pa: float,
-                 thrust_guess_n: float = 0.0, elevator_guess_rad: float = 0.0, limit: bool = True,
-                 passes: int = 2) -> Demand:
-    """Bank, angle of attack and thrust that produce the specific force f_req_ned (m/s^2, NED).
-
-    a_ned is the commanded acceleration (for the flight-path rotation rate); v_air_ned the air
-    velocity; qbar_pa the dynamic pressure. With limit, bank and angle of attack are clipped.
-    Thrust tilts with alpha and the elevator adds lift, so the split is iterated `passes` times
-    from the guesses (the last step's, in flight; one pass leaves the crosswind circle's
-    vertical error 30 % larger).
-    """
-    m, S = model.mass_kg, model.wing_area_m2
-    V = max(_norm(v_air_ned), 1.0)
-    xw, yw0, zw0 = wind_axes(v_air_ned)
-    f_along = _dot(f_req_ned, xw)
-    f_perp = _add(f_req_ned, xw, -f_along)
-    fy, fz = _dot(f_perp, yw0), -_dot(f_perp, zw0)  # lateral and "upward" parts
-    mu = math.atan2(fy, fz) if (fy * fy + fz * fz) > 1e-6 else 0.0
-    if limit:
-        mu = _clip(mu, -cfg.bank_max_rad, cfg.bank_max_rad)
-    lift = m * (fy * math.sin(mu) + fz * math.cos(mu))
-    q = max(qbar_pa, 1.0)
-    alpha = 0.0
-    thrust = thrust_guess_n
-    de = elevator_guess_rad
-    for _ in range(passes):
-        cl = (lift - thrust * math.sin(alpha)) / (q * S) - model.cl_de * de
-        if limit:
-            cl = max(cl, cfg.cl_min)
-        alpha = model.cl_alpha.inverse(cl, cfg.alpha_min_rad, cfg.alpha_max_rad if limit else model.alpha_stall_rad)
-        drag = q * S * (model.cd_alpha(alpha) + model.cd_de2 * de * de)
-        thrust = (m * f_along + drag) / math.cos(alpha)
-        de = -(model.cm_alpha(alpha)) / model.cm_de
-    a_perp = _add(a_ned, xw, -_dot(a_ned, xw))
-    omega = _cross(xw, _scale(a_perp, 1.0 / V))  # rotation rate of the flight path
-    return Demand(mu, alpha, thrust, de, lift, xw, yw0, zw0, omega)
-
-
-def path_axes(vel_ned, fallback):
-    """Along-track, cross-track (right), vertical (down-ish) unit vectors of a target velocity."""
-    t = _unit(vel_ned, _unit(fallback))
-    down = (0.0, 0.0, 1.0)
-    v = _unit(_add(down, t, -_dot(down, t)), (0.0, 0.0, 1.0))
-    return t, _cross(v, t), v
+    alpha_cmd_rad: float
+    thrust_cmd_n: float
+    target_pos_ned_m: tuple[float, float, float] | None
+    target_vel_ned_mps: tuple[float, float, float]
 
 
 @dataclass
@@ -378,7 +135,7 @@ class _State:
     last_time: float | None = None
 
 
-class FixedWingAutopilot:
+class FixedWingAutopilot(Controller):
     """Tracks a moving position target with a fixed-wing airframe (see the module docstring).
 
     set_setpoint(...) whenever a target arrives; update(measurement) at the control rate returns
@@ -389,11 +146,15 @@ class FixedWingAutopilot:
         self.model = model
         self.cfg = config or AutopilotConfig()
         self._s = _State()
-        self.last_debug: dict = {}
+        self.diagnostics: Diagnostics | None = None
 
     @property
     def mode(self) -> str:
         return self._s.mode
+
+    @property
+    def target_pos_ned_m(self):
+        return None if self.diagnostics is None else self.diagnostics.target_pos_ned_m
 
     # --- targets ---
 
@@ -425,10 +186,10 @@ class FixedWingAutopilot:
         s = self._s
         vel, acc = s.sp_vel, s.sp_acc
         dt = t - s.sp_time
-        v_t = _add(vel, acc, dt)
+        v_t = add(vel, acc, dt)
         if s.sp_pos is None:
             return Target(None, v_t, acc)
-        return Target(_add(_add(s.sp_pos, vel, dt), acc, 0.5 * dt * dt), v_t, acc)
+        return Target(add(add(s.sp_pos, vel, dt), acc, 0.5 * dt * dt), v_t, acc)
 
     def _loiter_target(self, meas: Measurement) -> Target:
         """Phase-free circle around the loiter centre at the loiter airspeed."""
@@ -440,15 +201,15 @@ class FixedWingAutopilot:
         cn, sn = math.cos(th), math.sin(th)
         tangent = (-sn * s.loiter_dir, cn * s.loiter_dir, 0.0)
         w = meas.wind_ned_mps
-        wt = _dot(w, tangent)
+        wt = dot(w, tangent)
         Va = cfg.loiter_airspeed_mps
-        vg = wt + math.sqrt(max(Va * Va - _dot(w, w) + wt * wt, 1.0))  # ground speed giving Va
-        return Target((c[0] + R * cn, c[1] + R * sn, c[2]), _scale(tangent, vg), (-vg * vg / R * cn, -vg * vg / R * sn, 0.0))
+        vg = wt + math.sqrt(max(Va * Va - dot(w, w) + wt * wt, 1.0))  # ground speed giving Va
+        return Target((c[0] + R * cn, c[1] + R * sn, c[2]), scale(tangent, vg), (-vg * vg / R * cn, -vg * vg / R * sn, 0.0))
 
     def _enter_loiter(self, meas: Measurement) -> None:
         s = self._s
         center = s.sp_pos if (s.mode == "OFFBOARD" and s.sp_pos is not None) else meas.hook_pos_ned_m
-        rel = _add(meas.hook_pos_ned_m, center, -1.0)
+        rel = add(meas.hook_pos_ned_m, center, -1.0)
         turn = rel[0] * meas.vel_ned_mps[1] - rel[1] * meas.vel_ned_mps[0]
         s.loiter_dir = 1.0 if turn >= 0.0 else -1.0
         s.loiter_center = center
@@ -467,61 +228,61 @@ class FixedWingAutopilot:
         elif s.mode == "INIT":
             self._enter_loiter(meas)
         tgt = self._loiter_target(meas) if s.mode == "LOITER" else self.target(t)
-        if s.mode == "OFFBOARD" and _norm(tgt.vel_ned_mps) < cfg.min_target_speed_mps and tgt.pos_ned_m is not None:
+        if s.mode == "OFFBOARD" and norm(tgt.vel_ned_mps) < cfg.min_target_speed_mps and tgt.pos_ned_m is not None:
             # A (nearly) stationary point cannot be held by a fixed wing: circle it instead.
             s.loiter_center = tgt.pos_ned_m
             tgt = self._loiter_target(meas)
 
         # 2. guidance in path axes
         ax = path_axes(tgt.vel_ned_mps, meas.vel_ned_mps)
-        e_p = _add(tgt.pos_ned_m, meas.hook_pos_ned_m, -1.0) if tgt.pos_ned_m is not None else (0.0, 0.0, 0.0)
-        e_v = _add(tgt.vel_ned_mps, meas.hook_vel_ned_mps, -1.0)
+        e_p = add(tgt.pos_ned_m, meas.hook_pos_ned_m, -1.0) if tgt.pos_ned_m is not None else (0.0, 0.0, 0.0)
+        e_v = add(tgt.vel_ned_mps, meas.hook_vel_ned_mps, -1.0)
         a_cmd = tgt.acc_ned_mps2
         lim = cfg.integral_limit_m
         e_path = []
         for i in range(3):
-            ep, ev = _dot(e_p, ax[i]), _dot(e_v, ax[i])
+            ep, ev = dot(e_p, ax[i]), dot(e_v, ax[i])
             e_path.append(ep)
             if tgt.pos_ned_m is not None and s.mode == "OFFBOARD" and abs(ep) < cfg.integral_zone_m:
                 # integrate only near the target: a large capture error must not wind it up
-                s.int_path[i] = _clip(s.int_path[i] + ep * dt, -lim, lim)
+                s.int_path[i] = clip(s.int_path[i] + ep * dt, -lim, lim)
             a_i = cfg.kp_path[i] * ep + cfg.kd_path[i] * ev + cfg.ki_path[i] * s.int_path[i]
-            a_cmd = _add(a_cmd, ax[i], a_i)
-        na = _norm(a_cmd)
+            a_cmd = add(a_cmd, ax[i], a_i)
+        na = norm(a_cmd)
         if na > cfg.accel_limit_mps2:
-            a_cmd = _scale(a_cmd, cfg.accel_limit_mps2 / na)
+            a_cmd = scale(a_cmd, cfg.accel_limit_mps2 / na)
 
         # 3. force split: thrust along the air velocity, lift across it
         m = model.mass_kg
         F = meas.hook_force_ned_n
-        f_req = (a_cmd[0] - F[0] / m, a_cmd[1] - F[1] / m, a_cmd[2] - G_MPS2 - F[2] / m)
-        v_air = _add(meas.vel_ned_mps, meas.wind_ned_mps, -1.0)
+        f_req = (a_cmd[0] - F[0] / m, a_cmd[1] - F[1] / m, a_cmd[2] - GRAVITY_MPS2 - F[2] / m)
+        v_air = add(meas.vel_ned_mps, meas.wind_ned_mps, -1.0)
         V = meas.airspeed_mps
-        xw = _unit(v_air)
+        xw = unit(v_air)
         # airspeed envelope first: a speed deficit is an along-track demand that overrides position
         if V < cfg.airspeed_min_mps:
-            f_req = _add(f_req, xw, cfg.k_airspeed_floor * (cfg.airspeed_min_mps - V))
+            f_req = add(f_req, xw, cfg.k_airspeed_floor * (cfg.airspeed_min_mps - V))
         elif V > cfg.airspeed_max_mps:
-            f_req = _add(f_req, xw, -cfg.k_airspeed_ceiling * (V - cfg.airspeed_max_mps))
+            f_req = add(f_req, xw, -cfg.k_airspeed_ceiling * (V - cfg.airspeed_max_mps))
         # A rudderless turn carries sideslip: its side force (published C_Y terms) and the thrust
         # line, now off the air velocity, push sideways across the lift plane. The lift vector
         # only has to supply the rest.
-        R = rotation_ned_from_frd(*meas.rpy_rad)
+        R = euler_to_R_rows(*meas.rpy_rad)
         p, q, r = meas.pqr_rps
         qS = max(meas.qbar_pa, 1.0) * model.wing_area_m2
         Vs = max(V, 1.0)
         b2v, c2v = model.span_m / (2.0 * Vs), model.chord_m / (2.0 * Vs)
         xb, zb = (R[0][0], R[1][0], R[2][0]), (R[0][2], R[1][2], R[2][2])
-        lift_dir = _unit(_add(zb, xw, -_dot(zb, xw)), (0.0, 0.0, 1.0))  # wind z: body "down" across the airflow
-        yw = _cross(lift_dir, xw)
-        side = qS * (model.cy_beta * meas.beta_rad + (model.cy_p * p + model.cy_r * r) * b2v) + s.thrust_n * _dot(xb, yw)
-        f_req = _add(f_req, yw, -side / m)
-        d = solve_demand(model, cfg, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad)
+        lift_dir = unit(add(zb, xw, -dot(zb, xw)), (0.0, 0.0, 1.0))  # wind z: body "down" across the airflow
+        yw = cross3(lift_dir, xw)
+        side = qS * (model.cy_beta * meas.beta_rad + (model.cy_p * p + model.cy_r * r) * b2v) + s.thrust_n * dot(xb, yw)
+        f_req = add(f_req, yw, -side / m)
+        d = solve_demand(model, cfg.demand_limits, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad)
         s.thrust_n, s.elevator_rad = d.thrust_n, d.elevator_rad
-        throttle = _clip(model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset, cfg.throttle_min, cfg.throttle_max)
+        throttle = clip(model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset, cfg.throttle_min, cfg.throttle_max)
 
         # 4. attitude: measured wind-axis bank from the body's lift direction
-        mu_meas = math.atan2(-_dot(lift_dir, d.y_wind0), _dot(lift_dir, d.z_wind0))
+        mu_meas = math.atan2(-dot(lift_dir, d.y_wind0), dot(lift_dir, d.z_wind0))
         # the commands' own rates feed forward (an orbit of changing curvature banks continuously)
         if dt > 0.0 and s.prev_cmd is not None:
             k = min(1.0, dt / cfg.rate_ff_tau_s)
@@ -530,8 +291,8 @@ class FixedWingAutopilot:
         s.prev_cmd = (d.bank_rad, d.alpha_rad)
         mu_dot = cfg.k_bank * _wrap(d.bank_rad + s.bank_offset - mu_meas) + s.bank_rate_ff
         alpha_dot = cfg.k_alpha * (d.alpha_rad + s.alpha_offset - meas.alpha_rad) + s.alpha_rate_ff
-        omega_c = _add(d.omega_ned_rps, xw, mu_dot)
-        p_c, q_c, r_c = _mul_t(R, omega_c)
+        omega_c = add(d.omega_ned_rps, xw, mu_dot)
+        p_c, q_c, r_c = mul_t(R, omega_c)
         q_c += alpha_dot
 
         # 5. rate loops by inversion of the moment model
@@ -548,20 +309,19 @@ class FixedWingAutopilot:
         il = cfg.rate_integral_limit_rad
         if dt > 0.0:
             # a persistent rate deficit means the moment model is off: integrate a surface offset
-            s.int_rate[0] = _clip(s.int_rate[0] + cfg.ki_rate[0] * (p_c - p) * dt, -il, il)
-            s.int_rate[1] = _clip(s.int_rate[1] - cfg.ki_rate[1] * (q_c - q) * dt, -il, il)
+            s.int_rate[0] = clip(s.int_rate[0] + cfg.ki_rate[0] * (p_c - p) * dt, -il, il)
+            s.int_rate[1] = clip(s.int_rate[1] - cfg.ki_rate[1] * (q_c - q) * dt, -il, il)
         da += s.int_rate[0]
         de += s.int_rate[1]
         dmax = model.surface_max_rad
-        de = _clip(de, -(dmax - cfg.roll_reserve_frac * dmax), dmax - cfg.roll_reserve_frac * dmax)
+        de = clip(de, -(dmax - cfg.roll_reserve_frac * dmax), dmax - cfg.roll_reserve_frac * dmax)
         room = dmax - abs(de)
-        da = _clip(da, -room, room)
+        da = clip(da, -room, room)
         # turn coordination for airframes with a rudder (positive = right pedal): yaw into the
         # sideslip (beta > 0: air from the right) and make up the commanded yaw rate
-        rudder = _clip(cfg.k_rudder_beta * meas.beta_rad + cfg.k_rudder_rate * (r_c - r), -1.0, 1.0)
-        self.last_debug = {"a_cmd": a_cmd, "e_path": tuple(e_path), "bank_cmd": d.bank_rad, "bank": mu_meas,
-                           "alpha_cmd": d.alpha_rad, "thrust_cmd": d.thrust_n, "mode": s.mode,
-                           "target_pos": tgt.pos_ned_m, "target_vel": tgt.vel_ned_mps}
+        rudder = clip(cfg.k_rudder_beta * meas.beta_rad + cfg.k_rudder_rate * (r_c - r), -1.0, 1.0)
+        self.diagnostics = Diagnostics(a_cmd, tuple(e_path), d.bank_rad, mu_meas, d.alpha_rad, d.thrust_n,
+                                       tgt.pos_ned_m, tgt.vel_ned_mps)
         return Commands(aileron=da / dmax, elevator=de / dmax, rudder=rudder, throttle=throttle)
 
     def preload(self, commands: Commands, meas: Measurement) -> None:
@@ -576,14 +336,14 @@ class FixedWingAutopilot:
             c = self.update(meas)
         # the lift and side-force models miss the trimmed bank and angle of attack by a little:
         # keep that difference as a bias so the loops start exactly where the trim put them
-        dbg = self.last_debug
-        s.bank_offset = _wrap(dbg["bank"] - dbg["bank_cmd"])
-        s.alpha_offset = meas.alpha_rad - dbg["alpha_cmd"]
+        dg = self.diagnostics
+        s.bank_offset = _wrap(dg.bank_rad - dg.bank_cmd_rad)
+        s.alpha_offset = meas.alpha_rad - dg.alpha_cmd_rad
         s.last_time = None
         c = self.update(meas)
         dmax = self.model.surface_max_rad
         il = self.cfg.rate_integral_limit_rad
-        s.int_rate = [_clip((commands.aileron - c.aileron) * dmax, -il, il), _clip((commands.elevator - c.elevator) * dmax, -il, il)]
+        s.int_rate = [clip((commands.aileron - c.aileron) * dmax, -il, il), clip((commands.elevator - c.elevator) * dmax, -il, il)]
         s.throttle_offset = commands.throttle - c.throttle
         s.last_time = None
 
@@ -597,18 +357,18 @@ def _stream_motion(hist):
     acc = zero
     if len(vels) >= 2 and vels[-1][0] > vels[-2][0]:
         (t1, v1), (t2, v2) = vels[-2:]
-        acc = _scale(_add(v2, v1, -1.0), 1.0 / (t2 - t1))
+        acc = scale(add(v2, v1, -1.0), 1.0 / (t2 - t1))
     vel = vels[-1][1] if vels and vels[-1][0] == hist[-1][0] else None
     if vel is None and len(poss) >= 2 and poss[-1][0] > poss[-2][0]:
         (t1, p1), (t2, p2) = poss[-2:]
-        vel = _scale(_add(p2, p1, -1.0), 1.0 / (t2 - t1))  # chord velocity, at the midpoint
+        vel = scale(add(p2, p1, -1.0), 1.0 / (t2 - t1))  # chord velocity, at the midpoint
         if len(poss) == 3 and poss[0][0] < t1:
             t0, p0 = poss[0]
-            v01 = _scale(_add(p1, p0, -1.0), 1.0 / (t1 - t0))
-            a = _scale(_add(vel, v01, -1.0), 2.0 / (t2 - t0))
+            v01 = scale(add(p1, p0, -1.0), 1.0 / (t1 - t0))
+            a = scale(add(vel, v01, -1.0), 2.0 / (t2 - t0))
             if not vels:
                 acc = a
-            vel = _add(vel, a, 0.5 * (t2 - t1))  # parabola slope at the newest point
+            vel = add(vel, a, 0.5 * (t2 - t1))  # parabola slope at the newest point
     return (vel if vel is not None else zero), acc
 
 

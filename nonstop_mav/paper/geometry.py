@@ -1,4 +1,6 @@
-"""The paper's geometry of admissible cable forces (sections II-III of ../shared/paper.tex).
+"""The paper's geometry of admissible cable forces (sections II-III of
+van Goor, Gabellieri and Franchi, "The Geometry of Coordinated Trajectories for Non-stop Flying
+Carriers Holding a Cable-Suspended Load"; docs/design.md summarises what this project takes from it).
 
 A rigid load hangs from n cables attached at b_i (load body frame, FRD, metres). The stacked
 cable forces on the load f = (f_1 .. f_n) (newtons, load frame) exert the wrench G f, with
@@ -24,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-GRAVITY_MPS2 = 9.80665
-"""Standard gravity (m/s^2)."""
+from ..physics.constants import GRAVITY_MPS2
+from ..physics.rotations import skew
 
 _RANK_RTOL = 1e-9
 
@@ -36,12 +38,6 @@ class GeometryError(ValueError):
 
 class Lemma1Warning(UserWarning):
     """Some P_i N loses rank: the paper's Lemma 1 condition is broken for these attachments."""
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    """[v]x, the 3x3 matrix with [v]x u = v x u."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def grasp_matrix(b_frd_m: np.ndarray) -> np.ndarray:

@@ -1,55 +1,24 @@
-"""The JSBSim boundary: the only module that imports JSBSim or sees its units and property names.
+"""The JSBSim runtime boundary: the only module that imports JSBSim or sees its property names.
 
 Everything crossing this boundary is SI and local NED at a geodetic origin; inside it JSBSim
 works in ft, lbf, slug and its own frames. Property access goes through cached property nodes
 (a fraction of a microsecond each). Positions come from JSBSim's ECEF position through an exact
-rigid transform, so they agree with nonstop_mav.frames to rounding.
-
-Aircraft live in JSBSim's own layout, aircraft/NAME/NAME.xml with Engines/ and Systems/ beside
-it, in the repository's aircraft/ folder unless an override folder is given.
+rigid transform, so they agree with nonstop_mav.physics.geodesy to rounding. Models are found
+on the aircraft search path (carriers.models).
 """
 
 from __future__ import annotations
 
 import math
 import threading
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
 import jsbsim
 import numpy as np
-import yaml
 
-import nonstop_mav
-
-from .frames import GeodeticOrigin, ecef_to_ned_transform, ned_to_geodetic
-
-FT_M = 0.3048
-IN_M = 0.0254
-LBF_N = 4.4482216152605
-LBFFT_NM = LBF_N * FT_M
-PSF_PA = LBF_N / FT_M**2
-G0_MPS2 = 9.80665
-
-DEFAULT_AIRCRAFT_DIR = Path(nonstop_mav.__file__).resolve().parents[1] / "aircraft"
-
-
-class JSBSimModelError(RuntimeError):
-    """A model that is missing, does not load, or loads with warnings."""
-
-
-def aircraft_dir_or_default(aircraft_dir: str | Path | None) -> Path:
-    return Path(aircraft_dir).resolve() if aircraft_dir is not None else DEFAULT_AIRCRAFT_DIR
-
-
-def available_models(aircraft_dir: str | Path | None = None) -> list[str]:
-    """Names NAME of the folders NAME/ holding NAME/NAME.xml in aircraft_dir (sorted)."""
-    d = aircraft_dir_or_default(aircraft_dir)
-    if not d.is_dir():
-        return []
-    return sorted(p.name for p in d.iterdir() if (p / f"{p.name}.xml").is_file())
+from ..physics.geodesy import GeodeticOrigin, ecef_to_ned_transform, ned_to_geodetic
+from .models import FT_M, LBF_N, LBFFT_NM, PSF_PA, SLUG_KG, AircraftModelError, model_dir
 
 
 class _LogRecorder(jsbsim.FGLogger):
@@ -94,14 +63,11 @@ def _recorder() -> _LogRecorder:
 
 
 def make_fdm(model: str, aircraft_dir: str | Path | None = None, dt_s: float = 1.0 / 120.0):
-    """A quiet FGFDMExec with `model` loaded, stepping at dt_s; raises JSBSimModelError.
+    """A quiet FGFDMExec with `model` loaded, stepping at dt_s; raises AircraftModelError.
 
     Returns (fdm, warnings): the warnings JSBSim logged while loading (a clean model has none).
     """
-    d = aircraft_dir_or_default(aircraft_dir)
-    names = available_models(d)
-    if model not in names:
-        raise JSBSimModelError(f"unknown aircraft model {model!r} in {d}; available: {names}")
+    d = model_dir(model, aircraft_dir).parent
     rec = _recorder()
     n0 = len(rec.records)
     fdm = jsbsim.FGFDMExec(str(d.parent), None)
@@ -116,148 +82,9 @@ def make_fdm(model: str, aircraft_dir: str | Path | None = None, dt_s: float = 1
     msgs = [t for _, t in rec.records[n0:]]
     del rec.records[n0:]
     if not ok:
-        raise JSBSimModelError(f"JSBSim could not load {model!r} from {d}: {err} {' | '.join(msgs)}".strip())
+        raise AircraftModelError(f"JSBSim could not load {model!r} from {d}: {err} {' | '.join(msgs)}".strip())
     fdm.set_dt(dt_s)
     return fdm, msgs
-
-
-# --- the model's key figures, read from its files --------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ModelFigures:
-    """Key figures of an aircraft model, for the planner's consistency checks.
-
-    mass_kg (empty weight plus point masses), span_m, wing_area_m2, chord_m and hook_frd_m (tow
-    hook relative to the CG, body FRD) come from NAME.xml; the performance figures (m/s, level flight, ISA sea level, no cable
-    unless stated) from NAME/figures.yaml, where each one says how it was obtained.
-    """
-
-    name: str
-    mass_kg: float
-    span_m: float
-    wing_area_m2: float
-    chord_m: float
-    hook_frd_m: tuple[float, float, float]
-    stall_speed_mps: float
-    max_level_speed_mps: float
-    cruise_speed_mps: float
-    climb_rate_quarter_weight_pull_mps: float
-    bank_max_rad: float
-
-
-_LEN = {"M": 1.0, "FT": FT_M, "IN": IN_M}
-_AREA = {"M2": 1.0, "FT2": FT_M**2}
-_MASS = {"KG": 1.0, "LBS": 0.45359237}
-
-
-def _num(el: ET.Element, tag: str, units: dict[str, float], default_unit: str) -> float:
-    e = el.find(tag)
-    if e is None:
-        raise JSBSimModelError(f"<{tag}> missing under <{el.tag}>")
-    return float(e.text) * units[e.get("unit", default_unit)]
-
-
-def _location(el: ET.Element) -> np.ndarray:
-    f = _LEN[el.get("unit", "IN")]
-    return np.array([float(el.find(a).text) * f for a in "xyz"])
-
-
-def model_figures(model: str, aircraft_dir: str | Path | None = None) -> ModelFigures:
-    """Read the key figures of `model` (no JSBSim run needed)."""
-    d = aircraft_dir_or_default(aircraft_dir) / model
-    if not (d / f"{model}.xml").is_file():
-        raise JSBSimModelError(f"unknown aircraft model {model!r} in {d.parent}; available: {available_models(d.parent)}")
-    root = ET.parse(d / f"{model}.xml").getroot()
-    metrics, mb = root.find("metrics"), root.find("mass_balance")
-    cg = _location(mb.find("location[@name='CG']"))
-    hook = root.find("external_reactions/force[@name='hook']")
-    if hook is None:
-        raise JSBSimModelError(f"{model}: no external_reactions force named 'hook'")
-    r = _location(hook.find("location")) - cg
-    perf = yaml.safe_load((d / "figures.yaml").read_text())
-    mass_kg = _num(mb, "emptywt", _MASS, "LBS") + sum(_num(pm, "weight", _MASS, "LBS") for pm in mb.findall("pointmass"))
-    return ModelFigures(
-        name=model,
-        mass_kg=mass_kg,
-        span_m=_num(metrics, "wingspan", _LEN, "FT"),
-        wing_area_m2=_num(metrics, "wingarea", _AREA, "FT2"),
-        chord_m=_num(metrics, "chord", _LEN, "FT"),
-        hook_frd_m=(-r[0], r[1], -r[2]),  # structural (x aft, z up) -> body FRD
-        stall_speed_mps=float(perf["stall_speed_mps"]["value"]),
-        max_level_speed_mps=float(perf["max_level_speed_mps"]["value"]),
-        cruise_speed_mps=float(perf["cruise_speed_mps"]["value"]),
-        climb_rate_quarter_weight_pull_mps=float(perf["climb_rate_quarter_weight_pull_mps"]["value"]),
-        bank_max_rad=math.radians(float(perf["bank_max_deg"]["value"])),
-    )
-
-
-_INERTIA = {"KG*M2": 1.0, "SLUG*FT2": 14.593902937 * FT_M**2}
-_REFERENCE_PROPS = {"aero/qbar-psf", "metrics/Sw-sqft", "metrics/bw-ft", "metrics/cbarw-ft"}
-_TERM_NAMES = {
-    # (axis, sorted non-reference factors) -> coefficient name; "alpha-table" marks C(alpha)
-    ("LIFT", ("alpha-table",)): "cl_alpha", ("LIFT", ("aero/ci2vel", "velocities/q-aero-rad_sec")): "cl_q",
-    ("LIFT", ("elevator",)): "cl_de",
-    ("DRAG", ("alpha-table",)): "cd_alpha", ("DRAG", ("elevator", "elevator")): "cd_de2",
-    ("PITCH", ("alpha-table",)): "cm_alpha", ("PITCH", ("aero/ci2vel", "velocities/q-aero-rad_sec")): "cm_q",
-    ("PITCH", ("elevator",)): "cm_de",
-    ("ROLL", ("aero/beta-rad",)): "croll_beta", ("ROLL", ("aero/bi2vel", "velocities/p-aero-rad_sec")): "croll_p",
-    ("ROLL", ("aero/bi2vel", "velocities/r-aero-rad_sec")): "croll_r", ("ROLL", ("aileron",)): "croll_da",
-    ("YAW", ("aero/beta-rad",)): "cn_beta", ("YAW", ("aero/bi2vel", "velocities/p-aero-rad_sec")): "cn_p",
-    ("YAW", ("aero/bi2vel", "velocities/r-aero-rad_sec")): "cn_r", ("YAW", ("aileron",)): "cn_da",
-    ("YAW", ("rudder",)): "cn_dr", ("SIDE", ("aero/beta-rad",)): "cy_beta",
-    ("SIDE", ("aero/bi2vel", "velocities/p-aero-rad_sec")): "cy_p", ("SIDE", ("aero/bi2vel", "velocities/r-aero-rad_sec")): "cy_r",
-    ("SIDE", ("aileron",)): "cy_da", ("DRAG", ("aero/beta-rad",)): "cd_beta", ("DRAG", ("aero/beta-rad", "aero/beta-rad")): "cd_beta2",
-}
-
-
-def _factor_name(prop: str) -> str:
-    for surface in ("elevator", "aileron", "rudder"):
-        if surface in prop:
-            return surface
-    return prop
-
-
-def _terms(product: ET.Element, outer: tuple[str, ...] = ()):
-    """(coefficient or table, factor names) for each term of a JSBSim <product>."""
-    props = outer + tuple(_factor_name(p.text.strip()) for p in product.findall("property") if p.text.strip() not in _REFERENCE_PROPS)
-    value = product.find("value")
-    coef = float(value.text) if value is not None else 1.0
-    table = product.find("table")
-    total = product.find("sum")
-    if table is not None:
-        if table.find("independentVar").text.strip() != "aero/alpha-rad":
-            raise JSBSimModelError("only tables in aero/alpha-rad are understood")
-        rows = [list(map(float, line.split())) for line in table.find("tableData").text.strip().splitlines()]
-        yield (tuple(r[0] for r in rows), tuple(coef * r[1] for r in rows)), ("alpha-table",) + props
-    elif total is not None:
-        for sub in total.findall("product"):
-            for c, f in _terms(sub, props):
-                yield (coef * c if isinstance(c, float) else c), f
-    else:
-        yield coef, props
-
-
-def aero_coefficients(model: str, aircraft_dir: str | Path | None = None) -> dict:
-    """The aircraft's aerodynamic coefficients and inertia, read back from NAME.xml.
-
-    Keys: cl_alpha, cd_alpha, cm_alpha (each (alpha_rad tuple, value tuple)), cl_q, cl_de,
-    cd_de2, cm_q, cm_de, croll_*, cn_*, cy_beta (missing terms are 0), inertia_kgm2 (Ixx, Iyy,
-    Izz, Ixz). Only the function shapes this project's models use are understood; anything else
-    raises, so the controller never silently flies on a partial model.
-    """
-    root = ET.parse(aircraft_dir_or_default(aircraft_dir) / model / f"{model}.xml").getroot()
-    out: dict = {name: 0.0 for name in _TERM_NAMES.values()}
-    for axis in root.find("aerodynamics").findall("axis"):
-        for fn in axis.findall("function"):
-            for c, factors in _terms(fn.find("product")):
-                key = (axis.get("name"), tuple(sorted(factors)))
-                if key not in _TERM_NAMES:
-                    raise JSBSimModelError(f"{model}: aerodynamic term {key} not understood")
-                out[_TERM_NAMES[key]] = c
-    mb = root.find("mass_balance")
-    out["inertia_kgm2"] = tuple(_num(mb, t, _INERTIA, "SLUG*FT2") for t in ("ixx", "iyy", "izz", "ixz"))
-    return out
 
 
 # --- one aircraft in SI -------------------------------------------------------------------------------------
@@ -342,11 +169,11 @@ class JSBSimAircraft:
         self._w = {k: pm.get_node(p) for k, p in _WRITE.items()}
         missing = [p for k, p in {**_READ, **_WRITE}.items() if not ({**self._r, **self._w}[k])]
         if missing:
-            raise JSBSimModelError(f"{model}: properties missing: {missing}")
+            raise AircraftModelError(f"{model}: properties missing: {missing}")
         e0, R = ecef_to_ned_transform(origin)
         self._ecef0_ft = tuple(float(v) / FT_M for v in e0)
         self._R = tuple(tuple(float(v) for v in row) for row in R)
-        self.mass_kg = self._r["mass"].get_double_value() * LBF_N / FT_M  # slug -> kg
+        self.mass_kg = self._r["mass"].get_double_value() * SLUG_KG
         self._w["ic_terrain"].set_double_value(origin.alt_m / FT_M)
         self.time_s = 0.0
         self.set_wind_ned_mps((0.0, 0.0, 0.0))
@@ -446,7 +273,7 @@ class JSBSimAircraft:
             if k + 1 >= min_steps and abs(now - last) < tol_rpm:
                 return k + 1
             last = now
-        raise JSBSimModelError(f"{self.model}: propeller did not settle in {max_steps} steps")
+        raise AircraftModelError(f"{self.model}: propeller did not settle in {max_steps} steps")
 
     # --- stepping and reading ---
 

@@ -2,7 +2,7 @@
 
 A candidate is x = [lambda coefficients / W (1 + 2H rows of k), cable lengths / 100 m (when
 the mission gives a range), tau_0 (s/rad), time-law harmonics relative to tau_0 (2M)]. It is
-judged at S sample phases by the same margin functions check_orbit uses (constraints.py), each
+judged at S sample phases by the same margin functions check_orbit uses (planner.constraints), each
 normalised by its scale. The optimiser sees one Kreisselmeier-Steinhauser smooth minimum per
 channel over the samples.
 
@@ -22,12 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mission import Mission
+from ..paper.geometry import Grasp
+from ..paper.periodic import TWO_PI, TrigSeries
+from ..physics.constants import GRAVITY_MPS2
 from .constraints import CARRIER_CONSTRAINTS, STABILITY_FACTOR, carrier_margins, scales
-from .geometry import GRAVITY_MPS2, Grasp
 from .kinematics import TimeLaw, pairwise_distance, team_kinematics
-from .mission import Mission
-from .periodic import TWO_PI, TrigSeries
-from .sensitivity import _mass_scaling, error_wrench, load_stiffness_terms
+from .stiffness import error_wrench, load_stiffness_terms, mass_scaling
 
 KS_RHO = 200.0
 """Sharpness of the smooth minimum: it lies below the sampled minimum by at most log(S) / rho."""
@@ -92,7 +93,7 @@ class DesignProblem:
         self.ratio_max: float | None = None
         R = m.load.R_ned_from_frd
         self.R = R
-        self.Sm = _mass_scaling(m.load.mass_kg, R @ m.load.inertia_kgm2 @ R.T)
+        self.Sm = mass_scaling(m.load.mass_kg, R @ m.load.inertia_kgm2 @ R.T)
         self.tilt_max = m.design.tilt_sensitivity_max_deg_per_m
         self.sc = scales(m.aircraft)
         _, self.pi, self.pj = pairwise_distance(np.zeros((self.n, 3)))

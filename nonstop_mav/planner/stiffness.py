@@ -1,4 +1,4 @@
-"""Static stiffness of the held load and its sensitivity to carrier errors (DESIGN.md section 3).
+"""Static stiffness of the held load and its sensitivity to carrier errors.
 
 With the carriers' tow hooks held where the plan puts them, the load sits in the balance of
 its spring-damper cables and gravity. For a small load displacement xi = (dp, dtheta) (m and
@@ -25,30 +25,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import cross
-from .geometry import GRAVITY_MPS2
+from ..physics.cable import CableSpec, tension_n
+from ..physics.constants import GRAVITY_MPS2
+from ..physics.rotations import cross, rotvec_to_R, skew
 from .kinematics import Orbit, TeamKinematics
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """[v]x for v (..., 3) -> (..., 3, 3)."""
-    z = np.zeros(v.shape[:-1])
-    x, y, w = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2)
-
-
-def load_stiffness_terms(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_frd: np.ndarray, stiffness_n_per_m: float) -> np.ndarray:
-    """Each cable's share of K, (..., n, 6, 6): K is their sum (the designer differentiates
-    them one carrier at a time).
+def cable_stiffness_terms(d_ned: np.ndarray, tension: np.ndarray, length_m: np.ndarray, r_ned_m: np.ndarray,
+                          stiffness_n_per_m: float) -> np.ndarray:
+    """Each cable's share of K, (..., n, 6, 6), from the cable geometry: unit directions d_ned
+    (attachment to hook, NED), tensions (N), stretched lengths (m) and attachment offsets r_ned_m
+    (from the CoM, NED). K is their sum (the designer differentiates them one carrier at a time).
 
     With K_i = a_i I + c_i d d^T (a = T/L, c = k - a) the blocks reduce to outer products:
     [r]x^T K_i [r]x = a (|r|^2 I - r r^T) + c (d x r)(d x r)^T and -[f]x [r]x = (f . r) I - r f^T.
     """
-    d = kin.q_frd @ R_ned_from_frd.T  # unit cable directions, NED (..., n, 3)
-    T = kin.tension_n
-    a = (T / kin.cable_length_m)[..., None, None]
+    d, T = d_ned, tension
+    a = (T / length_m)[..., None, None]
     c = stiffness_n_per_m - a
-    r = np.broadcast_to(b_frd_m @ R_ned_from_frd.T, d.shape)
+    r = np.broadcast_to(r_ned_m, d.shape)
     dxr = cross(d, r)
     eye = np.eye(3)
 
@@ -57,7 +52,7 @@ def load_stiffness_terms(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_fr
 
     K = np.empty(d.shape[:-1] + (6, 6))
     K[..., :3, :3] = a * eye + c * outer(d, d)
-    K12 = -a * _skew(r) - c * outer(d, dxr)
+    K12 = -a * skew(r) - c * outer(d, dxr)
     K[..., :3, 3:] = K12
     K[..., 3:, :3] = np.swapaxes(K12, -1, -2)
     rr = np.sum(r * r, -1)[..., None, None]
@@ -66,12 +61,18 @@ def load_stiffness_terms(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_fr
     return K
 
 
+def load_stiffness_terms(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_frd: np.ndarray, stiffness_n_per_m: float) -> np.ndarray:
+    """cable_stiffness_terms of a planned orbit's cables, (..., n, 6, 6)."""
+    return cable_stiffness_terms(kin.q_frd @ R_ned_from_frd.T, kin.tension_n, kin.cable_length_m,
+                                 b_frd_m @ R_ned_from_frd.T, stiffness_n_per_m)
+
+
 def load_stiffness(kin: TeamKinematics, b_frd_m: np.ndarray, R_ned_from_frd: np.ndarray, stiffness_n_per_m: float) -> np.ndarray:
     """K (..., 6, 6) of the load with every hook held still (N/m, N, N m/rad blocks, NED)."""
     return load_stiffness_terms(kin, b_frd_m, R_ned_from_frd, stiffness_n_per_m).sum(-3)
 
 
-def _mass_scaling(mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
+def mass_scaling(mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
     """M^-1/2 for M = diag(m I, J): turns K into squared mode frequencies."""
     ev, V = np.linalg.eigh(inertia_ned_kgm2)
     S = np.zeros((6, 6))
@@ -82,7 +83,7 @@ def _mass_scaling(mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
 
 def mode_frequencies_sq(K: np.ndarray, mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
     """Squared load mode frequencies (..., 6), rad^2/s^2, ascending (negative: unstable)."""
-    S = _mass_scaling(mass_kg, inertia_ned_kgm2)
+    S = mass_scaling(mass_kg, inertia_ned_kgm2)
     A = S @ K @ S
     return np.linalg.eigvalsh(0.5 * (A + np.swapaxes(A, -1, -2)))
 
@@ -123,8 +124,10 @@ class Sensitivity:
         return float(self.shift_m_per_m.max())
 
 
-def pose_sensitivity(orbit: Orbit, load_mass_kg: float, inertia_frd_kgm2: np.ndarray, stiffness_n_per_m: float, phases: int = 64) -> Sensitivity:
-    """Load shift and tilt per metre of carrier error along each cable, worst over the orbit."""
+def pose_sensitivity(orbit: Orbit, load_mass_kg: float, inertia_frd_kgm2: np.ndarray, phases: int = 64) -> Sensitivity:
+    """Load shift and tilt per metre of carrier error along each cable, worst over the orbit,
+    at the orbit's cable stiffness."""
+    stiffness_n_per_m = orbit.cables.stiffness_n_per_m
     s = np.linspace(0.0, 2 * np.pi, phases, endpoint=False)
     kin = orbit.at_phase(s)
     R = orbit.R_ned_from_frd
@@ -142,19 +145,33 @@ def pose_sensitivity(orbit: Orbit, load_mass_kg: float, inertia_frd_kgm2: np.nda
     return Sensitivity(tilt, shift, stiffness_n_per_m, float(w2[:, 0].min()), True)
 
 
-def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, rest_m: np.ndarray, k_n_per_m: float, mass_kg: float) -> np.ndarray:
-    """Net force (N) and torque about the CoM (N m), NED, on the load displaced by xi = (dp, dtheta).
+def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, mass_kg: float) -> np.ndarray:
+    """Net force (N) and torque about the CoM (N m), NED, on the load displaced by xi = (dp, dtheta)
+    with the hooks still at hooks_ned_m and the orbit's cables at rest (no stretch rate).
 
     The exact nonlinear balance the linear stiffness above describes; tests compare the two.
     """
-    th = np.linalg.norm(xi[3:])
-    Rd = np.eye(3)
-    if th > 0:
-        kx = _skew(xi[3:] / th)
-        Rd = np.eye(3) + np.sin(th) * kx + (1 - np.cos(th)) * kx @ kx
-    r = orbit.b_frd_m @ (Rd @ orbit.R_ned_from_frd).T
+    r = orbit.b_frd_m @ (rotvec_to_R(xi[3:]) @ orbit.R_ned_from_frd).T
     dvec = hooks_ned_m - (orbit.load_pos_ned_m + xi[:3] + r)
     L = np.linalg.norm(dvec, axis=-1)
-    T = k_n_per_m * np.maximum(L - rest_m, 0.0)
-    f = (T / L)[:, None] * dvec
+    f = (tension_n(L, np.zeros_like(L), orbit.cables) / L)[:, None] * dvec
     return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]), cross(r, f).sum(axis=0)])
+
+
+def quasi_static_offset(orbit: Orbit, time_s: np.ndarray, hook_pos_ned_m: np.ndarray, cables: CableSpec | None = None) -> np.ndarray:
+    """The load pose deviation (T, 6: shift m, rotation rad, NED) that the static sensitivity
+    predicts from each cable's length error at every time of a flight (hook_pos_ned_m (T, n, 3)).
+
+    A cable's length error is the carrier's error along it plus the stretch the plan did not
+    provide: planned length - (rest + planned T / k), with the lines `cables` (default the
+    orbit's). With this, a flown load offset is explained (or not) by cable geometry alone.
+    """
+    c = orbit.cables if cables is None else cables
+    k = c.stiffness_n_per_m
+    kin = orbit.at_time(time_s)
+    d = kin.q_frd @ orbit.R_ned_from_frd.T
+    e_track = np.einsum("tij,tij->ti", hook_pos_ned_m - kin.pos_ned_m, d)
+    e_stretch = kin.cable_length_m - (c.rest_length_m + kin.tension_n / k)
+    K = load_stiffness(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k)
+    Je = error_wrench(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k)
+    return np.linalg.solve(K, np.einsum("tjn,tn->tj", Je, e_track + e_stretch)[..., None])[..., 0]

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import cross
+from ..physics.rotations import cross
 from .geometry import Grasp
 from .periodic import TrigSeries, certified_min
 

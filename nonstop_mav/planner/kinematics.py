@@ -6,7 +6,8 @@ tow hook sits at
 
     p_i = p_load + R (b_i + l_i(s) q_i(s)),      l_i(s) = L0_i + T_i(s) / k   (stretched cable)
 
-so that a spring-damper cable with rest length L0_i carries exactly the planned tension. All
+so that a spring-damper cable with rest length L0_i carries exactly the planned tension (the
+paper's own planner ignores the stretch, l_i = L0_i; Orbit.stretch_planned says which). All
 derivatives are exact: u is a trigonometric series, the time law is dt/ds = tau(s) > 0, so
 v = dp/ds w and a = d2p/ds2 w^2 + dp/ds w dw/ds with w = ds/dt = 1/tau.
 
@@ -22,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import cross
-from .geometry import GRAVITY_MPS2
-from .periodic import TWO_PI, TrigSeries
+from ..paper.periodic import TWO_PI, TrigSeries
+from ..physics.cable import CableSpec, stretched_length_m
+from ..physics.constants import GRAVITY_MPS2
+from ..physics.rotations import cross
 
 DOWN = np.array([0.0, 0.0, 1.0])
 
@@ -114,8 +116,8 @@ def team_kinematics(
     du: np.ndarray,
     ddu: np.ndarray,
     b_frd_m: np.ndarray,
-    rest_length_m: np.ndarray,
-    stiffness_n_per_m: float | None,
+    length_m: np.ndarray,
+    stretch_stiffness_n_per_m: float | None,
     rate: np.ndarray,
     rate_deriv: np.ndarray,
     load_pos_ned_m: np.ndarray,
@@ -125,9 +127,10 @@ def team_kinematics(
 ) -> TeamKinematics:
     """Kinematics from cable forces u (..., n, 3) and their phase derivatives du, ddu.
 
-    rate, rate_deriv: w = ds/dt and dw/ds with shape (...,). stiffness_n_per_m None means
-    inextensible cables (l_i = rest length, the paper's assumption). Leading axes broadcast,
-    so the designer evaluates many candidate orbits in one call.
+    length_m: unstretched cable lengths; stretch_stiffness_n_per_m: the stiffness whose stretch
+    T / k the hooks are placed at, or None to place them at length_m (the paper's planner).
+    rate, rate_deriv: w = ds/dt and dw/ds with shape (...,). Leading axes broadcast, so the
+    designer evaluates many candidate orbits in one call.
     """
     T = np.linalg.norm(u, axis=-1)
     q = u / T[..., None]
@@ -136,12 +139,12 @@ def team_kinematics(
     dq = (du - q * dT[..., None]) / T[..., None]
     ddq = (ddu - q * ddT[..., None] - 2.0 * dq * dT[..., None]) / T[..., None]
 
-    if stiffness_n_per_m is None:
-        ell, dell, ddell = np.broadcast_to(rest_length_m, T.shape), 0.0, 0.0
+    if stretch_stiffness_n_per_m is None:
+        ell, dell, ddell = np.broadcast_to(length_m, T.shape), 0.0, 0.0
     else:
-        ell = rest_length_m + T / stiffness_n_per_m
-        dell = dT / stiffness_n_per_m
-        ddell = ddT / stiffness_n_per_m
+        ell = stretched_length_m(T, length_m, stretch_stiffness_n_per_m)
+        dell = dT / stretch_stiffness_n_per_m
+        ddell = ddT / stretch_stiffness_n_per_m
     ell_ = np.asarray(ell)[..., None]
     dp_frd = np.asarray(dell)[..., None] * q + ell_ * dq
     ddp_frd = np.asarray(ddell)[..., None] * q + 2.0 * np.asarray(dell)[..., None] * dq + ell_ * ddq
@@ -183,15 +186,20 @@ class Orbit:
     """A team orbit: everything needed to place every carrier at any time.
 
     b_frd_m (n, 3): attachments; force: TrigSeries of (n, 3) cable forces on the load in its
-    frame (N); rest_length_m (n,): unstretched cable lengths; stiffness_n_per_m: cable
-    stiffness (None: inextensible); time_law: shared s(t); load_pos_ned_m, R_ned_from_frd:
-    held load pose; wind_ned_mps: steady wind; carrier_mass_kg: for the bank's force balance.
+    frame (N); length_m (n,): the unstretched cable lengths the plan is built on; cables: the
+    physical lines flown (rest lengths, stiffness, damping: the one place the cable stiffness
+    of a plan lives); stretch_planned: the hooks sit at length_m + T / k (True, so each line
+    carries exactly the planned tension) or at length_m (False: the paper's planner, whose
+    lines then stretch and lower the load); time_law: shared s(t); load_pos_ned_m,
+    R_ned_from_frd: held load pose; wind_ned_mps: steady wind; carrier_mass_kg: for the bank's
+    force balance.
     """
 
     b_frd_m: np.ndarray
     force: TrigSeries
-    rest_length_m: np.ndarray
-    stiffness_n_per_m: float | None
+    length_m: np.ndarray
+    cables: CableSpec
+    stretch_planned: bool
     time_law: TimeLaw
     load_pos_ned_m: np.ndarray
     R_ned_from_frd: np.ndarray
@@ -206,16 +214,29 @@ class Orbit:
     def period_s(self) -> float:
         return self.time_law.period_s
 
+    @property
+    def stretch_stiffness_n_per_m(self) -> float | None:
+        """The stiffness the hook placement accounts for (None: stretch ignored)."""
+        return self.cables.stiffness_n_per_m if self.stretch_planned else None
+
     def at_phase(self, s: np.ndarray) -> TeamKinematics:
         s = np.asarray(s, float)
         return team_kinematics(
-            self.force(s), self.force(s, 1), self.force(s, 2), self.b_frd_m, self.rest_length_m,
-            self.stiffness_n_per_m, self.time_law.rate(s), self.time_law.rate_deriv(s),
+            self.force(s), self.force(s, 1), self.force(s, 2), self.b_frd_m, self.length_m,
+            self.stretch_stiffness_n_per_m, self.time_law.rate(s), self.time_law.rate_deriv(s),
             self.load_pos_ned_m, self.R_ned_from_frd, self.wind_ned_mps, self.carrier_mass_kg,
         )
 
     def at_time(self, t_s: np.ndarray) -> TeamKinematics:
         return self.at_phase(self.time_law.phase_of_time(t_s))
+
+    def targets(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Hook targets at times t_s (T,): (pos_ned_m, vel_ned_mps, acc_ned_mps2), each (T, n, 3).
+
+        This is the TargetSource the streamer and the in-process fleet fly.
+        """
+        k = self.at_time(np.asarray(t_s, float))
+        return k.pos_ned_m, k.vel_ned_mps, k.acc_ned_mps2
 
     def attachment_ned_m(self) -> np.ndarray:
         """World positions (n, 3) of the attachment points with the load at its held pose."""

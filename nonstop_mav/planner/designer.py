@@ -11,7 +11,7 @@ margin channel >= t at S sample phases (SLSQP on the epigraph form). It starts f
 projections of cone families onto the admissible set: every carrier on a horizontal cone,
 co-rotating with phases psi_i = m theta_i (m coprime to n spreads them evenly and cancels the
 net horizontal force and yaw torque on rings), and on even n the two interleaved counter-
-rotating groups at different heights of DESIGN.md section 2. The plan is then checked with
+rotating groups at different heights (an exact family for even rings, see docs/design.md). The plan is then checked with
 certified minima (check_orbit), which is the verdict.
 """
 
@@ -26,14 +26,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
+from ..mission import Mission
+from ..paper.geometry import Grasp, Lemma1Warning, gravity_wrench, make_grasp
+from ..paper.linear import PAPER_PERIOD_S, paper_A
+from ..paper.periodic import TWO_PI, TrigSeries
+from ..paper.verify import force_series
+from ..physics.cable import CableSpec
+from ..physics.constants import GRAVITY_MPS2
 from .constraints import ConstraintReport, check_orbit
-from .design_problem import DesignProblem
-from .geometry import GRAVITY_MPS2, Grasp, Lemma1Warning, gravity_wrench, make_grasp
 from .kinematics import Orbit, TimeLaw
-from .mission import Mission
-from .paper import paper_A
-from .periodic import TWO_PI, TrigSeries
-from .verify import force_series
+from .problem import DesignProblem
 
 
 @dataclass(frozen=True)
@@ -61,12 +63,25 @@ def _rest_lengths(m: Mission) -> np.ndarray:
     return np.full(m.n, 0.5 * (lo + hi))
 
 
-def _orbit(m: Mission, grasp: Grasp, w: np.ndarray, lam: TrigSeries, lengths: np.ndarray, time_law: TimeLaw) -> Orbit:
-    return Orbit(
-        b_frd_m=grasp.b_frd_m, force=force_series(grasp, w, lam), rest_length_m=np.asarray(lengths, float),
-        stiffness_n_per_m=m.cables.stiffness_n_per_m, time_law=time_law, load_pos_ned_m=m.load.position_ned_m,
-        R_ned_from_frd=m.load.R_ned_from_frd, wind_ned_mps=m.wind_ned_mps, carrier_mass_kg=m.aircraft.mass_kg,
+def make_orbit(m: Mission, force: TrigSeries, lengths: np.ndarray, time_law: TimeLaw, stretch_planned: bool) -> Orbit:
+    """The Orbit of cable forces `force` on the mission's load, cables and aircraft.
+
+    The lines flown are the mission's: rest length `lengths`, or, with cables.rest_length
+    'pretensioned' on a plan that ignores stretch, each shortened by T(0) / k so that the
+    planned length carries the planned tension at phase 0.
+    """
+    lengths = np.asarray(lengths, float)
+    k = m.cables.stiffness_n_per_m
+    orbit = Orbit(
+        b_frd_m=m.load.attachments_frd_m, force=force, length_m=lengths,
+        cables=CableSpec(lengths, k, m.cables.damping_ns_per_m), stretch_planned=stretch_planned,
+        time_law=time_law, load_pos_ned_m=m.load.position_ned_m, R_ned_from_frd=m.load.R_ned_from_frd,
+        wind_ned_mps=m.wind_ned_mps, carrier_mass_kg=m.aircraft.mass_kg,
     )
+    if m.cables.rest_length == "pretensioned" and not stretch_planned:
+        t0 = np.linalg.norm(force(np.array([0.0]))[0], axis=-1)
+        orbit = dataclasses.replace(orbit, cables=dataclasses.replace(orbit.cables, rest_length_m=lengths - t0 / k))
+    return orbit
 
 
 def _centred_time_law(orbit: Orbit, v_target_mps: float) -> TimeLaw:
@@ -79,19 +94,25 @@ def _centred_time_law(orbit: Orbit, v_target_mps: float) -> TimeLaw:
 
 
 def design_paper(m: Mission) -> Design:
-    """The paper's method: lambda = A (cos s, sin s) with the seed's A, uniform time law.
+    """The paper's method: lambda = A (cos s, sin s) with the seed's A, a uniform time law and
+    cables planned without stretch, as the paper's own planner does.
 
-    The time law is the one kind thing done for it: its period puts the geometric mean of all
-    carrier speeds at the centre of the airspeed band, the best a uniform law can do.
+    The period is design.period_s: the paper's 2 pi s by default, or 'airspeed' for the kindest
+    uniform law a fixed-wing could ask for, whose period puts the geometric mean of all carrier
+    speeds at the centre of the airspeed band.
     """
     t0 = time.perf_counter()
     grasp, w = _setup(m)
     A = paper_A(grasp.k, np.random.default_rng(m.seed))
-    lam = TrigSeries.from_linear(np.zeros(grasp.k), A)
+    force = force_series(grasp, w, TrigSeries.from_linear(np.zeros(grasp.k), A))
     lengths = _rest_lengths(m)
-    v_mid = math.sqrt(m.aircraft.airspeed_min_mps * m.aircraft.airspeed_max_mps)
-    orbit = _orbit(m, grasp, w, lam, lengths, TimeLaw.uniform(TWO_PI))
-    orbit = dataclasses.replace(orbit, time_law=_centred_time_law(orbit, v_mid))
+    period = m.design.period_s if m.design.period_s is not None else PAPER_PERIOD_S
+    orbit = make_orbit(m, force, lengths, TimeLaw.uniform(TWO_PI), stretch_planned=False)
+    if period == "airspeed":
+        v_mid = math.sqrt(m.aircraft.airspeed_min_mps * m.aircraft.airspeed_max_mps)
+        orbit = dataclasses.replace(orbit, time_law=_centred_time_law(orbit, v_mid))
+    else:
+        orbit = dataclasses.replace(orbit, time_law=TimeLaw.uniform(float(period)))
     report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
     return Design("paper", orbit, report, time.perf_counter() - t0, {"A": A})
 
@@ -220,7 +241,7 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
         if best is None or _rank(score, ratio) > best[0]:
             best = (_rank(score, ratio), cands[i][1], x)
     lam, lens, tau0, tau_h = p.unpack(best[2])
-    orbit = _orbit(m, grasp, w, TrigSeries(lam[0]), lens[0], p.time_law(tau0[0], tau_h[0]))
+    orbit = make_orbit(m, force_series(grasp, w, TrigSeries(lam[0])), lens[0], p.time_law(tau0[0], tau_h[0]), stretch_planned=True)
     report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
     info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples}
     return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)

@@ -1,4 +1,4 @@
-"""Frames and rotations shared by every part: local NED at a geodetic origin, FRD bodies.
+"""WGS-84 geodesy: local NED at a geodetic origin, the world frame of every part.
 
 Geodetic <-> NED goes through WGS-84 ECEF exactly (no flat-earth approximation), so the
 positions the JSBSim boundary and the MAVLink layer exchange agree to millimetres.
@@ -77,39 +77,3 @@ def ecef_to_ned_transform(origin: GeodeticOrigin) -> tuple[np.ndarray, np.ndarra
     one matrix product per step.
     """
     return geodetic_to_ecef(origin.lat_deg, origin.lon_deg, origin.alt_m), _R_ecef_from_ned(origin.lat_deg, origin.lon_deg).T
-
-
-def rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def euler_to_R(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
-    """R_ned_from_frd for aerospace 3-2-1 Euler angles (yaw, then pitch, then roll)."""
-    return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
-
-
-def R_to_euler(R: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) in rad of R_ned_from_frd (3-2-1)."""
-    pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
-    roll = float(np.arctan2(R[2, 1], R[2, 2]))
-    yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-    return roll, pitch, yaw
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b along the last axis, broadcasting; several times faster than np.cross on the
-    small arrays of the simulation's inner loop."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

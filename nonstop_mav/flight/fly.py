@@ -1,8 +1,9 @@
 """`nonstop-mav fly`: the whole chain over real UDP sockets.
 
-This process runs the simulation (load, cables, JSBSim or ideal carriers) with one MAVLink
-bridge per carrier on 127.0.0.1 and the load's publisher; a second process runs the streamer,
-which knows the vehicles only by their connection strings. Clocks:
+This process runs the one simulation loop (sim.loop.simulate) with a MavlinkFleet: the load,
+the cables and the carriers (JSBSim or ideal), each carrier behind a MAVLink bridge on
+127.0.0.1, and the load's publisher; a second process runs the streamer, which knows the
+vehicles only by their connection strings. Clocks:
 
 - wall clock (speedup X, 1 = real time): the simulation keeps pace with the wall clock and
   carriers apply setpoints as they arrive;
@@ -16,7 +17,6 @@ stops the run cleanly; the logs written so far are kept.
 
 from __future__ import annotations
 
-import math
 import multiprocessing as mp
 import queue
 import sys
@@ -26,16 +26,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .frames import R_to_euler
-from .mavlink.bridge import LoadPublisher
-from .mavlink.conventions import default_endpoints
-from .mavlink.streamer import StreamerConfig, run_streamer_process
-from .plan import Plan, save_plan
-from .sim.flight import Recorder, auto_substeps, cables_for, flight_metrics, load_params, write_csv
-from .sim.loop import Simulation
-from .sim.rigid import LoadState, R_to_quat, quat_to_R, rotation_angle_deg
-from .vehicles import VehicleHost, bind_ports
+from ..carriers.factory import make_carriers
+from ..errors import InputError
+from ..mavlink.bridge import LoadPublisher
+from ..mavlink.conventions import default_endpoints
+from ..mavlink.streamer import StreamerConfig
+from ..physics.rotations import R_to_euler, quat_to_R, rotation_angle_deg
+from ..planner.plan import Plan
+from ..planner.plan_file import save_plan
+from ..plots import plot_flight
+from ..sim.load import LoadSim, StepRecord
+from ..sim.log import write_csv
+from ..sim.loop import Progress, planned_start, simulate
+from ..sim.metrics import flight_metrics
+from ..sim.rigid import LoadParams
+from .host import FlightAborted, MavlinkFleet, bind_ports
+from .streamer_process import run_streamer_process
 
 
 @dataclass
@@ -52,6 +58,18 @@ class FlyOptions:
     link_down: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection in the streamer
     connect_timeout_s: float = 30.0
+
+
+def load_observer(pub: LoadPublisher, orbit):
+    """An observer that publishes the load's pose and its errors from the held pose whenever
+    the publisher is due (the pose is not converted on the steps in between)."""
+    def observe(rec: StepRecord) -> None:
+        if rec.time_s + 1e-9 >= pub.next_s:
+            ld = rec.load
+            R = quat_to_R(ld.quat_wxyz)
+            pub.publish(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R_to_euler(R),
+                        float(np.linalg.norm(ld.pos_ned_m - orbit.load_pos_ned_m)), rotation_angle_deg(R, orbit.R_ned_from_frd))
+    return observe
 
 
 def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
@@ -72,78 +90,34 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     plan_path = out / "plan.json"
     save_plan(plan, plan_path)
 
-    host = VehicleHost(m, ports, opts.carriers, gcs_spec, str(out / "flight.tlog"), opts.lockstep, rate, dict(opts.link_down))
-    load_pub = LoadPublisher(m.origin, host.outlet, orbit.load_pos_ned_m)
-
-    cables = cables_for(orbit, m.cables.stiffness_n_per_m, m.cables.damping_ns_per_m)
-    lp = load_params(m)
-    dt = host.dt_s
-    sim = Simulation(lp, orbit.b_frd_m, cables, None, orbit.wind_ned_mps, substeps=auto_substeps(orbit, lp, cables, dt), dt_s=dt)
-    k0 = orbit.at_time(np.array([0.0]))
-    pos0, vel0, acc0 = k0.pos_ned_m[0], k0.vel_ned_mps[0], k0.acc_ned_mps2[0]
-
-    held = LoadState(orbit.load_pos_ned_m.copy(), np.zeros(3), R_to_quat(orbit.R_ned_from_frd), np.zeros(3))
-    rec = sim.start(held, 0.0, pos0, vel0, acc0, reset=lambda forces: host.reset(pos0, vel0, acc0, forces))
-    recorder = Recorder()
-    recorder.add(rec)
-
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
     stop = ctx.Event()
     scfg = StreamerConfig(endpoints=endpoints, rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, stop_sending=dict(opts.stop_sending))
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop), daemon=True)
-    proc.start()
+    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
+    fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
+                         speedup=opts.speedup, rate_hz=rate, link_down=dict(opts.link_down),
+                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, controller_alive=proc.is_alive, say=say)
+    load_sim = LoadSim(LoadParams.of(m.load), orbit.b_frd_m, orbit.cables, fleet.dt_s, orbit.wind_ned_mps)
+    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet), orbit)]
+    if opts.progress:
+        observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say))
 
     status = "ok"
-    t_start_wall = None
-    ac = m.aircraft
-    worst_margin = math.inf
-    host_stats: list[dict] = []
+    flog = None
+    proc.start()
     try:
-        # Wait on the ground clock (t = 0) until the streamer has taken control of everyone.
-        next_hb = 0.0
-        deadline = time.perf_counter() + opts.connect_timeout_s + 30.0
-        while True:
-            w = time.perf_counter()
-            hb = w >= next_hb
-            if hb:
-                next_hb = w + 0.2
-            if host.ground(hb):
-                break
-            if not proc.is_alive() or w > deadline:
-                status = "no streamer took control of every carrier"
-                raise _Abort()
-            time.sleep(0.01)
-        say(f"fly: {n} carriers armed in OFFBOARD; flying {duration:g} s {'in lockstep' if opts.lockstep else f'at {opts.speedup:g}x real time'}")
-        t_start_wall = time.perf_counter()
-        next_progress = 5.0
-        steps = int(round(duration / dt))
-        for _ in range(steps):
-            t = sim.time_s
-            rec = sim.advance_load(host.step(t, sim.hook_forces(), sim.last.tension_n))
-            recorder.add(rec)
-            ld = rec.load
-            if rec.time_s + 1e-9 >= load_pub.next_s or (opts.progress and rec.time_s >= next_progress):
-                R = quat_to_R(ld.quat_wxyz)
-                pos_err = float(np.linalg.norm(ld.pos_ned_m - orbit.load_pos_ned_m))
-                att_err = rotation_angle_deg(R, orbit.R_ned_from_frd)
-                rpy = R_to_euler(R)
-                load_pub.publish(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, rpy, pos_err, att_err)
-            worst_margin = min(worst_margin, min(st.airspeed_mps for st in rec.carriers) - ac.airspeed_min_mps)
-            if opts.progress and rec.time_s >= next_progress:
-                wall = time.perf_counter() - t_start_wall
-                say(f"t = {rec.time_s:7.1f} s  {rec.time_s / max(wall, 1e-9):6.1f}x real time  airspeed margin {worst_margin:5.2f} m/s  "
-                    f"load error {pos_err:6.3f} m {att_err:5.2f} deg  modes {','.join(st.mode[:3] for st in rec.carriers)}")
-                next_progress += 5.0
-            if not opts.lockstep:
-                host.idle_until(t_start_wall + rec.time_s / opts.speedup, rec.time_s)
-    except KeyboardInterrupt:
+        flog = simulate(fleet, load_sim, planned_start(orbit), duration, targets=orbit, observers=tuple(observers))
+        if flog.interrupted:
+            status = "interrupted"
+    except FlightAborted as e:
+        status = str(e)
+    except KeyboardInterrupt:  # while the carriers were being reset: nothing has flown
         status = "interrupted"
-    except _Abort:
-        pass
     finally:
-        wall_total = time.perf_counter() - (t_start_wall or time.perf_counter())
+        wall_total = time.perf_counter() - (fleet.wall_start or time.perf_counter())
         stop.set()
         try:
             srep = results.get(timeout=15.0)
@@ -152,20 +126,16 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         proc.join(timeout=5.0)
         if proc.is_alive():
             proc.terminate()
-        host_stats = host.finish()
-    flog = recorder.log(sim, orbit)
-    write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / dt))))
-    from .plots import plot_flight
-
+        host_stats = fleet.finish()
+    if flog is None:
+        return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
+    write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
+    ac = m.aircraft
     plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
                 (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n))
     if status == "ok" and srep.get("status") != "ok":
         status = srep["status"]
     return _summary(status, plan, flog, host_stats, srep, wall_total, rate, opts, out)
-
-
-class _Abort(Exception):
-    pass
 
 
 def _summary(status, plan, flog, host_stats, srep, wall_total, rate, opts, out) -> dict:

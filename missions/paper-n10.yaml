@@ -1,0 +1,40 @@
+# The paper's own simulation, n = 10 (section V), written out as a mission: ten attachments on a
+# 1.2 m ring around the centre of mass, the paper's 0.5 kg load with J = 0.01 I, 0.8 m cables of
+# 700 N/m and 1 N s/m; the paper's A from default_rng(10). Method paper: lambda(s) = A (cos s,
+# sin s), t = s (a 2 pi s period), cables planned without stretch, flown at their literal rest length.
+#
+#     nonstop-mav fly missions/paper-n10.yaml --carriers ideal --lockstep
+name: paper-n10
+seed: 10
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 0.5
+  inertia_kgm2: [0.01, 0.01, 0.01]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [1.200000, 0.000000, 0.000000]
+    - [0.970820, 0.705342, 0.000000]
+    - [0.370820, 1.141268, 0.000000]
+    - [-0.370820, 1.141268, 0.000000]
+    - [-0.970820, 0.705342, 0.000000]
+    - [-1.200000, 0.000000, 0.000000]
+    - [-0.970820, -0.705342, 0.000000]
+    - [-0.370820, -1.141268, 0.000000]
+    - [0.370820, -1.141268, 0.000000]
+    - [0.970820, -0.705342, 0.000000]
+cables:
+  length_m: 0.8
+  stiffness_n_per_m: 700
+  damping_ns_per_m: 1.0
+aircraft:                           # the paper's carriers are point masses, flown with --carriers ideal;
+  model: skywalker_x8               # these fixed-wing limits only let `plan` say what an X8 makes of
+  airspeed_min_mps: 14              # the paper's orbit (it cannot fly it: the carriers crawl at under
+  airspeed_max_mps: 25              # 1 m/s on 0.8 m cables with a 2 pi s period)
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  separation_min_m: 0.1
+  altitude_min_agl_m: 30
+design: {method: paper}
+flight: {duration_s: 62.83}

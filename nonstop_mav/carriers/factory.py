@@ -1,0 +1,36 @@
+"""Building a team of carriers of one kind: the simulation and the flight ask here."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..physics.geodesy import GeodeticOrigin
+from .base import Carrier
+from .ideal import IdealCarrier, KinematicCarrier
+from .jsbsim_carrier import JSBSimCarrier
+
+CARRIER_KINDS = ("jsbsim", "ideal", "kinematic")
+
+JSBSIM_CONTROL_DT_S = 1.0 / 60.0
+"""The JSBSim carriers' control step: autopilot at 60 Hz over JSBSim at 120 Hz. Measured on n5
+and n10, tracking and load errors match the 120 Hz autopilot to 0.5 %, at 1.7 to 2.6 times the
+speed."""
+
+JSBSIM_RATE_HZ = 120.0
+IDEAL_DT_S = 4e-3
+KINEMATIC_DT_S = 1.0 / 120.0
+
+
+def make_carriers(kind: str, n: int, *, model: str, origin: GeodeticOrigin, wind_ned_mps=np.zeros(3),
+                  dt_s: float | None = None) -> list[Carrier]:
+    """n carriers: "jsbsim" (the aircraft model with its autopilot), "ideal" (the paper's point
+    mass) or "kinematic" (a perfect tracker). dt_s overrides the kind's control step."""
+    if kind == "jsbsim":
+        dt = dt_s or JSBSIM_CONTROL_DT_S
+        return [JSBSimCarrier(model, origin, dt_s=dt, fdm_steps=max(1, int(round(dt * JSBSIM_RATE_HZ))), wind_ned_mps=wind_ned_mps)
+                for _ in range(n)]
+    if kind == "ideal":
+        return [IdealCarrier(dt_s=dt_s or IDEAL_DT_S) for _ in range(n)]
+    if kind == "kinematic":
+        return [KinematicCarrier(dt_s=dt_s or KINEMATIC_DT_S) for _ in range(n)]
+    raise ValueError(f"unknown carrier kind {kind!r} ({', '.join(CARRIER_KINDS)})")

@@ -1,0 +1,53 @@
+"""Plans: a mission with its designed orbit and the certified checks of that orbit."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+from ..mission import Mission
+from ..paper.geometry import Lemma1Warning, gravity_wrench, make_grasp
+from ..paper.verify import Problem1Report, verify_forces
+from .constraints import ConstraintReport, check_orbit
+from .designer import Design, design
+from .kinematics import Orbit
+from .stiffness import Sensitivity, pose_sensitivity
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A mission and its orbit, with the certified checks of that orbit."""
+
+    mission: Mission
+    method: str
+    orbit: Orbit
+    report: ConstraintReport
+    problem1: Problem1Report
+    sensitivity: Sensitivity
+    plan_time_s: float = 0.0
+    info: dict | None = None
+
+    @property
+    def feasible(self) -> bool:
+        return self.report.feasible and self.problem1.solves(wrench_rtol=1e-9)
+
+
+def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport | None = None,
+                 plan_time_s: float = 0.0, info: dict | None = None) -> Plan:
+    """A Plan of `orbit` with every check: the flight constraints (certified, unless the
+    designer's report is passed), the paper's Problem 1 conditions and the load's sensitivity."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Lemma1Warning)
+        grasp = make_grasp(m.load.attachments_frd_m)
+    w = gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
+    if report is None:
+        report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+    p1 = verify_forces(grasp, w, orbit.force)
+    sens = pose_sensitivity(orbit, m.load.mass_kg, m.load.inertia_kgm2)
+    return Plan(m, method, orbit, report, p1, sens, plan_time_s, info)
+
+
+def make_plan(m: Mission) -> Plan:
+    """Design the mission's orbit with its method and check it."""
+    d: Design = design(m)
+    return checked_plan(m, d.method, d.orbit, d.report, d.plan_time_s, d.info)

@@ -1,0 +1,99 @@
+"""The plan file (JSON): a plan written out, and read back exactly.
+
+The file embeds the mission as parsed from YAML (so a plan is self-contained and re-validated
+on load) and the orbit's coefficients. Python writes floats with repr, which round-trips
+exactly, so `fly` and the streamer fly bit for bit the orbit the designer made. The cable
+stiffness and damping are the embedded mission's (one place for them).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..files import atomic_writer
+from ..mission import parse_mission
+from ..paper.periodic import TrigSeries
+from .designer import make_orbit
+from .kinematics import TimeLaw
+from .plan import Plan, checked_plan
+from .report import summary
+
+PLAN_FORMAT = "nonstop-mav-plan"
+PLAN_VERSION = 2
+
+
+def plan_to_dict(plan: Plan) -> dict:
+    """The plan file's content, with the summary for people who read the file.
+
+    The cable stiffness and damping are the embedded mission's; the orbit section holds what the
+    designer chose (the lengths it planned with and whether the hooks include the stretch).
+    """
+    o = plan.orbit
+    return {
+        "format": PLAN_FORMAT,
+        "version": PLAN_VERSION,
+        "method": plan.method,
+        "mission": plan.mission.source,
+        "orbit": {
+            "force_coef_n": o.force.coef.tolist(),
+            "length_m": o.length_m.tolist(),
+            "stretch_planned": o.stretch_planned,
+            "time_law_coef_s_per_rad": o.time_law.tau.coef.tolist(),
+        },
+        "summary": summary(plan),
+    }
+
+
+def save_plan(plan: Plan, path: str | Path) -> None:
+    """Write the plan file (temp file + rename: never half a file)."""
+    with atomic_writer(path) as f:
+        json.dump(plan_to_dict(plan), f, indent=1)
+        f.write("\n")
+
+
+def load_plan(path: str | Path) -> Plan:
+    """Read a plan file back exactly; raises InputError with one line per problem."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such plan file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read ({e})") from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}: not a plan file (invalid JSON at line {e.lineno}: {e.msg})") from None
+    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
+        raise InputError(f"{path}: not a nonstop-mav plan file (format must be {PLAN_FORMAT!r})")
+    if data.get("version") != PLAN_VERSION:
+        raise InputError(f"{path}: plan version {data.get('version')!r} is not supported (expected {PLAN_VERSION})")
+    try:
+        m = parse_mission(data["mission"])
+    except InputError as e:
+        raise InputError([f"{path}: embedded mission: {line}" for line in e.lines]) from None
+    except KeyError:
+        raise InputError(f"{path}: plan has no mission") from None
+    try:
+        od = data["orbit"]
+        coef = np.array(od["force_coef_n"], dtype=float)
+        lengths = np.array(od["length_m"], dtype=float)
+        tau = np.array(od["time_law_coef_s_per_rad"], dtype=float)
+        stretch = od["stretch_planned"]
+        method = str(data["method"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(f"{path}: orbit section is malformed ({type(e).__name__}: {e})") from None
+    n = m.n
+    if coef.ndim != 3 or coef.shape[1:] != (n, 3) or coef.shape[0] % 2 != 1 or not np.all(np.isfinite(coef)):
+        raise InputError(f"{path}: orbit.force_coef_n must be finite with shape (1 + 2H, {n}, 3), got {coef.shape}")
+    if lengths.shape != (n,) or not np.all(lengths > 0):
+        raise InputError(f"{path}: orbit.length_m must be {n} positive lengths")
+    if tau.ndim != 1 or tau.shape[0] % 2 != 1 or not np.all(np.isfinite(tau)) or tau[0] <= 0:
+        raise InputError(f"{path}: orbit.time_law_coef_s_per_rad is malformed")
+    if not isinstance(stretch, bool):
+        raise InputError(f"{path}: orbit.stretch_planned must be true or false")
+    orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch)
+    plan_time = data.get("summary", {}).get("plan_time_s", 0.0) if isinstance(data.get("summary"), dict) else 0.0
+    return checked_plan(m, method, orbit, plan_time_s=float(plan_time) if isinstance(plan_time, (int, float)) else 0.0)

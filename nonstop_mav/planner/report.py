@@ -1,0 +1,90 @@
+"""What people read of a plan: the summary (`plan --json`) and the table `nonstop-mav plan` prints."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .constraints import CONSTRAINTS, UNITS
+from .plan import Plan
+
+
+def summary(plan: Plan) -> dict:
+    """The plan as one JSON-ready dict (the `plan --json` output)."""
+    r, ex = plan.report, plan.report.extremes
+    vmin, vmax = float(ex["airspeed_min_mps"].min()), float(ex["airspeed_max_mps"].max())
+    name, carrier, margin, norm, phase = r.worst
+    carriers = []
+    for i in range(plan.orbit.n):
+        carriers.append({
+            "carrier": i,
+            "airspeed_mps": {"min": float(ex["airspeed_min_mps"][i]), "max": float(ex["airspeed_max_mps"][i])},
+            "bank_deg_max": float(ex["bank_max_deg"][i]),
+            "flight_path_angle_deg_max": float(ex["flight_path_angle_max_deg"][i]),
+            "tension_n": {"min": float(ex["tension_min_n"][i]), "max": float(ex["tension_max_n"][i])},
+            "cable_length_m": {"rest": float(plan.orbit.cables.rest_length_m[i]), "min": float(ex["cable_length_min_m"][i]), "max": float(ex["cable_length_max_m"][i])},
+            "closest_neighbour": {"carrier": r.neighbour[i][0], "distance_m": r.neighbour[i][1]},
+            "margins": {c: float(r.margin[c][i]) for c in CONSTRAINTS},
+            "tilt_deg_per_m": float(plan.sensitivity.tilt_deg_per_m[i]),
+            "shift_m_per_m": float(plan.sensitivity.shift_m_per_m[i]),
+        })
+    w2 = float(np.min(ex["load_mode_freq_sq_min"]))
+    return {
+        "feasible": bool(plan.feasible),
+        "mission": plan.mission.name,
+        "method": plan.method,
+        "n": plan.orbit.n,
+        "period_s": plan.orbit.period_s,
+        "speed_ratio": vmax / vmin,
+        "airspeed_mps": {"min": vmin, "max": vmax},
+        "bank_deg_max": float(ex["bank_max_deg"].max()),
+        "flight_path_angle_deg_max": float(ex["flight_path_angle_max_deg"].max()),
+        "thrust_accel_mps2": {"min": float(ex["thrust_accel_min_mps2"].min()), "max": float(ex["thrust_accel_max_mps2"].max())},
+        "tension_n": {"min": float(ex["tension_min_n"].min()), "max": float(ex["tension_max_n"].max())},
+        "separation_m_min": float(min(d for _, d in r.neighbour)),
+        "altitude_agl_m_min": float(ex["altitude_agl_min_m"].min()),
+        "wrench_residual": plan.problem1.wrench_residual,
+        "wrench_residual_bound": plan.problem1.wrench_residual_bound,
+        "bearing_rate_min": plan.problem1.bearing_rate_min,
+        "load_mode_freq_hz_min": float(np.sqrt(w2) / (2 * np.pi)) if w2 > 0 else None,
+        "sensitivity": {
+            "tilt_deg_per_m": plan.sensitivity.tilt_max,
+            "shift_m_per_m": plan.sensitivity.shift_max,
+            "stiffness_n_per_m": plan.sensitivity.stiffness_n_per_m,
+        },
+        "binding": {"constraint": name, "carrier": carrier, "margin": margin, "unit": UNITS[name], "normalized": norm,
+                    "phase_deg": float(np.degrees(phase))},
+        "violations": r.violations(),
+        "plan_time_s": plan.plan_time_s,
+        "carriers": carriers,
+    }
+
+
+def format_table(plan: Plan) -> str:
+    """The readable report `nonstop-mav plan` prints."""
+    sm = summary(plan)
+    lines = [f"mission {sm['mission']}: method {sm['method']}, {sm['n']} carriers, period {sm['period_s']:.2f} s, "
+             f"planned in {sm['plan_time_s']:.2f} s"]
+    hdr = f"{'carrier':>7} {'airspeed [m/s]':>15} {'bank':>6} {'fpa':>5} {'tension [N]':>12} {'cable [m]':>10} {'closest':>14} {'tilt':>8}"
+    lines += [hdr, f"{'':>7} {'min - max':>15} {'[deg]':>6} {'[deg]':>5} {'min - max':>12} {'rest':>10} {'(carrier: m)':>14} {'[deg/m]':>8}"]
+    for c in sm["carriers"]:
+        nb = c["closest_neighbour"]
+        lines.append(
+            f"{c['carrier']:>7} {c['airspeed_mps']['min']:7.2f} - {c['airspeed_mps']['max']:5.2f} {c['bank_deg_max']:6.1f} "
+            f"{c['flight_path_angle_deg_max']:5.1f} {c['tension_n']['min']:5.2f} - {c['tension_n']['max']:5.2f} "
+            f"{c['cable_length_m']['rest']:10.1f} {nb['carrier']:>6}: {nb['distance_m']:6.1f} {c['tilt_deg_per_m']:8.1f}")
+    b = sm["binding"]
+    f_hz = sm["load_mode_freq_hz_min"]
+    lines += [
+        f"speed ratio {sm['speed_ratio']:.3f}; wrench residual {sm['wrench_residual']:.1e}; bearing rate min {sm['bearing_rate_min']:.4f}; "
+        f"slowest load mode {'unstable' if f_hz is None else f'{f_hz:.2f} Hz'}",
+        f"sensitivity at k = {sm['sensitivity']['stiffness_n_per_m']:g} N/m: load tilt {sm['sensitivity']['tilt_deg_per_m']:.1f} deg "
+        f"and shift {sm['sensitivity']['shift_m_per_m']:.2f} m per metre of carrier error along a cable",
+        f"binding constraint: {b['constraint']} on carrier {b['carrier']}, margin {b['margin']:.3g} {b['unit']} "
+        f"({100 * b['normalized']:.1f} % of its limit) at phase {b['phase_deg']:.0f} deg",
+    ]
+    if sm["feasible"]:
+        lines.append("FLYABLE: every margin is positive over the whole orbit")
+    else:
+        lines.append("NOT FLYABLE:")
+        lines += [f"  {v}" for v in sm["violations"]] or ["  the paper's conditions fail (see wrench residual, bearing rate)"]
+    return "\n".join(lines)

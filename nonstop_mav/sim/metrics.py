@@ -1,0 +1,44 @@
+"""What a flight did to the load and the carriers, as numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..physics.rotations import quat_to_R, rotation_angle_deg
+from ..planner.kinematics import Orbit
+from .log import FlightLog
+
+
+def load_errors(log: FlightLog, held_pos_ned_m: np.ndarray, held_R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step."""
+    pos_err = np.linalg.norm(log.load_pos_ned_m - held_pos_ned_m, axis=1)
+    att_err = np.array([rotation_angle_deg(quat_to_R(q), held_R) for q in log.load_quat_wxyz])
+    return pos_err, att_err
+
+
+def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None) -> dict:
+    """The flight's figures; load errors after the first orbit period (or skip_s)."""
+    skip = orbit.period_s if skip_s is None else skip_s
+    after = log.time_s >= skip - 1e-9
+    if not np.any(after):
+        after = np.ones_like(log.time_s, bool)
+    pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
+    dz = log.load_pos_ned_m[:, 2] - orbit.load_pos_ned_m[2]
+    track = np.linalg.norm(log.hook_pos_ned_m - log.target_pos_ned_m, axis=-1)
+
+    def mx_rms(x):
+        x = x[after]
+        return {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(x**2)))}
+
+    return {
+        "sim_time_s": float(log.time_s[-1]),
+        "load_position_error_m": mx_rms(pe),
+        "load_attitude_error_deg": mx_rms(ae),
+        "load_vertical_offset_m": {"mean": float(np.mean(dz[after])), "max_abs": float(np.max(np.abs(dz[after])))},
+        "carrier_tracking_error_m": mx_rms(track.max(axis=1)),
+        "airspeed_mps": {"min": float(log.airspeed_mps.min()), "max": float(log.airspeed_mps.max())},
+        "bank_deg_max": float(np.degrees(np.abs(log.roll_rad)).max()),
+        "tension_n": {"min": float(log.tension_n.min()), "max": float(log.tension_n.max())},
+        "slack_events": int(log.slack_events),
+        "retension_events": int(log.retension_events),
+    }
