@@ -9,16 +9,30 @@ level, as figures.yaml states them; measured figures are printed (pytest -s show
 from __future__ import annotations
 
 import math
+import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft, make_fdm
 from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier
-from nonstop_mav.carriers.models import AircraftModelError, available_models, model_figures
+from nonstop_mav.carriers.models import (
+    AIRCRAFT_PATH_ENV,
+    AircraftModelError,
+    available_models,
+    model_dir,
+    model_figures,
+    shipped_models_dir,
+)
+from nonstop_mav.errors import InputError
+from nonstop_mav.mission import parse_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.physics.rotations import euler_to_R
 
+ROOT = Path(__file__).resolve().parents[1]
 MODEL = "skywalker_x8"
 SEA_LEVEL = GeodeticOrigin(47.3977, 8.5456, 0.0)
 ALT_M = 500.0  # the altitude figures.yaml refers to
@@ -49,6 +63,25 @@ def test_unknown_or_broken_models_raise_clearly(tmp_path_factory):
     assert available_models(d) == ["broken"]
     with pytest.raises(AircraftModelError, match="could not load 'broken'"):
         make_fdm("broken", d)
+
+
+def test_models_are_found_on_the_documented_search_path(tmp_path_factory, monkeypatch):
+    """NONSTOP_MAV_AIRCRAFT_PATH folders come first, then the shipped models: a renamed copy of
+    the X8 in a folder of one's own loads in JSBSim and flies a mission."""
+    planes = tmp_path_factory.mktemp("planes")
+    shutil.copytree(shipped_models_dir() / MODEL, planes / "my_x8")
+    (planes / "my_x8" / f"{MODEL}.xml").rename(planes / "my_x8" / "my_x8.xml")
+    monkeypatch.setenv(AIRCRAFT_PATH_ENV, f"{tmp_path_factory.mktemp('empty')}{os.pathsep}{planes}")
+    assert available_models() == ["my_x8", MODEL]
+    assert model_dir("my_x8") == planes / "my_x8" and model_dir(MODEL) == shipped_models_dir() / MODEL
+    fdm, warnings = make_fdm("my_x8")
+    assert warnings == []
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["aircraft"]["model"] = "my_x8"
+    assert parse_mission(d).aircraft.mass_kg == pytest.approx(3.364)
+    monkeypatch.delenv(AIRCRAFT_PATH_ENV)
+    with pytest.raises(InputError, match="no aircraft model 'my_x8' on the aircraft search path"):
+        parse_mission(d)
 
 
 def test_key_figures_come_from_the_model_files(figures):

@@ -1,6 +1,9 @@
 """The designer: structured Jacobian, the even-ring closed form, determinism, shipped missions."""
 
 import copy
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -145,3 +148,28 @@ def test_infeasible_mission_names_the_binding_constraint():
     assert tv and all("violated by" in v and v.split("violated by ")[1].split()[1] == "N" for v in tv)
     worst_T = max(c["tension_n"]["max"] for c in sm["carriers"])
     assert worst_T > 9.8
+
+
+PLAN_HASH = """
+import hashlib
+from nonstop_mav.mission import load_mission
+from nonstop_mav.planner.plan import make_plan
+p = make_plan(load_mission({mission!r}))
+print(hashlib.sha256(p.orbit.force.coef.tobytes() + p.orbit.time_law.tau.coef.tobytes() + p.orbit.length_m.tobytes()).hexdigest())
+"""
+
+
+def test_plans_are_bit_identical_whatever_the_blas_thread_settings():
+    """The package pins the BLAS/OpenMP pools to one thread on import. Unpinned, the n5 plan's
+    speed ratio differs in the 4th digit between one and two OpenBLAS threads (measured 1.039467
+    against 1.039583); pinned, every environment setting gives the same bits."""
+    code = PLAN_HASH.format(mission=str(ROOT / "missions" / "n5.yaml"))
+    hashes = set()
+    for threads in (None, "1", "2"):
+        env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+        if threads is not None:
+            env.update(OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads, MKL_NUM_THREADS=threads)
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+        assert r.returncode == 0, r.stderr
+        hashes.add(r.stdout.strip())
+    assert len(hashes) == 1

@@ -80,21 +80,24 @@ class FixedCarrier(Carrier):
         self.dt_s = dt_s
 
     def reset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0) -> CarrierState:
-        self.t = float(time_s)
         self.p = np.array(pos_ned_m, float)
-        return self.state
+        self._state = self._at(float(time_s))
+        return self._state
 
     def set_setpoint(self, sp: Setpoint | None) -> None:
         pass
 
     def step(self, hook_force_ned_n) -> CarrierState:
-        self.t += self.dt_s
-        return self.state
+        self._state = self._at(self._state.time_s + self.dt_s)
+        return self._state
 
     @property
     def state(self) -> CarrierState:
-        return CarrierState(time_s=self.t, hook_pos_ned_m=self.p.copy(), hook_vel_ned_mps=np.zeros(3),
-                            vel_ned_mps=np.zeros(3), airspeed_mps=0.0, mode="FIXED")
+        return self._state
+
+    def _at(self, t: float) -> CarrierState:
+        return CarrierState(time_s=t, hook_pos_ned_m=self.p, hook_vel_ned_mps=np.zeros(3), vel_ned_mps=np.zeros(3),
+                            airspeed_mps=0.0, mode="FIXED")
 
 
 class KinematicCarrier(Carrier):
@@ -105,24 +108,26 @@ class KinematicCarrier(Carrier):
         self.dt_s = dt_s
 
     def reset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float = 0.0) -> CarrierState:
-        self.t = float(time_s)
         self._sp = Setpoint(time_s, np.array(pos_ned_m, float), np.array(vel_ned_mps, float), np.array(acc_ned_mps2, float))
-        self.p, self.v = self._sp.pos_ned_m, self._sp.vel_ned_mps
-        return self.state
+        self._state = self._make_state(float(time_s), self._sp.pos_ned_m, self._sp.vel_ned_mps)
+        return self._state
 
     def set_setpoint(self, sp: Setpoint | None) -> None:
         if sp is not None:
             self._sp = sp
 
     def step(self, hook_force_ned_n) -> CarrierState:
-        self.t += self.dt_s
-        sp, dt = self._sp, self.t - self._sp.time_s
+        t = self._state.time_s + self.dt_s
+        sp, dt = self._sp, t - self._sp.time_s
         a = sp.acc_ned_mps2 if sp.acc_ned_mps2 is not None else np.zeros(3)
-        self.p = sp.pos_ned_m + sp.vel_ned_mps * dt + 0.5 * a * dt * dt
-        self.v = sp.vel_ned_mps + a * dt
-        return self.state
+        self._state = self._make_state(t, sp.pos_ned_m + sp.vel_ned_mps * dt + 0.5 * a * dt * dt, sp.vel_ned_mps + a * dt)
+        return self._state
 
     @property
     def state(self) -> CarrierState:
-        return CarrierState(time_s=self.t, hook_pos_ned_m=self.p.copy(), hook_vel_ned_mps=self.v.copy(),
-                            vel_ned_mps=self.v.copy(), airspeed_mps=float(np.linalg.norm(self.v)), mode="KINEMATIC")
+        return self._state
+
+    @staticmethod
+    def _make_state(t: float, p: np.ndarray, v: np.ndarray) -> CarrierState:
+        return CarrierState(time_s=t, hook_pos_ned_m=p, hook_vel_ned_mps=v, vel_ned_mps=v,
+                            airspeed_mps=float(np.linalg.norm(v)), mode="KINEMATIC")
