@@ -1,12 +1,13 @@
 """Test and benchmark harness (not part of the package): flying a single carrier after a
-time-parametrised target, reference targets of the designer's character, cable pulls, and a
-deliberately wrong airframe model. Benchmarks import it from tests/ as well.
+time-parametrised target, reference targets of the designer's character, cable pulls, a
+deliberately wrong airframe model, and free UDP ports. Benchmarks import it from tests/ as well.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import socket
 from dataclasses import dataclass
 from typing import Callable
 
@@ -135,3 +136,14 @@ def perturbed_airframe(am: AirframeModel) -> AirframeModel:
         cm_de=0.8 * am.cm_de, croll_da=0.8 * am.croll_da, croll_p=1.2 * am.croll_p, cy_beta=0.7 * am.cy_beta,
         thrust_map=ThrustMap(am.thrust_map.airspeeds_mps, am.thrust_map.throttles,
                              tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
+
+
+def free_ports(k: int) -> list[int]:
+    """k UDP ports on 127.0.0.1 that were free a moment ago (for SITL peers)."""
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports

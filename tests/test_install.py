@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import shutil
 import site
-import socket
 import subprocess
 import sys
 import venv
@@ -16,18 +15,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from harness import free_ports
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def free_ports(k):
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
 
 
 @pytest.fixture(scope="module")

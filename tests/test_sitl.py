@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from harness import free_ports
 from pymavlink import mavutil
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
@@ -28,14 +29,6 @@ from nonstop_mav.planner.plan import make_plan
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def free_ports(k):
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
 
 
 class GroundStation(threading.Thread):
