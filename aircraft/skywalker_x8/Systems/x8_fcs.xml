@@ -23,14 +23,25 @@
 -->
 <system name="x8_fcs">
   <channel name="elevons">
-    <summer name="fcs/x8/left-elevon-cmd-norm">
+    <!-- Pilot command plus trim, as JSBSim's own trim (FGTrim: pitch trim in do_trim(0) and (1))
+         and FlightGear write them; not clipped here, so with zero trim the mixer sees exactly the
+         pilot commands. -->
+    <summer name="fcs/x8/pitch-cmd-norm">
       <input>fcs/elevator-cmd-norm</input>
+      <input>fcs/pitch-trim-cmd-norm</input>
+    </summer>
+    <summer name="fcs/x8/roll-cmd-norm">
       <input>fcs/aileron-cmd-norm</input>
+      <input>fcs/roll-trim-cmd-norm</input>
+    </summer>
+    <summer name="fcs/x8/left-elevon-cmd-norm">
+      <input>fcs/x8/pitch-cmd-norm</input>
+      <input>fcs/x8/roll-cmd-norm</input>
       <clipto><min>-1</min><max>1</max></clipto>
     </summer>
     <summer name="fcs/x8/right-elevon-cmd-norm">
-      <input>fcs/elevator-cmd-norm</input>
-      <input>-fcs/aileron-cmd-norm</input>
+      <input>fcs/x8/pitch-cmd-norm</input>
+      <input>-fcs/x8/roll-cmd-norm</input>
       <clipto><min>-1</min><max>1</max></clipto>
     </summer>
     <pure_gain name="fcs/x8/left-elevon-cmd-rad">
