@@ -20,7 +20,7 @@
   CG = VRP and the published coefficients, which refer to the CG, apply unchanged. The pusher
   propeller's thrust line passes through the CG, as in [G18]'s model (thrust along body x).
   The tow hook 5 cm below the CG takes the cable force in local NED axes (external_reactions).
-  No landing gear: the carrier is always airborne.
+  No landing gear: a belly skid and wing-tip contacts (ground_reactions).
 -->
 <fdm_config name="skywalker_x8" version="2.0" release="BETA">
   <fileheader>
@@ -57,29 +57,65 @@
   </mass_balance>
 
   <ground_reactions>
-    <!-- JSBSim needs contact points; the carrier never touches the ground in flight. Three
-         belly/wing-tip structure points; springs deflect 5 cm under the full weight
-         (3.364 kg x 9.81 / 0.05 m = 660 N/m), damping near critical for that mass. -->
-    <contact type="STRUCTURE" name="NOSE_BELLY">
+    <!-- A belly-landing flying wing: it rests on the flat underside of its centre body and, rolled
+         by more than about 4 deg, on a wing tip. Locations (structural frame, m; estimates from the
+         published planform, span 2.1 m [G18], not measured): a belly skid under the nose, 0.35 m
+         ahead of the CG, and two at the rear of the centre body, 0.15 m aft and 0.10 m to either
+         side (ahead of the pusher propeller at 0.40 m), all 0.08 m below the CG; the wing tips,
+         1.05 m out and 0.30 m aft, at the CG's height. The skids carry the weight (W = 3.364 kg
+         x 9.81 = 33.0 N): nose 30 %, each rear skid 35 %.
+         Springs and dampers, sized from the weight and for JSBSim's fixed-step explicit
+         integration (rotational rates by rectangular Euler, translational by Adams-Bashforth 2):
+         a contact mode is resolved while omega dt and (c/m or c r^2/I) dt stay below about 0.5,
+         here for steps of 1/120 s and, with margin to spare, 1/60 s:
+         - skids: k = W / 0.05 m = 660 N/m (as loaded they give 1.5 to 1.75 cm: foam belly on
+           grass); heave on the three skids omega = sqrt(3 k / m) = 24 rad/s, pitch 26 rad/s;
+           c = 27 N s/m each, damping ratio 0.5 of the heave mode (c_total = 0.5 x 2 sqrt(3 k m)):
+           c_total dt / m = 0.20 and pitch c sum(x^2) dt / Iyy = 0.23 at 120 Hz.
+         - wing tips: on one tip the roll mode has the 1.05 m lever arm and Ixx = 0.34 kg m^2:
+           k = 400 N/m (omega = 36 rad/s), c = 8 N s/m (damping ratio 0.36; c r^2 dt / Ixx =
+           0.22 at 120 Hz). The previous 90 N s/m gave c r^2 dt / Ixx = 2.4, beyond the
+           explicit-Euler limit of 2: once both tips touched the roll rate diverged, and the
+           aircraft tumbled over within 6 s of a converged ground trim.
+         Friction: static 0.8, dynamic 0.5, a foam and plastic skid on grass or asphalt (assumed:
+         dry plastics on rough ground are typically 0.4 to 0.8; no X8 measurement). JSBSim holds
+         a contact that moves slower than 1e-3 ft/s with static friction; measured at the tow
+         hook after a ground trim, a sideways pull of 26 N (0.8 W) and a pull along the body of
+         17 N (0.5 W: the contacts slip into dynamic friction first) are held. -->
+    <contact type="STRUCTURE" name="BELLY_NOSE">
       <location unit="M"> <x> -0.35 </x> <y> 0 </y> <z> -0.08 </z> </location>
       <static_friction> 0.8 </static_friction>
       <dynamic_friction> 0.5 </dynamic_friction>
       <spring_coeff unit="N/M"> 660 </spring_coeff>
-      <damping_coeff unit="N/M/SEC"> 90 </damping_coeff>
+      <damping_coeff unit="N/M/SEC"> 27 </damping_coeff>
+    </contact>
+    <contact type="STRUCTURE" name="BELLY_REAR_LEFT">
+      <location unit="M"> <x> 0.15 </x> <y> -0.1 </y> <z> -0.08 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <spring_coeff unit="N/M"> 660 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 27 </damping_coeff>
+    </contact>
+    <contact type="STRUCTURE" name="BELLY_REAR_RIGHT">
+      <location unit="M"> <x> 0.15 </x> <y> 0.1 </y> <z> -0.08 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <spring_coeff unit="N/M"> 660 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 27 </damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="LEFT_TIP">
-      <location unit="M"> <x> 0.30 </x> <y> -1.05 </y> <z> 0 </z> </location>
+      <location unit="M"> <x> 0.3 </x> <y> -1.05 </y> <z> 0 </z> </location>
       <static_friction> 0.8 </static_friction>
       <dynamic_friction> 0.5 </dynamic_friction>
-      <spring_coeff unit="N/M"> 660 </spring_coeff>
-      <damping_coeff unit="N/M/SEC"> 90 </damping_coeff>
+      <spring_coeff unit="N/M"> 400 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 8 </damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="RIGHT_TIP">
-      <location unit="M"> <x> 0.30 </x> <y> 1.05 </y> <z> 0 </z> </location>
+      <location unit="M"> <x> 0.3 </x> <y> 1.05 </y> <z> 0 </z> </location>
       <static_friction> 0.8 </static_friction>
       <dynamic_friction> 0.5 </dynamic_friction>
-      <spring_coeff unit="N/M"> 660 </spring_coeff>
-      <damping_coeff unit="N/M/SEC"> 90 </damping_coeff>
+      <spring_coeff unit="N/M"> 400 </spring_coeff>
+      <damping_coeff unit="N/M/SEC"> 8 </damping_coeff>
     </contact>
   </ground_reactions>
 
