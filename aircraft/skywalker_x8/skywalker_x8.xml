@@ -21,6 +21,37 @@
   propeller's thrust line passes through the CG, as in [G18]'s model (thrust along body x).
   The tow hook 5 cm below the CG takes the cable force in local NED axes (external_reactions).
   No landing gear: a belly skid and wing-tip contacts (ground_reactions).
+
+  JSBSim's own trim (FGFDMExec::DoTrim), measured with JSBSim 1.3.3:
+  - do_trim(2), on the ground: converges (theta 0.29 deg, resting on the three belly skids), and
+    the aircraft then stays put (it moves less than a micrometre in 10 s).
+  - do_trim(0), longitudinal: its alpha and pitch-trim axes work (the FCS adds
+    fcs/pitch-trim-cmd-norm to the elevator), but its throttle axis sets each throttle through
+    FGPropulsion::GetSteadyState, which time-marches the motor and propeller with a fixed 0.5 s
+    explicit Euler step. That is stable only for a rotor time constant above 0.25 s; this
+    propeller's, with its physical inertia (Engines/prop_13x5.8_apc_te.xml), is 0.05 s. The march
+    diverges (it ends at 0 rpm), and do_trim(0) fails with "udot doesn't appear to be trimmable".
+    Measured: the march reaches the steady rpm only for ixx >= 8.4e-4 (14 m/s) to 9.6e-4 kg m^2
+    (24 m/s), 4 to 5 times the physical 2.0e-4. The steady state itself does not depend on ixx:
+    with ixx 1.2e-3 in a copy of the model, do_trim(0) converges at 14, 18 and 24 m/s (500 m):
+    alpha 5.04 / 2.68 / 1.12 deg, throttle 0.550 / 0.671 / 0.883, pitch trim -0.180 / +0.011 /
+    +0.137 (elevons -4.5 / +0.3 / +3.4 deg), residual |udot|, |wdot| below 2e-4 m/s^2; and that
+    trim, applied to this model with its propeller spun up by stepping at the model's own rate
+    while the airframe is held at the initial condition (run_ic under trim status, then run),
+    holds it: 2 s later the airspeed is within 0.005 m/s and the height within 1.1 cm (the roll
+    that do_trim(0) leaves to the propeller torque has grown to 1.6 to 2.2 deg;
+    tests/test_x8_stock_jsbsim.py). A plain JSBSim user trims that way or with the
+    heavier copy; the values agree with nonstop_mav's own trim (alpha 2.68 deg, throttle 0.671,
+    elevator +0.011 at 18 m/s).
+  - do_trim(1), full: cannot converge for this aircraft, whatever the propeller. Its axes add
+    vdot/phi, pdot/aileron and rdot/rudder. The X8 has no rudder (fcs/rudder-cmd-norm moves
+    nothing: d rdot / d rudder = 0), and the aileron that cancels the propeller's reaction torque
+    (-0.10 to -0.21 N m at 14 to 24 m/s) yaws the aircraft (C_n_delta_a and the product of
+    inertia): with pdot nulled, rdot stays -0.007 to -0.014 rad/s^2, 70 to 140 times FGTrim's
+    tolerance of 1e-4, and FGTrim stops with "rdot doesn't appear to be trimmable". A tailless
+    aircraft without rudder balances that yaw with a small sideslip (0.03 deg, with bank -0.02 to
+    -0.04 deg, trims all six accelerations), and no stock FGTrim mode has a sideslip axis for
+    the yaw acceleration (its modes tie rdot to the rudder).
 -->
 <fdm_config name="skywalker_x8" version="2.0" release="BETA">
   <fileheader>

@@ -4,7 +4,10 @@
 
   Inputs are JSBSim's normalised pilot commands (fcs/aileron-cmd-norm > 0 rolls right,
   fcs/elevator-cmd-norm > 0 is trailing edge down, i.e. nose down; fcs/throttle-cmd-norm in
-  [0, 1]). The X8 has no rudder: fcs/rudder-cmd-norm is accepted and goes nowhere.
+  [0, 1]) and trims: fcs/pitch-trim-cmd-norm adds to the elevator command and
+  fcs/roll-trim-cmd-norm to the aileron command (JSBSim's own trim sets the pitch trim). The X8
+  has no rudder: fcs/rudder-cmd-norm (and yaw trim) is accepted and goes nowhere, which is why
+  JSBSim's full trim, do_trim(1), cannot converge on it (skywalker_x8.xml).
 
   Limits and rates:
   - elevon travel +-25 deg (0.4363 rad). This is a rigging choice, not a published X8 figure:
