@@ -131,8 +131,8 @@ def test_jsbsim_steady_state_search_cannot_converge_on_the_physical_rotor(heavy_
 
 
 @pytest.mark.parametrize("V, alpha_deg, throttle, pitch_trim", [
-    (14.0, 5.04, 0.550, -0.180),   # measured 5.040 deg, 0.5500, -0.1797
-    (18.0, 2.68, 0.671, +0.011),   # measured 2.677 deg, 0.6713, +0.0112
+    (14.0, 5.04, 0.550, -0.180),   # measured 5.040 deg, 0.5501, -0.1797
+    (18.0, 2.68, 0.671, +0.011),   # measured 2.677 deg, 0.6714, +0.0112
     (24.0, 1.12, 0.883, +0.137),   # measured 1.117 deg, 0.8833, +0.1372
 ])
 def test_longitudinal_trim_converges_and_the_trim_holds_the_shipped_model(heavy_rotor_dir, V, alpha_deg, throttle, pitch_trim):

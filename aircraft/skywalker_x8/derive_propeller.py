@@ -32,8 +32,8 @@ How: blade-element momentum theory (BEMT) of a 2-blade, constant-pitch (helix) b
 - calibration: zero-lift angle, lift slope, profile drag and C_L,max are fitted to all PER3
   rows; as a check of the extrapolation the fit is repeated on J <= 0.40 only and predicts the
   rest.
-Where PER3 data exist (J <= 0.587) the table keeps them; beyond, it is the calibrated BEMT, with
-the small mismatch at the joint faded out linearly by J = 1.
+Where PER3 data exist (J <= 0.587) the table keeps them (every 0.0405 in J, as before); beyond, it
+is the calibrated BEMT, with the small mismatch at the joint faded out linearly by J = 1.
 In the large-J limit (propeller nearly stopped) the blades are stalled flat plates: the thrust
 is a drag ~V^2, so C_T ~ -J^2, and the torque is finite ~V^2, so C_P = 2 pi C_Q ~ -J^2 too
 (a C_P ~ J^3 would mean a finite windmilling power, i.e. an infinite torque, at zero rpm).
@@ -220,11 +220,12 @@ J_FADE = 1.0   # the PER3/BEMT mismatch at J = 0.587 is faded out linearly by th
 
 
 def table(polar):
-    """The (J, C_T, C_P) rows for JSBSim: PER3 up to 0.587, the calibrated BEMT beyond."""
+    """The (J, C_T, C_P) rows for JSBSim: PER3 up to 0.587 (every other row, J step 0.0405, as the
+    model has always had them), the calibrated BEMT beyond."""
     j_end, ct_end, cp_end = PER3[-1]
     t_end, p_end = bemt(j_end, polar)
     dct, dcp = ct_end - t_end, cp_end - p_end
-    rows = [tuple(float(v) for v in r) for r in PER3]
+    rows = [tuple(float(v) for v in r) for r in np.vstack([PER3[:-1:2], PER3[-1:]])]
     for J in np.concatenate([J_DENSE, J_SPARSE]):
         t, p = bemt(J, polar)
         w = max(0.0, (J_FADE - J) / (J_FADE - j_end))
@@ -294,7 +295,7 @@ def main() -> None:
              "C_L,min -0.8": make_polar(p, cl_min=-0.8)}
     print("\ntable beyond PER3                          large-J check         C_T if an untested assumption changes")
     print("   J        C_T        C_P       C_T/J^2   C_P/J^2   " + "".join(f"{k:>19s}" for k in cases))
-    for J, ct, cp in rows[len(PER3) - 1:]:
+    for J, ct, cp in rows[[r[0] for r in rows].index(PER3[-1, 0]):]:
         alt = [bemt(J, pol)[0] for pol in cases.values()]
         print(f"  {J:7.3f}  {ct:+9.5f}  {cp:+9.5f}   {ct / J ** 2:+.5f}  {cp / J ** 2:+.5f}   " + "".join(f"{a:+19.5f}" for a in alt))
     j_last, t_last, p_last = rows[-1]

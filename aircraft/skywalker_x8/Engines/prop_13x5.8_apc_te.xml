@@ -9,7 +9,8 @@
     the rows JSBSim 1.3.3 ships as engine/APC_18x8E.xml [PER3]. Thrust and power coefficients of
     geometrically similar propellers depend on J and pitch/diameter only (Reynolds and Mach
     effects aside), so they describe a 13 in propeller of the same family and pitch/diameter.
-    PER3 data are APC's own computed performance, and they stop at zero thrust.
+    PER3 data are APC's own computed performance, and they stop at zero thrust. Resampled every
+    0.0405 in J.
   - J > 0.587: blade-element momentum theory of the same propeller, calibrated on those PER3 rows:
     constant-pitch helix (P/D 0.444, the 18x8E's: the 13 x 5.8's 0.446 is taken as equal, as
     for the PER3 rows), chord distribution of APC's 10x5E geometry file [PE0]
@@ -78,33 +79,19 @@
   <table name="C_THRUST" type="internal">
     <tableData>
        0.0000    +0.08360
-       0.0202    +0.08220
        0.0405    +0.08060
-       0.0607    +0.07890
        0.0809    +0.07710
-       0.1012    +0.07530
        0.1214    +0.07320
-       0.1416    +0.07110
        0.1619    +0.06880
-       0.1821    +0.06650
        0.2023    +0.06400
-       0.2226    +0.06130
        0.2428    +0.05860
-       0.2630    +0.05570
        0.2833    +0.05270
-       0.3035    +0.04960
        0.3237    +0.04640
-       0.3440    +0.04300
        0.3642    +0.03970
-       0.3844    +0.03620
        0.4047    +0.03270
-       0.4249    +0.02910
        0.4451    +0.02540
-       0.4654    +0.02180
        0.4856    +0.01810
-       0.5058    +0.01440
        0.5260    +0.01070
-       0.5463    +0.00710
        0.5665    +0.00350
        0.5867    -0.00010
        0.6000    -0.00261
@@ -162,33 +149,19 @@
   <table name="C_POWER" type="internal">
     <tableData>
        0.0000    +0.02500
-       0.0202    +0.02530
        0.0405    +0.02550
-       0.0607    +0.02570
        0.0809    +0.02580
-       0.1012    +0.02590
        0.1214    +0.02590
-       0.1416    +0.02590
        0.1619    +0.02580
-       0.1821    +0.02570
        0.2023    +0.02540
-       0.2226    +0.02510
        0.2428    +0.02470
-       0.2630    +0.02420
        0.2833    +0.02360
-       0.3035    +0.02290
        0.3237    +0.02220
-       0.3440    +0.02130
        0.3642    +0.02030
-       0.3844    +0.01920
        0.4047    +0.01810
-       0.4249    +0.01680
        0.4451    +0.01550
-       0.4654    +0.01410
        0.4856    +0.01260
-       0.5058    +0.01100
        0.5260    +0.00930
-       0.5463    +0.00760
        0.5665    +0.00580
        0.5867    +0.00400
        0.6000    +0.00263
