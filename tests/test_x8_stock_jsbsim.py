@@ -14,7 +14,8 @@ What is checked, and why (see the header of aircraft/skywalker_x8/skywalker_x8.x
 - do_trim(2) converges and the aircraft then stands still, held by friction; dropped banked it
   settles; every contact mode is resolved by the 120 Hz step;
 - the propeller data: thrust depends on airspeed at part throttle, and a braked propeller keeps
-  the windmilling drag derive_propeller.py predicts.
+  the windmilling drag derive_propeller.py predicts;
+- figures.yaml's along-track limits (excess thrust, braking) are what JSBSim's thrust gives.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 import pytest
+import yaml
 
 AIRCRAFT = Path(__file__).resolve().parents[1] / "aircraft"
 MODEL = "skywalker_x8"
@@ -386,3 +388,30 @@ def test_propeller_table_reaches_the_slowly_turning_propeller():
     assert np.all((-0.016 < kp) & (kp < -0.012))   # measured -0.0140 to -0.0136
     per3 = J <= 0.5867
     assert ct[per3][0] == 0.0836 and cp[per3][0] == 0.025 and ct[per3][-1] == -0.0001  # the PER3 rows are kept
+
+
+def test_along_track_limits_in_figures_yaml_are_what_jsbsim_flies(heavy_rotor_dir):
+    """figures.yaml's excess thrust and braking (derive_figures.py, point performance) against JSBSim:
+    drag from do_trim(0) (T cos alpha in level flight), full-throttle and lowest steady thrust."""
+    figures = yaml.safe_load((AIRCRAFT / MODEL / "figures.yaml").read_text())
+    excess_fig = figures["excess_thrust_by_airspeed_mps2"]["value"]
+    braking_fig = figures["braking_by_airspeed_mps2"]["value"]
+    assert figures["excess_thrust_cruise_mps2"]["value"] == excess_fig[18]
+    assert figures["braking_cruise_mps2"]["value"] == braking_fig[18]
+    m = 3.364  # emptywt in skywalker_x8.xml
+    ship = make_fdm()
+    ship.run_ic()
+    for V in (14, 18, 22, 25):
+        fdm = make_fdm(heavy_rotor_dir)
+        level_ic(fdm, float(V))
+        fdm.run_ic()
+        fdm["propulsion/set-running"] = -1
+        fdm.do_trim(0)
+        drag = fdm["propulsion/engine/thrust-lbs"] * LBF * math.cos(fdm["aero/alpha-rad"])
+        t_max = steady_thrust(ship, float(V), 1.0)[0]
+        t_min = min(steady_thrust(ship, float(V), th)[0] for th in np.arange(0.20, 0.56, 0.02))
+        excess, braking = (t_max - drag) / m, (drag - t_min) / m
+        print(f"{V} m/s: JSBSim drag {drag:.2f} N, full thrust {t_max:.2f} N, lowest {t_min:+.2f} N: excess {excess:.2f} "
+              f"(figures.yaml {excess_fig[V]}), braking {braking:.2f} (figures.yaml {braking_fig[V]}) m/s^2")
+        assert excess == pytest.approx(excess_fig[V], abs=0.02)     # measured within 0.01 m/s^2
+        assert braking == pytest.approx(braking_fig[V], abs=0.02)   # measured within 0.01 m/s^2
