@@ -4,7 +4,10 @@
 
   Inputs are JSBSim's normalised pilot commands (fcs/aileron-cmd-norm > 0 rolls right,
   fcs/elevator-cmd-norm > 0 is trailing edge down, i.e. nose down; fcs/throttle-cmd-norm in
-  [0, 1]). The X8 has no rudder: fcs/rudder-cmd-norm is accepted and goes nowhere.
+  [0, 1]) and trims: fcs/pitch-trim-cmd-norm adds to the elevator command and
+  fcs/roll-trim-cmd-norm to the aileron command (JSBSim's own trim sets the pitch trim). The X8
+  has no rudder: fcs/rudder-cmd-norm (and yaw trim) is accepted and goes nowhere, which is why
+  JSBSim's full trim, do_trim(1), cannot converge on it (skywalker_x8.xml).
 
   Limits and rates:
   - elevon travel +-25 deg (0.4363 rad). This is a rigging choice, not a published X8 figure:
@@ -23,14 +26,25 @@
 -->
 <system name="x8_fcs">
   <channel name="elevons">
-    <summer name="fcs/x8/left-elevon-cmd-norm">
+    <!-- Pilot command plus trim, as JSBSim's own trim (FGTrim: pitch trim in do_trim(0) and (1))
+         and FlightGear write them; not clipped here, so with zero trim the mixer sees exactly the
+         pilot commands. -->
+    <summer name="fcs/x8/pitch-cmd-norm">
       <input>fcs/elevator-cmd-norm</input>
+      <input>fcs/pitch-trim-cmd-norm</input>
+    </summer>
+    <summer name="fcs/x8/roll-cmd-norm">
       <input>fcs/aileron-cmd-norm</input>
+      <input>fcs/roll-trim-cmd-norm</input>
+    </summer>
+    <summer name="fcs/x8/left-elevon-cmd-norm">
+      <input>fcs/x8/pitch-cmd-norm</input>
+      <input>fcs/x8/roll-cmd-norm</input>
       <clipto><min>-1</min><max>1</max></clipto>
     </summer>
     <summer name="fcs/x8/right-elevon-cmd-norm">
-      <input>fcs/elevator-cmd-norm</input>
-      <input>-fcs/aileron-cmd-norm</input>
+      <input>fcs/x8/pitch-cmd-norm</input>
+      <input>-fcs/x8/roll-cmd-norm</input>
       <clipto><min>-1</min><max>1</max></clipto>
     </summer>
     <pure_gain name="fcs/x8/left-elevon-cmd-rad">
