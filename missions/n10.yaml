@@ -32,8 +32,6 @@ aircraft:
   flight_path_angle_max_deg: 10
   tension_max_n: 14
   tension_min_n: 2
-  excess_thrust_max_mps2: 2.5
-  braking_max_mps2: 1.0
   separation_min_m: 10
   altitude_min_agl_m: 30
 wind: {ned_mps: [0, 0, 0]}

@@ -31,10 +31,12 @@ aircraft:
   flight_path_angle_max_deg: 10
   tension_max_n: 14                 # about 40 % of the carrier's weight
   tension_min_n: 2                  # keeps the cable taut
-  excess_thrust_max_mps2: 2.5       # full thrust 15.5 N minus drag 3.7 N at 18 m/s is 3.5 m/s^2
-  braking_max_mps2: 1.0             # drag plus windmilling (-1.5 N) at 18 m/s is 1.5 m/s^2
   separation_min_m: 10
   altitude_min_agl_m: 30
+  # excess_thrust_max_mps2 and braking_max_mps2 are not given: the planner takes the model's own
+  # figures over airspeed (figures.yaml: excess 4.79 to 0.88 m/s^2 and braking 1.31 to 3.05 m/s^2
+  # from 14 to 25 m/s, from its propeller data and drag) less the default propulsion_reserve of
+  # 45 %, kept for the autopilot's corrections
 wind: {ned_mps: [0, 0, 0]}
 design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 40}
 flight: {duration_s: 120, setpoint_rate_hz: 50}

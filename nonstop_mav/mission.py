@@ -65,8 +65,39 @@ class CableConfig:
 
 
 @dataclass(frozen=True)
+class AirspeedLimit:
+    """A limit that depends on airspeed, given at airspeeds_mps (one point: a flat limit).
+
+    In between it is the least-squares polynomial of degree up to 2 through the points (the X8's
+    figures fit within 0.006 m/s^2), held at the end values beyond the given airspeeds: smooth,
+    so that the margins built on it stay smooth functions of the orbit phase, as the certified
+    minima need.
+    """
+
+    airspeeds_mps: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self):
+        v = np.asarray(self.airspeeds_mps, float)
+        object.__setattr__(self, "_coef", np.polyfit(v, np.asarray(self.values, float), min(2, len(v) - 1)))
+        object.__setattr__(self, "_range", (float(v.min()), float(v.max())))
+
+    def at(self, airspeed_mps):
+        return np.polyval(self._coef, np.clip(airspeed_mps, *self._range))
+
+
+@dataclass(frozen=True)
 class AircraftConfig:
-    """Operating limits of one carrier type; airspeed_min_mps already includes the stall margin."""
+    """Operating limits of one carrier type; airspeed_min_mps already includes the stall margin.
+
+    excess_thrust_max_mps2 and braking_max_mps2 bound the along-track specific force the
+    propulsion must supply ((thrust - drag) / m): at most the excess thrust, at least minus the
+    braking, each as a function of airspeed. By default they are the model's own figures less
+    propulsion_reserve, the share kept back for the autopilot's corrections: 45 % by default,
+    which at the X8's cruise speed leaves the braking (1.75 m/s^2 available) at the 1.0 m/s^2
+    the shipped missions were planned and flown with before the model's propeller covered
+    windmilling.
+    """
 
     model: str
     airspeed_min_mps: float
@@ -78,8 +109,9 @@ class AircraftConfig:
     altitude_min_agl_m: float
     tension_min_n: float
     mass_kg: float
-    excess_thrust_max_mps2: float  # (max thrust - drag) / m at cruise: climbing and speeding up
-    braking_max_mps2: float  # (drag - idle thrust) / m: how fast it can shed energy
+    excess_thrust_max_mps2: AirspeedLimit  # (max thrust - drag) / m: climbing and speeding up
+    braking_max_mps2: AirspeedLimit  # (drag - lowest thrust) / m: how fast it can shed energy
+    propulsion_reserve: float = 0.45
 
 
 @dataclass(frozen=True)
@@ -414,7 +446,7 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     req = ("model", "airspeed_min_mps", "airspeed_max_mps", "bank_max_deg", "flight_path_angle_max_deg",
            "tension_max_n", "separation_min_m", "altitude_min_agl_m")
     n_err = len(r.errors)
-    d = r.section(d, "aircraft", req, ("tension_min_n", "mass_kg", "excess_thrust_max_mps2", "braking_max_mps2"))
+    d = r.section(d, "aircraft", req, ("tension_min_n", "mass_kg", "excess_thrust_max_mps2", "braking_max_mps2", "propulsion_reserve"))
     if d is None:
         return None
     model = r.string(d, "model", "aircraft")
@@ -434,18 +466,47 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
         r.err("aircraft.tension_min_n", f"must be below tension_max_n ({tmin:g} >= {tmax:g})")
     sep = r.number(d, "separation_min_m", "aircraft", gt=0)
     alt = r.number(d, "altitude_min_agl_m", "aircraft", ge=0)
-    thrust = r.number(d, "excess_thrust_max_mps2", "aircraft", default=2.5, gt=0)
-    brake = r.number(d, "braking_max_mps2", "aircraft", default=1.0, gt=0)
     mass = r.number(d, "mass_kg", "aircraft", default=None, gt=0)
-    if mass is None and model is not None and len(r.errors) == n_err:
+    figures = None
+    if model is not None and len(r.errors) == n_err:
         try:
-            mass = model_figures(model).mass_kg
+            figures = model_figures(model)
         except AircraftModelError as e:
-            r.err("aircraft.model", f"cannot read the model's mass: {e}")
+            r.err("aircraft.model", f"cannot read the model's figures: {e}")
+    if mass is None and figures is not None:
+        mass = figures.mass_kg
+    reserve = r.number(d, "propulsion_reserve", "aircraft", default=AircraftConfig.propulsion_reserve, ge=0, lt=1)
+    keep = 1.0 - (reserve if reserve is not None else 0.0)
+    thrust = _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", keep)
+    brake = _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", keep)
     if len(r.errors) > n_err:
         return None
     return AircraftConfig(model=model, airspeed_min_mps=float(vmin), airspeed_max_mps=float(vmax), bank_max_deg=float(bank),
                           flight_path_angle_max_deg=float(fpa), tension_max_n=float(tmax), separation_min_m=float(sep),
                           altitude_min_agl_m=float(alt), tension_min_n=float(0.1 * tmax if tmin is None else tmin),
-                          mass_kg=float(mass), excess_thrust_max_mps2=float(thrust),
-                          braking_max_mps2=float(brake))
+                          mass_kg=float(mass), excess_thrust_max_mps2=thrust, braking_max_mps2=brake,
+                          propulsion_reserve=float(reserve))
+
+
+def _airspeed_limit(r: _Reader, d: dict, key: str, figures, figure: str, keep: float) -> AirspeedLimit | None:
+    """A number (flat), a mapping {airspeed_mps: value}, or, when absent, the model's figure
+    times `keep` (1 - the propulsion reserve)."""
+    p = f"aircraft.{key}"
+    if key not in d:
+        pairs = getattr(figures, figure, ()) if figures is not None else ()
+        if figures is not None and not pairs:
+            r.err(p, f"missing, and the aircraft model states no {figure} in its figures.yaml")
+        return AirspeedLimit(tuple(v for v, _ in pairs), tuple(keep * x for _, x in pairs)) if pairs else None
+    v = d[key]
+    if isinstance(v, dict):
+        try:
+            pairs = sorted((float(a), float(x)) for a, x in v.items())
+        except (TypeError, ValueError):
+            r.err(p, "must map airspeeds (m/s) to limits (m/s^2), e.g. {14: 4.8, 25: 0.9}")
+            return None
+        if not pairs or any(not (math.isfinite(a) and math.isfinite(x)) or a <= 0 or x <= 0 for a, x in pairs):
+            r.err(p, "every airspeed and every limit must be finite and > 0")
+            return None
+        return AirspeedLimit(tuple(a for a, _ in pairs), tuple(x for _, x in pairs))
+    x = r.number(d, key, "aircraft", gt=0)
+    return None if x is None else AirspeedLimit((1.0,), (float(x),))

@@ -3,7 +3,9 @@ hook applies the force and moment a hand computation gives.
 
 Every test runs in its own temporary working directory and checks that JSBSim wrote nothing there.
 The flight tests use plain PI loops on the JSBSim boundary (not the autopilot), 500 m above sea
-level, as figures.yaml states them; measured figures are printed (pytest -s shows them).
+level, as figures.yaml states them; measured figures are printed (pytest -s shows them) and
+written beside each bound: the JSBSim flight against figures.yaml's independent point-performance
+derivation (derive_figures.py).
 """
 
 from __future__ import annotations
@@ -180,18 +182,18 @@ def test_trims_level_at_min_cruise_and_max_speed(figures):
                     ("V_max", 0.98 * figures.max_level_speed_mps)):
         tp = car.trim(*_level(V))
         results[name] = tp
-        assert tp.residual < 1e-4
+        assert tp.residual < 1e-6  # measured 2.9e-7 at V_min, 3.6e-8 and 1.6e-8
         c = tp.commands
-        assert 0.0 <= c.throttle <= 1.0 and abs(c.elevator) <= 1.0 and abs(c.aileron) < 0.1
-        assert abs(tp.rpy_rad[0]) < 0.01 and abs(tp.beta_rad) < 0.01  # wings level, no sideslip
+        assert 0.0 <= c.throttle <= 1.0 and abs(c.elevator) <= 1.0 and abs(c.aileron) < 0.05  # measured 0.026 (the propeller's torque)
+        assert abs(tp.rpy_rad[0]) < 1e-3 and abs(tp.beta_rad) < 3e-3  # wings level, no sideslip: measured 0.45e-3 and 1.4e-3 rad
         # the trimmed state stays put for a second with the controls held
         ac = car.aircraft
         s0 = ac.read()
         for _ in range(120):
             ac.step()
         s1 = ac.read()
-        assert abs(s1.airspeed_mps - s0.airspeed_mps) < 0.02 * V
-        assert abs(s1.pos_ned_m[2] - s0.pos_ned_m[2]) < 0.05
+        assert abs(s1.airspeed_mps - s0.airspeed_mps) < 1e-5 * V  # measured 3.6e-6 V at worst
+        assert abs(s1.pos_ned_m[2] - s0.pos_ned_m[2]) < 2e-4  # measured 0.08 mm at worst
         print(f"trim {name} {V:.2f} m/s: alpha {math.degrees(tp.alpha_rad):.2f} deg, elevator {c.elevator:+.3f} "
               f"({math.degrees(0.5 * sum(tp.elevon_rad)):+.1f} deg), throttle {c.throttle:.3f}, "
               f"thrust {tp.thrust_n:.2f} N, {tp.current_a:.1f} A")
@@ -248,7 +250,7 @@ def test_stall_speed_matches_the_stated_figure(figures):
     alpha = np.degrees(np.mean([s.alpha_rad for s in tail]))
     print(f"measured stall speed {v:.2f} m/s (alpha {alpha:.1f} deg, mean climb {climb:+.3f} m/s); stated {figures.stall_speed_mps}")
     assert abs(climb) < 0.05
-    assert v == pytest.approx(figures.stall_speed_mps, rel=0.10)
+    assert v == pytest.approx(figures.stall_speed_mps, rel=0.015)  # measured 9.37 against 9.31 m/s, 0.6 %
 
 
 def _pitch_hold(s, theta_ref):
@@ -275,7 +277,7 @@ def test_max_level_speed_matches_the_stated_figure(figures):
     amps = np.mean([s.current_a for s in tail])
     print(f"measured max level speed {v:.2f} m/s (sink {sink:+.3f} m/s, {amps:.1f} A); stated {figures.max_level_speed_mps}")
     assert abs(sink) < 0.05
-    assert v == pytest.approx(figures.max_level_speed_mps, rel=0.10)
+    assert v == pytest.approx(figures.max_level_speed_mps, rel=0.005)  # measured 27.12 against 27.12 m/s
 
 
 def _climb(pull):
@@ -301,11 +303,11 @@ def test_climb_rate_with_a_quarter_weight_pull_matches_the_stated_figure(figures
     climb, v = _climb(lambda s: (0.0, 0.0, quarter))
     print(f"measured climb rate with W/4 pulling down {climb:.2f} m/s at {v:.2f} m/s; stated {figures.climb_rate_quarter_weight_pull_mps}")
     assert v == pytest.approx(16.0, abs=0.1)
-    assert climb == pytest.approx(figures.climb_rate_quarter_weight_pull_mps, rel=0.10)
+    assert climb == pytest.approx(figures.climb_rate_quarter_weight_pull_mps, rel=0.05)  # measured 5.22 against 5.35 m/s, 2.4 %
     def aft_down(s):  # 45 deg below the horizontal, against the horizontal flight direction
         vh = np.array([s.vel_ned_mps[0], s.vel_ned_mps[1], 0.0])
         return quarter / math.sqrt(2.0) * (np.array([0.0, 0.0, 1.0]) - vh / np.linalg.norm(vh))
 
     climb_aft, v = _climb(aft_down)
     print(f"measured climb rate with W/4 pulling 45 deg down and aft {climb_aft:.2f} m/s at {v:.2f} m/s")
-    assert climb_aft > 1.0
+    assert climb_aft > 1.6  # measured 3.27 m/s

@@ -58,7 +58,9 @@ def test_circle_60m_16mps_five_laps_after_one_to_converge():
     car.reset(np.array([40.0, -20.0, -95.0]), np.array([18.0, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)
     run = fly_target(car, target, 6.0 * T, reset=False)
     st = _report("circle 60 m / 16 m/s, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 0.2 and st["max_m"] <= 0.75  # measured 0.098 m and 0.379 m
+    # measured 0.168 m and 0.605 m (0.098 and 0.379 on the propeller table before windmilling was
+    # modelled: the capture lap, where the aircraft brakes hard, now meets the windmilling drag)
+    assert st["rms_m"] <= 0.34 and st["max_m"] <= 1.2
     assert all(m == "OFFBOARD" for m in run.modes)
 
 
@@ -92,7 +94,7 @@ def test_circle_in_a_steady_5mps_crosswind():
     car = JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0))  # air moving east across the circle
     run = fly_target(car, target, 6.0 * T)
     st = _report("circle in a 5 m/s crosswind, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 0.55 and st["max_m"] <= 0.95  # measured 0.287 m and 0.472 m
+    assert st["rms_m"] <= 0.55 and st["max_m"] <= 0.95  # measured 0.267 m and 0.447 m
     assert st["airspeed_min_mps"] > car.figures.stall_speed_mps * 1.1
 
 
@@ -105,7 +107,7 @@ def test_inclined_elliptic_orbit_with_a_6N_pull_down_and_inwards():
     car = JSBSimCarrier()
     run = fly_target(car, orbit, 6.0 * T, force)
     st = _report("inclined elliptic orbit, 6 N pull, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 0.45 and st["max_m"] <= 0.8  # measured 0.239 m and 0.392 m
+    assert st["rms_m"] <= 0.45 and st["max_m"] <= 0.8  # measured 0.237 m and 0.385 m
     assert run.airspeed_mps.min() >= 14.0  # measured 14.96 m/s
 
 
@@ -118,7 +120,7 @@ def test_tracking_survives_a_wrong_airframe_model():
     orbit, T = inclined_orbit()
     run = fly_target(car, orbit, 4.0 * T, pull_towards((0.0, 0.0, -60.0), 6.0))
     st = _report("inclined orbit, 6 N pull, wrong model, laps 2-4", run, T, 4 * T)
-    assert st["rms_m"] <= 1.3 and st["max_m"] <= 2.3  # measured 0.654 m and 1.156 m
+    assert st["rms_m"] <= 1.3 and st["max_m"] <= 2.3  # measured 0.653 m and 1.152 m
 
 
 def test_targets_stopping_switch_to_loiter_around_the_last_one():
@@ -166,7 +168,7 @@ def test_position_only_setpoints_track_a_moving_target():
         errs.append(np.linalg.norm(st.hook_pos_ned_m - target(st.time_s)[0]))
     rms = float(np.sqrt(np.mean(np.square(errs[int(T / car.dt_s):]))))
     print(f"position-only setpoints at 10 Hz: RMS {rms:.3f} m, max {max(errs):.3f} m")
-    assert rms < 0.08 and max(errs) < 1.5  # measured 0.037 m and 0.736 m (the first setpoints, before the stream's motion is known)
+    assert rms < 0.08 and max(errs) < 1.5  # measured 0.037 m and 0.739 m (the first setpoints, before the stream's motion is known)
 
 
 def test_velocity_only_setpoints_hold_the_velocity():
@@ -250,6 +252,6 @@ def test_the_bank_limit_holds_in_flight_against_an_absurd_target():
     roll30, vmin, cfg = max_roll_deg(30.0)
     roll80, _, _ = max_roll_deg(80.0)
     print(f"absurd target: max roll {roll30:.2f} deg with a 30 deg limit, {roll80:.2f} deg with 80 deg; airspeed min {vmin:.2f} m/s")
-    assert 28.0 <= roll30 <= 35.0  # measured 32.67 deg: the limit binds, a body-roll overshoot of 2.7 deg
-    assert roll80 > 45.0  # measured 55.31 deg: without the limit the same flight rolls far beyond 35
-    assert vmin > cfg.airspeed_min_mps  # measured 15.49 m/s against the 10.71 m/s floor
+    assert 28.0 <= roll30 <= 35.0  # measured 32.71 deg: the limit binds, a body-roll overshoot of 2.7 deg
+    assert roll80 > 45.0  # measured 54.78 deg: without the limit the same flight rolls far beyond 35
+    assert vmin > cfg.airspeed_min_mps  # measured 15.57 m/s against the 10.71 m/s floor

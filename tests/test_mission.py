@@ -68,6 +68,10 @@ CASES = [
     (mutate("design.method", "magic"), "design.method: must be one of fixed-wing, paper, got 'magic'"),
     (mutate("design.period_s", 6.28), "design.period_s: only for method paper"),
     (mutate("cables.rest_length", "short"), "cables.rest_length: must be one of given, pretensioned, got 'short'"),
+    (mutate("aircraft.propulsion_reserve", 1.0), "aircraft.propulsion_reserve: must be < 1, got 1.0"),
+    (mutate("aircraft.braking_max_mps2", {14: 1.0, 25: -2}), "aircraft.braking_max_mps2: every airspeed and every limit must be finite and > 0"),
+    (mutate("aircraft.excess_thrust_max_mps2", {"fast": 1.0}), "aircraft.excess_thrust_max_mps2: must map airspeeds (m/s) to limits"),
+    (mutate("aircraft.excess_thrust_max_mps2", "lots"), "aircraft.excess_thrust_max_mps2: must be a number, got the string 'lots'"),
     (mutate("flight.setpoint_rate_hz", 0), "flight.setpoint_rate_hz: must be > 0, got 0"),
     (mutate("flight.carriers", ["udp:127.0.0.1:1"]), "flight.carriers: has 1 entries but the load has 5 attachments"),
     (mutate("origin.lat_deg", 123.0), "origin.lat_deg: must be <= 90, got 123.0"),
@@ -102,6 +106,23 @@ def test_not_a_mapping_and_bad_yaml(tmp_path):
         load_mission(tmp_path / "missing.yaml")
     with pytest.raises(InputError, match="is a directory, not a mission file"):
         load_mission(tmp_path)
+
+
+def test_thrust_limits_come_from_the_model_over_airspeed():
+    """Absent from the mission, the along-track limits are the model's figures (figures.yaml:
+    excess 4.79 .. 0.88, braking 1.31 .. 3.05 m/s^2 from 14 to 25 m/s) less the 45 % reserve; a
+    number is a flat limit, a mapping a curve of one's own."""
+    m = load_mission(ROOT / "missions" / "n5.yaml")
+    ac = m.aircraft
+    assert ac.propulsion_reserve == 0.45
+    np.testing.assert_allclose(ac.excess_thrust_max_mps2.at(np.array([14.0, 18.0, 25.0])), 0.55 * np.array([4.79, 3.55, 0.88]), atol=0.004)
+    np.testing.assert_allclose(ac.braking_max_mps2.at(np.array([14.0, 18.0, 25.0])), 0.55 * np.array([1.31, 1.75, 3.05]), atol=0.004)
+    assert ac.braking_max_mps2.at(40.0) == pytest.approx(ac.braking_max_mps2.at(25.0))  # held beyond the figures
+    d = mutate("aircraft.excess_thrust_max_mps2", 2.5)
+    d["aircraft"]["braking_max_mps2"] = {14: 1.0, 20: 1.5, 25: 2.0}
+    ac = parse_mission(d).aircraft
+    assert ac.excess_thrust_max_mps2.at(14.0) == ac.excess_thrust_max_mps2.at(25.0) == 2.5
+    assert ac.braking_max_mps2.at(20.0) == pytest.approx(1.5)
 
 
 def test_paper_mission_period_keys():

@@ -192,16 +192,16 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
     m, plan, log, met = n5_jsbsim
     assert met["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
     assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 17.65 m/s
-    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.51 N
-    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 10.45 N
-    assert met["load_position_error_m"]["max"] < 0.38  # measured 0.190 m
-    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 7.55 deg (the mission's target: 10 deg)
+    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.59 N
+    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 10.41 N
+    assert met["load_position_error_m"]["max"] < 0.36  # measured 0.177 m
+    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 7.71 deg (the mission's target: 10 deg)
     # No start-up transient: the first second has no jolt (the flight starts in the planned
     # state), and while the autopilots' integrators settle in the first period the load stays
     # within 10 % of its steady-state worst.
     pe = np.linalg.norm(log.load_pos_ned_m - plan.orbit.load_pos_ned_m, axis=1)
-    assert pe[log.time_s < 1.0].max() < 0.03 * met["load_position_error_m"]["max"]  # measured 0.0031 m, 1.6 %
-    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]  # measured 1.049
+    assert pe[log.time_s < 1.0].max() < 0.03 * met["load_position_error_m"]["max"]  # measured 0.0035 m, 2.0 %
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]  # measured 0.994
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]
@@ -218,6 +218,6 @@ def test_n5_load_tilt_follows_the_plans_sensitivity(n5_jsbsim):
     # The prediction is static; the flown load also answers dynamically. The designer keeps the
     # slowest load mode >= 3x the orbit rate, so forcing at the orbit rate is amplified by at
     # most 1 / (1 - 1/9) = 1.125: the prediction falls short by up to ~11 % and never exceeds the
-    # flight by much. Measured: 4.354 deg predicted against 4.766 deg flown (ratio 0.914).
+    # flight by much. Measured: 4.251 deg predicted against 4.765 deg flown (ratio 0.892).
     ratio = np.sqrt(np.mean(tilt_pred**2)) / met["load_attitude_error_deg"]["rms"]
     assert 0.83 < ratio < 1.02

@@ -95,8 +95,8 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
     print(f"n5 lockstep over MAVLink: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"airspeed {s['airspeed_mps']}, tension {s['tension_n']}")
-    assert s["load_position_error_m"]["max"] < 0.37  # measured 0.185 m
-    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 7.38 deg (the mission's target: 10 deg)
+    assert s["load_position_error_m"]["max"] < 0.35  # measured 0.174 m
+    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 7.88 deg (the mission's target: 10 deg)
     assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
     assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
     assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
@@ -162,12 +162,12 @@ def test_wall_clock_rate_and_phase_skew(n5_plan, tmp_path):
           f"{s['real_time_factor']:.3f}x real time")
     # Wall-clock figures depend on how busy the machine is, so the margins are wider than twice
     # the measured values. Measured in four runs: the rate 49.39 to 50.06 Hz (1.2 % off at
-    # worst), the clock 2.984 to 2.992x, the phase skew's 99th percentile 0.35 to 0.45 ms on an
-    # idle machine and 1.8 ms with the other core busy. Its maximum is the OS scheduler's (1.1 to
-    # 2.9 ms idle, one 138 ms outlier when the streamer process was descheduled mid-tick), so
-    # only the percentile is asserted.
+    # worst), the clock 2.984 to 2.993x. The phase skew is taken from the kernel's receive
+    # timestamps (the datagrams' arrival, not when the simulation read them): 99th percentile
+    # 0.16 to 0.29 ms, maximum 0.38 to 0.43 ms; the maximum is bounded by the 20 ms the stream
+    # must keep, wider because one late tick of a descheduled streamer process sets it.
     assert abs(s["setpoint_rate_hz"]["min"] / 50.0 - 1) < 0.025 and abs(s["setpoint_rate_hz"]["max"] / 50.0 - 1) < 0.025
-    assert s["phase_skew_ms"]["p99"] < 5.0
+    assert s["phase_skew_ms"]["p99"] < 1.0 and s["phase_skew_ms"]["max"] < 20.0
     assert 2.8 < s["real_time_factor"] < 3.1
 
 

@@ -1,6 +1,6 @@
 # Stated performance of the skywalker_x8 model: 3.364 kg, ISA, 500 m above sea level, no wind.
 # Computed from the published data alone by derive_figures.py (point performance, no JSBSim);
-# tests/test_aircraft_model.py flies the JSBSim model and checks each figure within 10 %; the
+# tests/test_aircraft_model.py flies the JSBSim model and checks each figure (within 0.5 to 5 %); the
 # along-track limits (excess thrust, braking) are checked against JSBSim's own steady thrust in
 # tests/test_x8_stock_jsbsim.py.
 stall_speed_mps:

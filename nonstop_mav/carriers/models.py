@@ -90,6 +90,9 @@ class ModelFigures:
     mass_kg (empty weight plus point masses), span_m, wing_area_m2, chord_m and hook_frd_m (tow
         hook relative to the CG, body FRD) come from NAME.xml; the performance figures (m/s, level
     flight, no cable unless stated) from NAME/figures.yaml, where each one says how it was obtained.
+    excess_thrust_by_airspeed_mps2 and braking_by_airspeed_mps2: (airspeed m/s, m/s^2) pairs of
+    the along-track specific force the propulsion can add or take away in level flight (empty
+    when the model does not state them).
     """
 
     name: str
@@ -103,6 +106,8 @@ class ModelFigures:
     cruise_speed_mps: float
     climb_rate_quarter_weight_pull_mps: float
     bank_max_rad: float
+    excess_thrust_by_airspeed_mps2: tuple[tuple[float, float], ...] = ()
+    braking_by_airspeed_mps2: tuple[tuple[float, float], ...] = ()
 
 
 _LEN = {"M": 1.0, "FT": FT_M, "IN": IN_M}
@@ -157,7 +162,16 @@ def _figures(model: str, d: Path) -> ModelFigures:
         cruise_speed_mps=float(perf["cruise_speed_mps"]["value"]),
         climb_rate_quarter_weight_pull_mps=float(perf["climb_rate_quarter_weight_pull_mps"]["value"]),
         bank_max_rad=math.radians(float(perf["bank_max_deg"]["value"])),
+        excess_thrust_by_airspeed_mps2=_by_airspeed(perf, "excess_thrust_by_airspeed_mps2"),
+        braking_by_airspeed_mps2=_by_airspeed(perf, "braking_by_airspeed_mps2"),
     )
+
+
+def _by_airspeed(perf: dict, key: str) -> tuple[tuple[float, float], ...]:
+    """A {airspeed: value} figure as sorted (airspeed, value) pairs; () when the model has none."""
+    if key not in perf:
+        return ()
+    return tuple(sorted((float(v), float(x)) for v, x in perf[key]["value"].items()))
 
 
 _INERTIA = {"KG*M2": 1.0, "SLUG*FT2": 14.593902937 * FT_M**2}

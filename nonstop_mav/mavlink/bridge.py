@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 import socket
+import struct
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -42,14 +44,37 @@ SEVERITY_NOTICE = M.MAV_SEVERITY_NOTICE
 SEVERITY_WARNING = M.MAV_SEVERITY_WARNING
 
 
+_SO_TIMESTAMPNS = 35  # Linux: the kernel stamps each datagram's arrival (struct timespec, CLOCK_REALTIME)
+_STAMP_SPACE = socket.CMSG_SPACE(16)
+
+
+def _kernel_stamp(ancillary) -> float:
+    """The receive timestamp among a datagram's ancillary data (s since the epoch), else now."""
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(data) >= 16:
+            sec, nsec = struct.unpack("qq", data[:16])
+            return sec + 1e-9 * nsec
+    return time.time()
+
+
 class UdpSocket:
     """A non-blocking UDP socket that replies to every peer it has heard from (like pymavlink's
-    udpin), or sends to one fixed address (udpout)."""
+    udpin), or sends to one fixed address (udpout).
+
+    recv_all() returns each datagram with its arrival time: the kernel's receive timestamp where
+    the platform gives one (Linux), so the arrival is measured when the datagram reached the
+    socket and not when this process got round to reading it; time.time() otherwise.
+    """
 
     def __init__(self, bind: tuple[str, int] | None = None, target: tuple[str, int] | None = None):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+            self._stamped = sys.platform.startswith("linux")
+        except OSError:
+            self._stamped = False
         if bind is not None:
             self.sock.bind(bind)  # no SO_REUSEADDR: two vehicles on one port must fail loudly
         self.target = target
@@ -59,18 +84,23 @@ class UdpSocket:
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
-    def recv_all(self) -> list[tuple[bytes, tuple[str, int]]]:
+    def recv_all(self) -> list[tuple[bytes, tuple[str, int], float]]:
+        """Every waiting datagram as (data, sender, arrival time in s since the epoch)."""
         out = []
         while True:
             try:
-                data, addr = self.sock.recvfrom(65535)
+                if self._stamped:
+                    data, anc, _flags, addr = self.sock.recvmsg(65535, _STAMP_SPACE)
+                    arrival = _kernel_stamp(anc)
+                else:
+                    (data, addr), arrival = self.sock.recvfrom(65535), time.time()
             except (BlockingIOError, InterruptedError):
                 return out
             except OSError:  # e.g. ICMP port unreachable reported on a udpout socket
                 continue
             if self.target is None and addr not in self.peers:
                 self.peers.append(addr)
-            out.append((data, addr))
+            out.append((data, addr, arrival))
 
     def send(self, packet: bytes) -> None:
         for p in self.peers:
@@ -110,7 +140,7 @@ class BridgeStats:
     malformed: int = 0
     ignored: int = 0
     commands: int = 0
-    arrival_wall_s: dict[int, float] = field(default_factory=dict)  # setpoint time_boot_ms -> wall receipt
+    arrival_wall_s: dict[int, float] = field(default_factory=dict)  # setpoint time_boot_ms -> arrival (s since the epoch)
 
 
 class VehicleBridge:
@@ -230,12 +260,14 @@ class VehicleBridge:
     def poll(self, time_s: float) -> None:
         """Read and act on every waiting datagram."""
         self.time_s = time_s
-        for data, _addr in self.sock.recv_all():
+        for data, _addr, arrival in self.sock.recv_all():
             if self.link_down:
                 continue  # the radio is dead: nothing arrives
-            self.handle(data, time_s)
+            self.handle(data, time_s, arrival)
 
-    def handle(self, data: bytes, time_s: float) -> None:
+    def handle(self, data: bytes, time_s: float, arrival_s: float | None = None) -> None:
+        """Act on one datagram received at arrival_s (s since the epoch; default: now)."""
+        self._arrival_s = time.time() if arrival_s is None else arrival_s
         msgs = parse_datagram(self.parser, data)
         if not msgs:
             self.stats.malformed += 1
@@ -269,7 +301,7 @@ class VehicleBridge:
                 self.stats.ignored += 1
                 return
             ms = int(msg.time_boot_ms)
-            self.stats.arrival_wall_s.setdefault(ms, time.perf_counter())
+            self.stats.arrival_wall_s.setdefault(ms, self._arrival_s)
             self.latest_ms = max(self.latest_ms, ms)
             self.queue.append(sp)
         elif t == "COMMAND_LONG":

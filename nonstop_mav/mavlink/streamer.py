@@ -109,7 +109,7 @@ class Streamer:
         for i, s in enumerate(self.socks):
             if s not in r:
                 continue
-            for data, _ in s.recv_all():
+            for data, _, _ in s.recv_all():
                 for msg in parse_datagram(self.parsers[i], data):
                     t = msg.get_type()
                     if t == "BAD_DATA":

@@ -12,6 +12,7 @@ maximises the worst normalised margin.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,14 +74,16 @@ class LoadModel:
 
 
 def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:
-    """The normalising scale of each margin: the size of the limit it protects."""
+    """The normalising scale of each margin: the size of the limit it protects (airspeed-dependent
+    limits at the band's geometric mid-speed)."""
+    v_mid = math.sqrt(ac.airspeed_min_mps * ac.airspeed_max_mps)
     return {
         "airspeed_min": ac.airspeed_min_mps,
         "airspeed_max": ac.airspeed_max_mps,
         "bank": ac.bank_max_deg,
         "flight_path_angle": ac.flight_path_angle_max_deg,
-        "excess_thrust": ac.excess_thrust_max_mps2,
-        "braking": ac.braking_max_mps2,
+        "excess_thrust": float(ac.excess_thrust_max_mps2.at(v_mid)),
+        "braking": float(ac.braking_max_mps2.at(v_mid)),
         "tension_min": ac.tension_max_n,
         "tension_max": ac.tension_max_n,
         "separation": ac.separation_min_m,
@@ -107,8 +110,8 @@ def carrier_margins(kin: TeamKinematics, ac: AircraftConfig) -> dict[str, np.nda
         "airspeed_max": ac.airspeed_max_mps - kin.airspeed_mps,
         "bank": np.concatenate([ac.bank_max_deg - bank_deg, ac.bank_max_deg + bank_deg], axis=-1),
         "flight_path_angle": np.concatenate([ac.flight_path_angle_max_deg - fpa_deg, ac.flight_path_angle_max_deg + fpa_deg], axis=-1),
-        "excess_thrust": ac.excess_thrust_max_mps2 - kin.thrust_accel_mps2,
-        "braking": kin.thrust_accel_mps2 + ac.braking_max_mps2,
+        "excess_thrust": ac.excess_thrust_max_mps2.at(kin.airspeed_mps) - kin.thrust_accel_mps2,
+        "braking": kin.thrust_accel_mps2 + ac.braking_max_mps2.at(kin.airspeed_mps),
         "tension_min": kin.tension_n - ac.tension_min_n,
         "tension_max": ac.tension_max_n - kin.tension_n,
         "altitude": -kin.pos_ned_m[..., 2] - ac.altitude_min_agl_m,
@@ -231,8 +234,8 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         "airspeed_max_mps": ac.airspeed_max_mps - margin["airspeed_max"],
         "bank_max_deg": ac.bank_max_deg - margin["bank"],
         "flight_path_angle_max_deg": ac.flight_path_angle_max_deg - margin["flight_path_angle"],
-        "thrust_accel_max_mps2": ac.excess_thrust_max_mps2 - margin["excess_thrust"],
-        "thrust_accel_min_mps2": margin["braking"] - ac.braking_max_mps2,
+        "thrust_accel_max_mps2": kin.thrust_accel_mps2.max(axis=0),
+        "thrust_accel_min_mps2": kin.thrust_accel_mps2.min(axis=0),
         "tension_min_n": ac.tension_min_n + margin["tension_min"],
         "tension_max_n": ac.tension_max_n - margin["tension_max"],
         "altitude_agl_min_m": ac.altitude_min_agl_m + margin["altitude"],
