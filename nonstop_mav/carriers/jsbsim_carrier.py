@@ -27,7 +27,7 @@ from .autopilot.base import Commands, Controller, Measurement
 from .autopilot.fixed_wing import AutopilotConfig, FixedWingAutopilot
 from .base import AeroState, Carrier, CarrierState, Setpoint
 from .jsbsim_aircraft import JSBSimAircraft
-from .models import AircraftModelError, ModelFigures, aero_coefficients, model_figures
+from .models import AircraftModelError, ModelFigures, aero_coefficients, model_dir, model_figures
 
 DEFAULT_MODEL = "skywalker_x8"
 DEFAULT_ORIGIN = GeodeticOrigin(47.3977, 8.5456, 488.0)
@@ -127,7 +127,9 @@ class JSBSimCarrier(Carrier):
                  wind_ned_mps=(0.0, 0.0, 0.0), controller_factory: ControllerFactory = fixed_wing_autopilot,
                  fdm_steps: int = 1) -> None:
         """dt_s: the controller's (and this carrier's) step; JSBSim runs fdm_steps times per step."""
-        adir = str(Path(aircraft_dir).resolve()) if aircraft_dir is not None else None
+        # the folder the model is found in (the search path resolved once), which also keys the
+        # cached airframe model: another folder's model of the same name is another airframe
+        adir = str(model_dir(model, aircraft_dir).parent)
         self.fdm_steps = int(fdm_steps)
         self.airframe, self.figures = _airframe(model, adir, dt_s / self.fdm_steps)
         self.aircraft = JSBSimAircraft(model, origin, adir, dt_s / self.fdm_steps)
