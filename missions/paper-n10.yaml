@@ -2,6 +2,10 @@
 # 1.2 m ring around the centre of mass, the paper's 0.5 kg load with J = 0.01 I, 0.8 m cables of
 # 700 N/m and 1 N s/m; the paper's A from default_rng(10). Method paper: lambda(s) = A (cos s,
 # sin s), t = s (a 2 pi s period), cables planned without stretch, flown at their literal rest length.
+# This ring's A plans a minimum tension of only 0.15 N, and flown its cables do go slack: 45 slack
+# events in ten periods with setpoints at every 4 ms step (tests/test_sim.py), more over MAVLink at
+# 50 Hz, where the ideal carriers extrapolate each setpoint along its velocity; the load still holds
+# within 8 mm and 0.5 deg. The paper's n = 5 draw (paper-n5.yaml) keeps every cable taut.
 #
 #     nonstop-mav fly missions/paper-n10.yaml --carriers ideal --lockstep
 name: paper-n10

@@ -8,6 +8,7 @@ stderr, no traceback), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -15,9 +16,10 @@ import warnings
 from pathlib import Path
 
 from . import __version__
+from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
 from .flight.fly import FlyOptions, fly
-from .mission import load_mission
+from .mission import load_mission, planning_source
 from .planner.plan import make_plan
 from .planner.plan_file import load_plan, save_plan
 from .planner.report import format_table, summary
@@ -50,8 +52,8 @@ def _out_dir(arg: str | None) -> Path | None:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     m = load_mission(args.mission)
-    out = _out_dir(args.out)
     plan = make_plan(m)
+    out = _out_dir(args.out)
     written = []
     if out is not None:
         save_plan(plan, out / "plan.json")
@@ -68,20 +70,21 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    if args.speedup <= 0:
-        raise InputError(f"--speedup: must be > 0, got {args.speedup:g}")
-    if args.duration is not None and args.duration <= 0:
-        raise InputError(f"--duration: must be > 0, got {args.duration:g}")
+    if not (math.isfinite(args.speedup) and 0 < args.speedup <= 1000):
+        raise InputError(f"--speedup: must be a number in (0, 1000], got {args.speedup:g}")
+    if args.duration is not None and not (math.isfinite(args.duration) and 0.1 <= args.duration <= 86400):
+        raise InputError(f"--duration: must be a number of seconds in [0.1, 86400], got {args.duration:g}")
     m = load_mission(args.mission)
+    out = _out_dir(args.out or str(Path("out") / m.name))  # before planning: a bad folder fails at once
     if args.plan:
         plan = load_plan(args.plan)
-        if plan.mission.source != m.source:
+        if planning_source(plan.mission.source) != planning_source(m.source):
             raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
+        plan = dataclasses.replace(plan, mission=m)  # the mission's own flight section
     else:
         plan = make_plan(m)
     if not plan.feasible:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
-    out = Path(args.out) if args.out else Path("out") / m.name
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
                       out=out, progress=not args.quiet)
@@ -127,7 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: flight.duration_s)")
     f.add_argument("--speedup", type=float, default=1.0, metavar="X", help="wall-clock speed (1 = real time, the default)")
     f.add_argument("--lockstep", action="store_true", help="as fast as possible, deterministic")
-    f.add_argument("--carriers", choices=("jsbsim", "ideal"), default="jsbsim", help="JSBSim aircraft (default) or the paper's ideal carriers")
+    f.add_argument("--carriers", choices=CARRIER_KINDS, default="jsbsim",
+                   help="JSBSim aircraft (default), the paper's ideal point masses, or kinematic perfect trackers")
     f.add_argument("--frame", choices=("local", "global"), default="local", help="SET_POSITION_TARGET_LOCAL_NED (default) or _GLOBAL_INT")
     f.add_argument("--gcs", metavar="CONN", help="ground-station link (default: flight.gcs, udpout:127.0.0.1:14550); 'off' for none")
     f.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")

@@ -7,6 +7,7 @@ InputError, so a user fixes a file in one pass.
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -15,10 +16,11 @@ from typing import Any
 
 import numpy as np
 import yaml
+from scipy.interpolate import PchipInterpolator
 
-from .carriers.models import AircraftModelError, available_models, model_figures
+from .carriers.models import AircraftModelError, available_models, model_figures, search_path
 from .errors import InputError
-from .mavlink.conventions import GCS_DEFAULT, SETPOINT_RATE_HZ_DEFAULT
+from .mavlink.conventions import GCS_DEFAULT, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
 from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
 from .physics.geodesy import GeodeticOrigin
 from .physics.rotations import euler_to_R
@@ -68,22 +70,24 @@ class CableConfig:
 class AirspeedLimit:
     """A limit that depends on airspeed, given at airspeeds_mps (one point: a flat limit).
 
-    In between it is the least-squares polynomial of degree up to 2 through the points (the X8's
-    figures fit within 0.006 m/s^2), held at the end values beyond the given airspeeds: smooth,
-    so that the margins built on it stay smooth functions of the orbit phase, as the certified
-    minima need.
+    In between it is the monotone cubic through the points (PCHIP: it never overshoots, so a
+    positive table stays positive), held at the end values beyond them: smooth enough that the
+    margins built on it stay smooth functions of the orbit phase, as the certified minima need.
     """
 
     airspeeds_mps: tuple[float, ...]
     values: tuple[float, ...]
 
     def __post_init__(self):
-        v = np.asarray(self.airspeeds_mps, float)
-        object.__setattr__(self, "_coef", np.polyfit(v, np.asarray(self.values, float), min(2, len(v) - 1)))
+        v, x = np.asarray(self.airspeeds_mps, float), np.asarray(self.values, float)
+        fit = PchipInterpolator(v, x, extrapolate=False) if len(v) > 1 else None
+        object.__setattr__(self, "_fit", fit)
         object.__setattr__(self, "_range", (float(v.min()), float(v.max())))
 
     def at(self, airspeed_mps):
-        return np.polyval(self._coef, np.clip(airspeed_mps, *self._range))
+        if self._fit is None:
+            return np.full_like(np.asarray(airspeed_mps, float), self.values[0])
+        return self._fit(np.clip(airspeed_mps, *self._range))
 
 
 @dataclass(frozen=True)
@@ -214,6 +218,33 @@ class _Reader:
         return d[key]
 
 
+def _udpout(r: _Reader, path: str, s: str) -> bool:
+    """A connection string the streamer or the telemetry can send to: udpout:HOST:PORT."""
+    try:
+        kind, _, _ = parse_udp_endpoint(s)
+    except ValueError as e:
+        r.err(path, str(e))
+        return False
+    if kind != "udpout":
+        r.err(path, f"must be udpout:HOST:PORT (nonstop-mav sends to it), got {s!r}")
+        return False
+    return True
+
+
+def _number_or_numeric_string(v: Any) -> float | None:
+    """v as a float if it is a number, or a string that is one (not a boolean); else None."""
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, (int, float)):
+        return float(v)
+    if isinstance(v, str):
+        try:
+            return float(v)
+        except ValueError:
+            return None
+    return None
+
+
 def _kind(v: Any) -> str:
     if v is None:
         return "nothing"
@@ -226,6 +257,12 @@ def _kind(v: Any) -> str:
     if isinstance(v, str):
         return f"the string {v!r}"
     return repr(v)
+
+
+def planning_source(source: dict) -> dict:
+    """What a plan depends on in a mission's YAML: everything but the flight section, as it
+    reads back from JSON (a plan file keeps it that way: mapping keys become strings)."""
+    return {k: v for k, v in json.loads(json.dumps(source, sort_keys=True)).items() if k != "flight"}
 
 
 def load_mission(path: str | Path) -> Mission:
@@ -254,11 +291,13 @@ def load_mission(path: str | Path) -> Mission:
 def parse_mission(data: Any) -> Mission:
     """Validate a mission already parsed from YAML (a dict) into a Mission."""
     r = _Reader()
+    if not isinstance(data, dict):
+        raise InputError(f"the mission must be a mapping of keys (name, seed, origin, load, ...), got {_kind(data)}")
     top = r.section(data, "", ("name", "seed", "origin", "load", "cables", "aircraft"), ("wind", "design", "flight"))
-    if top is None:
-        raise InputError(r.errors)
 
     name = r.string(top, "name", "")
+    if name is not None and (name in (".", "..") or any(c in name for c in "/\\\0") or len(name) > 100):
+        r.err("name", f"must be a plain name (it names the output folder): no path separators or NUL, at most 100 characters, got {name!r}")
     seed = r.number(top, "seed", "", integer=True, ge=0)
 
     origin = None
@@ -294,7 +333,7 @@ def parse_mission(data: Any) -> Mission:
                 r.err("design.method", f"must be one of {', '.join(METHODS)}, got {method!r}")
             h = r.number(dd, "harmonics", "design", default=None, integer=True, ge=1, le=4)
             th = r.number(dd, "time_law_harmonics", "design", default=2, integer=True, ge=0, le=6)
-            tilt = r.number(dd, "tilt_sensitivity_max_deg_per_m", "design", default=DesignConfig.tilt_sensitivity_max_deg_per_m, gt=0)
+            tilt = r.number(dd, "tilt_sensitivity_max_deg_per_m", "design", default=DesignConfig.tilt_sensitivity_max_deg_per_m, gt=0, le=1e4)
             period = None
             if "period_s" in dd:
                 v = dd["period_s"]
@@ -325,14 +364,19 @@ def parse_mission(data: Any) -> Mission:
                     r.err("flight.carriers", f"has {len(c)} entries but the load has {n} attachments")
                 elif len(set(c)) != len(c):
                     r.err("flight.carriers", "two carriers share one connection string")
-                else:
+                elif all(_udpout(r, f"flight.carriers[{i}]", x) for i, x in enumerate(c)):
                     carriers = tuple(c)
             gcs = fd.get("gcs", FlightConfig.gcs)
             if gcs is not None and not (isinstance(gcs, str) and gcs):
                 r.err("flight.gcs", f"must be a MAVLink connection string or null, got {_kind(gcs)}")
+            elif gcs is not None:
+                _udpout(r, "flight.gcs", gcs)
             flight = FlightConfig(duration_s=float(dur or FlightConfig.duration_s), setpoint_rate_hz=float(rate or FlightConfig.setpoint_rate_hz),
                                   carriers=carriers, gcs=gcs)
 
+    if cables is not None and cables.rest_length == "pretensioned" and design.method != "paper":
+        r.err("cables.rest_length", "pretensioned is only for method paper: a fixed-wing plan already places each hook "
+                                    "so that its line carries the planned tension")
     if r.errors:
         raise InputError(r.errors)
     return Mission(name=name, seed=int(seed), origin=origin, load=load, cables=cables, aircraft=aircraft,
@@ -344,8 +388,8 @@ def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
     d = r.section(d, "load", ("mass_kg", "inertia_kgm2", "position_ned_m", "attitude_rpy_deg", "attachments_frd_m"), ("drag_area_m2",))
     if d is None:
         return None
-    mass = r.number(d, "mass_kg", "load", gt=0)
-    drag = r.number(d, "drag_area_m2", "load", default=0.0, ge=0)
+    mass = r.number(d, "mass_kg", "load", ge=1e-3, le=1e3)
+    drag = r.number(d, "drag_area_m2", "load", default=0.0, ge=0, le=100)
     J = None
     if "inertia_kgm2" in d:
         v = d["inertia_kgm2"]
@@ -372,6 +416,8 @@ def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
     pos = r.vector(d["position_ned_m"], "load.position_ned_m") if "position_ned_m" in d else None
     if pos is not None and pos[2] >= 0:
         r.err("load.position_ned_m", f"the load must be held above the ground (NED z < 0), got z = {pos[2]:g}")
+    elif pos is not None and (pos[2] < -1e4 or np.hypot(pos[0], pos[1]) > 1e5):
+        r.err("load.position_ned_m", f"must lie within 100 km of the origin and 10 km above it, got {pos.tolist()}")
     att = r.vector(d["attitude_rpy_deg"], "load.attitude_rpy_deg") if "attitude_rpy_deg" in d else None
     if att is not None and (abs(att[0]) >= 90 or abs(att[1]) >= 90):
         r.err("load.attitude_rpy_deg", "roll and pitch must be within (-90, 90) degrees")
@@ -406,8 +452,8 @@ def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
     d = r.section(d, "cables", ("length_m", "stiffness_n_per_m", "damping_ns_per_m"), ("rest_length",))
     if d is None:
         return None
-    k = r.number(d, "stiffness_n_per_m", "cables", gt=0)
-    c = r.number(d, "damping_ns_per_m", "cables", ge=0)
+    k = r.number(d, "stiffness_n_per_m", "cables", ge=1e-3, le=1e8)
+    c = r.number(d, "damping_ns_per_m", "cables", ge=0, le=1e6)
     rest = r.string(d, "rest_length", "cables", default="given")
     if rest is not None and rest not in REST_LENGTHS:
         r.err("cables.rest_length", f"must be one of {', '.join(REST_LENGTHS)}, got {rest!r}")
@@ -417,8 +463,8 @@ def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
         if isinstance(v, dict):
             sub = r.section(v, "cables.length_m", ("min", "max"))
             if sub is not None:
-                lo = r.number(sub, "min", "cables.length_m", gt=0)
-                hi = r.number(sub, "max", "cables.length_m", gt=0)
+                lo = r.number(sub, "min", "cables.length_m", gt=0, le=1e4)
+                hi = r.number(sub, "max", "cables.length_m", gt=0, le=1e4)
                 if lo is not None and hi is not None:
                     if lo > hi:
                         r.err("cables.length_m", f"min ({lo:g}) must not exceed max ({hi:g})")
@@ -434,7 +480,7 @@ def _parse_cables(r: _Reader, d: Any, n: int | None) -> CableConfig | None:
                 else:
                     length = arr
         else:
-            x = r.number(d, "length_m", "cables", gt=0)
+            x = r.number(d, "length_m", "cables", gt=0, le=1e4)
             if x is not None and n is not None:
                 length = np.full(n, float(x))
     if len(r.errors) > n_err or k is None or c is None or (length is None and rng is None):
@@ -452,7 +498,8 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     model = r.string(d, "model", "aircraft")
     if model is not None and model not in available_models():
         have = ", ".join(available_models()) or "none"
-        r.err("aircraft.model", f"no aircraft model {model!r} on the aircraft search path (available: {have})")
+        r.err("aircraft.model", f"no aircraft model {model!r} on the aircraft search path (available: {have}; "
+                                f"searched {', '.join(str(p) for p in search_path())})")
         model = None
     vmin = r.number(d, "airspeed_min_mps", "aircraft", gt=0, le=100)
     vmax = r.number(d, "airspeed_max_mps", "aircraft", gt=0, le=150)
@@ -460,13 +507,13 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
         r.err("aircraft.airspeed_min_mps", f"must be below airspeed_max_mps ({vmin:g} >= {vmax:g})")
     bank = r.number(d, "bank_max_deg", "aircraft", gt=0, lt=80)
     fpa = r.number(d, "flight_path_angle_max_deg", "aircraft", gt=0, lt=45)
-    tmax = r.number(d, "tension_max_n", "aircraft", gt=0)
+    tmax = r.number(d, "tension_max_n", "aircraft", gt=0, le=1e5)
     tmin = r.number(d, "tension_min_n", "aircraft", default=None, ge=0)
     if tmin is not None and tmax is not None and tmin >= tmax:
         r.err("aircraft.tension_min_n", f"must be below tension_max_n ({tmin:g} >= {tmax:g})")
-    sep = r.number(d, "separation_min_m", "aircraft", gt=0)
-    alt = r.number(d, "altitude_min_agl_m", "aircraft", ge=0)
-    mass = r.number(d, "mass_kg", "aircraft", default=None, gt=0)
+    sep = r.number(d, "separation_min_m", "aircraft", gt=0, le=1e4)
+    alt = r.number(d, "altitude_min_agl_m", "aircraft", ge=0, le=1e4)
+    mass = r.number(d, "mass_kg", "aircraft", default=None, ge=1e-2, le=1e4)
     figures = None
     if model is not None and len(r.errors) == n_err:
         try:
@@ -475,6 +522,10 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
             r.err("aircraft.model", f"cannot read the model's figures: {e}")
     if mass is None and figures is not None:
         mass = figures.mass_kg
+    if figures is not None and vmin is not None and vmin <= figures.stall_speed_mps:
+        r.err("aircraft.airspeed_min_mps", f"must be above the model's stall speed, {figures.stall_speed_mps:g} m/s (figures.yaml), got {vmin:g}")
+    if figures is not None and vmax is not None and vmax > figures.max_level_speed_mps:
+        r.err("aircraft.airspeed_max_mps", f"must not exceed the model's top level speed, {figures.max_level_speed_mps:g} m/s (figures.yaml), got {vmax:g}")
     reserve = r.number(d, "propulsion_reserve", "aircraft", default=AircraftConfig.propulsion_reserve, ge=0, lt=1)
     keep = 1.0 - (reserve if reserve is not None else 0.0)
     thrust = _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", keep)
@@ -499,13 +550,19 @@ def _airspeed_limit(r: _Reader, d: dict, key: str, figures, figure: str, keep: f
         return AirspeedLimit(tuple(v for v, _ in pairs), tuple(keep * x for _, x in pairs)) if pairs else None
     v = d[key]
     if isinstance(v, dict):
-        try:
-            pairs = sorted((float(a), float(x)) for a, x in v.items())
-        except (TypeError, ValueError):
-            r.err(p, "must map airspeeds (m/s) to limits (m/s^2), e.g. {14: 4.8, 25: 0.9}")
-            return None
+        pairs = []
+        for a, x in v.items():
+            speed = _number_or_numeric_string(a)  # JSON (a plan file) turns numeric keys into strings
+            if speed is None or isinstance(x, bool) or not isinstance(x, (int, float)):
+                r.err(p, f"must map airspeeds (m/s) to limits (m/s^2), e.g. {{14: 4.8, 25: 0.9}}; got {a!r}: {_kind(x)}")
+                return None
+            pairs.append((speed, float(x)))
+        pairs.sort()
         if not pairs or any(not (math.isfinite(a) and math.isfinite(x)) or a <= 0 or x <= 0 for a, x in pairs):
             r.err(p, "every airspeed and every limit must be finite and > 0")
+            return None
+        if any(b - a < 0.1 for (a, _), (b, _) in zip(pairs, pairs[1:])):
+            r.err(p, "airspeeds must be at least 0.1 m/s apart")
             return None
         return AirspeedLimit(tuple(a for a, _ in pairs), tuple(x for _, x in pairs))
     x = r.number(d, key, "aircraft", gt=0)

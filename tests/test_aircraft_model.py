@@ -96,8 +96,8 @@ def test_key_figures_come_from_the_model_files(figures):
 
 
 def test_positions_agree_with_the_shared_wgs84_frames():
-    """The boundary reads position from JSBSim's ECEF through frames' exact transform; JSBSim's
-    own geodetic latitude, longitude and height must give the same NED point (frames.py)."""
+    """The boundary reads position from JSBSim's ECEF through an exact rigid transform; JSBSim's
+    own geodetic latitude, longitude and height must give the same NED point (physics.geodesy)."""
     ac = JSBSimAircraft(MODEL, GeodeticOrigin(47.3977, 8.5456, 488.0))
     for p in [(0.0, 0.0, -100.0), (350.0, -220.0, -60.0), (-1500.0, 2500.0, -300.0)]:
         ac.set_state(p, (16.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -159,12 +159,12 @@ def test_propeller_spins_up_from_rest_smoothly_and_runs_steadily():
         rpm.append(ac.read().rpm)
     rpm = np.array(rpm)
     final = rpm[-1]
-    assert 6000.0 < final < 12000.0
+    assert final == pytest.approx(7902.5, abs=1.0)  # measured 7902.47 rpm (throttle 0.8 at 16 m/s)
     assert np.all(np.diff(rpm) >= -1e-6)  # monotonic: no overshoot, no ringing
-    assert np.argmax(rpm > 0.99 * final) < 60  # within 0.5 s
-    assert np.ptp(rpm[-30:]) < 0.5
+    assert np.argmax(rpm > 0.99 * final) < 56  # within 0.47 s: measured 28 steps (0.23 s)
+    assert np.ptp(rpm[-30:]) < 0.002  # measured 0.0011 rpm over the last quarter second
     ac.spin_up()  # the reset path lands on the same steady speed
-    assert ac.read().rpm == pytest.approx(final, abs=1.0)
+    assert ac.read().rpm == pytest.approx(final, abs=1e-4)  # measured 6e-6 rpm apart
 
 
 def _carrier():
@@ -182,7 +182,7 @@ def test_trims_level_at_min_cruise_and_max_speed(figures):
                     ("V_max", 0.98 * figures.max_level_speed_mps)):
         tp = car.trim(*_level(V))
         results[name] = tp
-        assert tp.residual < 1e-6  # measured 2.9e-7 at V_min, 3.6e-8 and 1.6e-8
+        assert tp.residual < 6e-7  # measured 2.9e-7 at V_min, 3.6e-8 and 1.6e-8
         c = tp.commands
         assert 0.0 <= c.throttle <= 1.0 and abs(c.elevator) <= 1.0 and abs(c.aileron) < 0.05  # measured 0.026 (the propeller's torque)
         assert abs(tp.rpy_rad[0]) < 1e-3 and abs(tp.beta_rad) < 3e-3  # wings level, no sideslip: measured 0.45e-3 and 1.4e-3 rad
@@ -192,8 +192,8 @@ def test_trims_level_at_min_cruise_and_max_speed(figures):
         for _ in range(120):
             ac.step()
         s1 = ac.read()
-        assert abs(s1.airspeed_mps - s0.airspeed_mps) < 1e-5 * V  # measured 3.6e-6 V at worst
-        assert abs(s1.pos_ned_m[2] - s0.pos_ned_m[2]) < 2e-4  # measured 0.08 mm at worst
+        assert abs(s1.airspeed_mps - s0.airspeed_mps) < 7e-6 * V  # measured 3.6e-6 V at worst
+        assert abs(s1.pos_ned_m[2] - s0.pos_ned_m[2]) < 1.6e-4  # measured 0.08 mm at worst
         print(f"trim {name} {V:.2f} m/s: alpha {math.degrees(tp.alpha_rad):.2f} deg, elevator {c.elevator:+.3f} "
               f"({math.degrees(0.5 * sum(tp.elevon_rad)):+.1f} deg), throttle {c.throttle:.3f}, "
               f"thrust {tp.thrust_n:.2f} N, {tp.current_a:.1f} A")

@@ -189,8 +189,8 @@ def test_a_stationary_position_target_is_circled():
         car.set_setpoint(Setpoint(car.state.time_s, pos_ned_m=point))
         st = car.step(np.zeros(3))
         assert st.airspeed_mps > 1.3 * car.figures.stall_speed_mps
-    assert np.linalg.norm((st.hook_pos_ned_m - point)[:2]) == pytest.approx(car.controller.cfg.loiter_radius_m, abs=0.01)  # measured 0.0023 m off
-    assert st.hook_pos_ned_m[2] == pytest.approx(point[2], abs=0.01)  # measured 0.0035 m off
+    assert np.linalg.norm((st.hook_pos_ned_m - point)[:2]) == pytest.approx(car.controller.cfg.loiter_radius_m, abs=0.005)  # measured 0.0023 m off
+    assert st.hook_pos_ned_m[2] == pytest.approx(point[2], abs=0.007)  # measured 0.0035 m off
 
 
 # --- the controller's pieces, without JSBSim ---------------------------------------------------------------

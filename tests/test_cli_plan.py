@@ -23,7 +23,7 @@ def test_plan_json_and_out_for_n10(tmp_path):
     obj = json.loads(r.stdout)  # exactly one JSON object, nothing else on stdout
     assert KEYS <= obj.keys()
     assert obj["feasible"] is True and obj["method"] == "fixed-wing" and obj["n"] == 10
-    assert obj["speed_ratio"] <= 1.2 and obj["violations"] == []
+    assert obj["speed_ratio"] <= 1.2 and obj["violations"] == []  # the designer's target; measured 1.103
     assert {"min", "max"} <= obj["airspeed_mps"].keys() and {"tilt_deg_per_m", "shift_m_per_m"} <= obj["sensitivity"].keys()
     for f in ("plan.json", "orbits_3d.png", "profiles.png"):
         assert (tmp_path / f).stat().st_size > 1000

@@ -49,7 +49,7 @@ def test_structured_jacobian_matches_finite_differences(with_ratio):
     g = p.aggregated(np.vstack([x, x + h * np.eye(p.dim)]))
     np.testing.assert_array_equal(val, g[0])
     Jfd = ((g[1:] - g[0]) / h).T
-    assert np.abs(J - Jfd).max() <= 2e-4 * np.abs(Jfd).max()
+    assert np.abs(J - Jfd).max() <= 1.4e-5 * np.abs(Jfd).max()  # measured 6.9e-6 (the forward difference's own error)
 
 
 def counter_rotating_ring(m, h, vA, vB, LA, V):
@@ -110,7 +110,7 @@ def test_n5_is_flyable_and_the_paper_method_is_not(n5_plan):
     sm = summary(n5_plan)
     assert sm["feasible"] and sm["violations"] == []
     assert all(v > 0 for c in sm["carriers"] for v in c["margins"].values())
-    assert sm["speed_ratio"] <= 1.2
+    assert sm["speed_ratio"] <= 1.2  # the designer's target (SPEED_RATIO_TARGET); measured 1.039
     assert sm["wrench_residual"] < 1e-12
     m = load_mission(ROOT / "missions" / "n5.yaml")
     paper = design_paper(m)

@@ -17,14 +17,14 @@ ALLOWED = {
     "files": set(),
     "physics": set(),
     "paper": {"physics"},
-    "carriers": {"physics"},
+    "carriers": {"physics", "errors"},
     "mavlink": {"physics", "carriers.base"},
     "mission": {"physics", "paper", "carriers.models", "mavlink.conventions", "errors"},
     "planner": {"physics", "paper", "mission", "errors", "files"},
     "sim": {"physics", "paper", "carriers", "planner", "files"},
     "plots": {"mission", "planner", "sim"},
     "flight": {"physics", "carriers", "mavlink", "mission", "planner", "plots", "sim", "errors", "files"},
-    "cli": {"flight", "mission", "planner", "plots", "errors", "__init__"},
+    "cli": {"carriers.factory", "flight", "mission", "planner", "plots", "errors", "__init__"},
     "__main__": {"cli"},
     "__init__": set(),
 }
@@ -136,17 +136,12 @@ def test_each_layer_imports_only_from_the_layers_below():
     assert bad == []
 
 
-def test_the_checks_see_a_violation():
+def test_the_checks_see_a_violation(tmp_path):
     """The checker itself: a module importing upwards, inside a function, is caught."""
-    fake = PKG / "mavlink" / "streamer.py"
-    src = fake.read_text() + "\n\ndef _bad():\n    from ..planner.plan_file import load_plan\n    return load_plan\n"
-    tree_imports = []
-    tmp = Path(__file__).with_name("_layout_probe.py")
-    try:
-        tmp.write_text(src)
-        tree_imports = imports_of("mavlink.streamer", tmp)
-    finally:
-        tmp.unlink()
+    src = (PKG / "mavlink" / "streamer.py").read_text() + "\n\ndef _bad():\n    from ..planner.plan_file import load_plan\n    return load_plan\n"
+    probe = tmp_path / "streamer.py"
+    probe.write_text(src)
+    tree_imports = imports_of("mavlink.streamer", probe)
     inside = [t for t, _, f in tree_imports if f]
     assert inside == ["planner.plan_file.load_plan"]
     assert resolve(inside[0], MODS) == "planner.plan_file" and "planner" not in ALLOWED["mavlink"]

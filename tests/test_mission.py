@@ -24,7 +24,7 @@ def test_shipped_missions_load():
     assert m5.cables.length_range_m == (60.0, 120.0)
     assert m5.aircraft.model == "skywalker_x8"
     # The carrier mass comes from the JSBSim model when the mission does not give it.
-    assert 2.0 < m5.aircraft.mass_kg < 4.0
+    assert m5.aircraft.mass_kg == pytest.approx(3.364)  # skywalker_x8.xml's emptywt
     np.testing.assert_allclose(np.linalg.norm(m10.load.attachments_frd_m[:, :2], axis=1), 1.2, atol=1e-6)
 
 
@@ -44,7 +44,13 @@ def mutate(path: str, value=..., delete=False):
 CASES = [
     (mutate("load.mass_kg", delete=True), "load.mass_kg: missing"),
     (mutate("load.colour", "red"), "load.colour: unknown key"),
-    (mutate("load.mass_kg", -2.0), "load.mass_kg: must be > 0, got -2.0"),
+    (mutate("load.mass_kg", -2.0), "load.mass_kg: must be >= 0.001, got -2.0"),
+    (mutate("load.mass_kg", 1e300), "load.mass_kg: must be <= 1000.0, got 1e+300"),
+    (mutate("cables.stiffness_n_per_m", 1e300), "cables.stiffness_n_per_m: must be <= 100000000.0, got 1e+300"),
+    (mutate("aircraft.airspeed_min_mps", 3), "aircraft.airspeed_min_mps: must be above the model's stall speed, 9.31 m/s"),
+    (mutate("name", "../../escaped"), "name: must be a plain name"),
+    (mutate("cables.rest_length", "pretensioned"), "cables.rest_length: pretensioned is only for method paper"),
+    (mutate("load.position_ned_m", [0, 0, -30000]), "load.position_ned_m: must lie within 100 km of the origin and 10 km above it"),
     (mutate("load.mass_kg", "heavy"), "load.mass_kg: must be a number, got the string 'heavy'"),
     (mutate("load.mass_kg", True), "load.mass_kg: must be a number, got a boolean (True)"),
     (mutate("seed", 1.5), "seed: must be an integer, got 1.5"),
@@ -57,9 +63,9 @@ CASES = [
     (mutate("cables.length_m", [60, 60, 60]), "cables.length_m: has 3 lengths but the load has 5 attachments"),
     (mutate("cables.length_m", {"min": 90, "max": 60}), "cables.length_m: min (90) must not exceed max (60)"),
     (mutate("cables.length_m", -10), "cables.length_m: must be > 0, got -10"),
-    (mutate("cables.stiffness_n_per_m", 0), "cables.stiffness_n_per_m: must be > 0, got 0"),
+    (mutate("cables.stiffness_n_per_m", 0), "cables.stiffness_n_per_m: must be >= 0.001, got 0"),
     (mutate("aircraft.airspeed_min_mps", 30), "aircraft.airspeed_min_mps: must be below airspeed_max_mps (30 >= 25)"),
-    (mutate("aircraft.model", "cessna_9000"), "aircraft.model: no aircraft model 'cessna_9000' on the aircraft search path (available: skywalker_x8)"),
+    (mutate("aircraft.model", "cessna_9000"), "aircraft.model: no aircraft model 'cessna_9000' on the aircraft search path (available: skywalker_x8; searched "),
     (mutate("aircraft.bank_max_deg", 85), "aircraft.bank_max_deg: must be < 80, got 85"),
     (mutate("aircraft.tension_min_n", 20), "aircraft.tension_min_n: must be below tension_max_n (20 >= 14)"),
     (mutate("aircraft.separation_min_m", delete=True), "aircraft.separation_min_m: missing"),
@@ -149,28 +155,12 @@ def test_a_binary_mission_file_is_one_line_exit_2(tmp_path):
 
 def test_reading_a_mission_needs_no_jsbsim_runtime():
     """The mission checks its aircraft model from the model files alone: with the jsbsim module
-    made unimportable, missions still load (and the carrier mass still comes from the model)."""
+    made unimportable (any `import jsbsim` raises ImportError), missions still load, the carrier
+    mass still comes from the model, and the JSBSim boundary module was never imported."""
     code = ("import sys; sys.modules['jsbsim'] = None\n"
             "from nonstop_mav.mission import load_mission\n"
             f"m = load_mission({str(ROOT / 'missions' / 'n5.yaml')!r})\n"
-            "print(m.aircraft.mass_kg, 'jsbsim' in sys.modules and sys.modules['jsbsim'] is not None)")
+            "print(m.aircraft.mass_kg, 'nonstop_mav.carriers.jsbsim_aircraft' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["3.364", "False"]
-
-
-def test_cli_bad_input_exit_code_2_without_traceback(tmp_path):
-    bad = tmp_path / "m.yaml"
-    bad.write_text(yaml.safe_dump(mutate("cables.length_m", [60, 60])))
-    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "plan", str(bad), "--out", str(tmp_path / "out")],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2
-    assert r.stdout == ""
-    assert r.stderr.strip() == "nonstop-mav: error: cables.length_m: has 2 lengths but the load has 5 attachments"
-    assert "Traceback" not in r.stderr
-    assert not (tmp_path / "out").exists()  # nothing half-written
-
-
-def test_cli_usage_errors_are_exit_code_2(capsys):
-    assert main(["plan"]) == 2
-    assert main(["frobnicate"]) == 2

@@ -52,5 +52,5 @@ def test_every_n5_carrier_tracks_its_planned_orbit_under_the_planned_pull(runs):
     rms = max(s["rms_m"] for s in stats)
     mx = max(s["max_m"] for s in stats)
     along = max(s["along_rms_m"] for s in stats)
-    assert rms <= 0.34 and mx <= 0.54 and along <= 0.24, stats  # measured worst 0.173, 0.270 and 0.122 m
+    assert rms <= 0.37 and mx <= 0.58 and along <= 0.26, stats  # measured worst 0.185, 0.292 and 0.131 m
     assert min(s["airspeed_min_mps"] for s in stats) >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s

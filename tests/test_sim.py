@@ -141,7 +141,7 @@ def test_the_paper_mission_holds_the_load_as_the_paper_says(paper_runs):
     assert m["sim_time_s"] >= 10 * plan.orbit.period_s - 1e-6
     assert m["load_position_error_m"]["max"] < 0.014  # measured 6.81 mm (the paper's bound: 2 cm)
     assert m["load_attitude_error_deg"]["max"] < 0.5  # measured 0.252 deg (the paper's bound: 1 deg)
-    assert m["slack_events"] == 0  # measured 0; the four cables that start exactly at rest catch once
+    assert m["slack_events"] == 0  # measured 0: all five cables start exactly at their rest length and catch once
     # The load sits low by the stretch the plan ignored: 0.5 kg on five 700 N/m lines.
     assert 2.0e-3 < m["load_vertical_offset_m"]["mean"] < 5.0e-3  # measured 3.34 mm
     pre = paper_runs["paper-n5", "pretensioned"][2]
@@ -175,7 +175,7 @@ def test_fixed_wing_load_step_converges():
     a, b = res
     ta = a.time_s[::1]
     pb = np.array([np.interp(ta, b.time_s, b.load_pos_ned_m[:, j]) for j in range(3)]).T
-    assert np.abs(a.load_pos_ned_m - pb).max() < 2e-9  # measured 7.1e-10 m
+    assert np.abs(a.load_pos_ned_m - pb).max() < 1.5e-9  # measured 7.1e-10 m
     qb = np.array([np.interp(ta, b.time_s, b.load_quat_wxyz[:, j]) for j in range(4)]).T
     ang = [np.degrees(np.arccos(np.clip(abs(qa @ q2) / np.linalg.norm(q2), -1, 1)) * 2) for qa, q2 in zip(a.load_quat_wxyz, qb)]
     assert max(ang) < 4e-6  # measured 1.7e-6 deg
@@ -192,16 +192,16 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
     m, plan, log, met = n5_jsbsim
     assert met["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
     assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 17.65 m/s
-    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.59 N
-    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 10.41 N
-    assert met["load_position_error_m"]["max"] < 0.36  # measured 0.177 m
-    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 7.71 deg (the mission's target: 10 deg)
+    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.50 N
+    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 10.45 N
+    assert met["load_position_error_m"]["max"] < 0.42  # measured 0.210 m
+    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 7.95 deg (the mission's target: 10 deg)
     # No start-up transient: the first second has no jolt (the flight starts in the planned
     # state), and while the autopilots' integrators settle in the first period the load stays
     # within 10 % of its steady-state worst.
     pe = np.linalg.norm(log.load_pos_ned_m - plan.orbit.load_pos_ned_m, axis=1)
-    assert pe[log.time_s < 1.0].max() < 0.03 * met["load_position_error_m"]["max"]  # measured 0.0035 m, 2.0 %
-    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]  # measured 0.994
+    assert pe[log.time_s < 1.0].max() < 0.03 * met["load_position_error_m"]["max"]  # measured 0.0034 m, 1.6 %
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.1 * met["load_position_error_m"]["max"]  # measured 1.069
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]
@@ -218,6 +218,6 @@ def test_n5_load_tilt_follows_the_plans_sensitivity(n5_jsbsim):
     # The prediction is static; the flown load also answers dynamically. The designer keeps the
     # slowest load mode >= 3x the orbit rate, so forcing at the orbit rate is amplified by at
     # most 1 / (1 - 1/9) = 1.125: the prediction falls short by up to ~11 % and never exceeds the
-    # flight by much. Measured: 4.251 deg predicted against 4.765 deg flown (ratio 0.892).
+    # flight by much. Measured: 4.501 deg predicted against 4.989 deg flown (ratio 0.902).
     ratio = np.sqrt(np.mean(tilt_pred**2)) / met["load_attitude_error_deg"]["rms"]
     assert 0.83 < ratio < 1.02

@@ -5,6 +5,7 @@ own process, an independent pymavlink client on the ground-station port. Every p
 socket is gone at the end of each test.
 """
 
+import csv
 import json
 import socket
 import subprocess
@@ -23,7 +24,7 @@ from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
 from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser
 from nonstop_mav.mission import load_mission
-from nonstop_mav.physics.geodesy import GeodeticOrigin
+from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,8 +96,8 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
     print(f"n5 lockstep over MAVLink: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"airspeed {s['airspeed_mps']}, tension {s['tension_n']}")
-    assert s["load_position_error_m"]["max"] < 0.35  # measured 0.174 m
-    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 7.88 deg (the mission's target: 10 deg)
+    assert s["load_position_error_m"]["max"] < 0.41  # measured 0.206 m
+    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 8.15 deg (the mission's target: 10 deg)
     assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
     assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
     assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
@@ -105,17 +106,27 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert fw == [1, 2, 3, 4, 5]
     assert all(len(gcs.positions.get(i, [])) > 10 for i in fw)
     assert 100 in gcs.heartbeats and len(gcs.positions.get(100, [])) > 10
-    # Positions on the ground station are where the simulation put the carriers (about 60 m out).
-    lat0 = 47.3977
+    # The ground station's last position of carrier 0 (system 1) is where the simulation had it:
+    # within the 1.8 m it flies between two 10 Hz messages (the CSV logs every 0.05 s).
     lat, lon, ralt = gcs.positions[1][-1]
-    assert abs(lat * 1e-7 - lat0) < 0.002 and 20_000 < ralt < 200_000
-    # The .tlog reads back with pymavlink's own log reader.
+    rows = list(csv.DictReader((tmp_path / "flight.csv").open()))
+    origin = n5_plan.mission.origin
+    seen = geodetic_to_ned(origin, lat * 1e-7, lon * 1e-7, origin.alt_m + ralt * 1e-3)
+    flown = np.array([[float(r[f"c0_{a}_m"]) for a in "ned"] for r in rows[-4:]])
+    assert np.linalg.norm(flown - seen, axis=1).min() < 1.9
+    # The .tlog reads back with pymavlink's own log reader, one record per message sent.
     log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
     counts = {}
     while (m := log.recv_match()) is not None:
         counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
-    assert counts.get("SET_POSITION_TARGET_LOCAL_NED", 0) >= 5 * 50 * 3 * n5_plan.orbit.period_s * 0.95
-    assert counts.get("GLOBAL_POSITION_INT", 0) > 5 * 10 * 50 and counts.get("HEARTBEAT", 0) > 5 * 50
+    T = 3 * n5_plan.orbit.period_s
+    print(f"tlog: {counts.get('SET_POSITION_TARGET_LOCAL_NED', 0)} setpoints, {counts.get('GLOBAL_POSITION_INT', 0)} positions, "
+          f"{counts.get('HEARTBEAT', 0)} heartbeats over {T:.2f} s")
+    # every 50 Hz tick for each carrier, plus what the streamer sent ahead (lead 0.5 s): measured +17
+    assert 0 <= counts.get("SET_POSITION_TARGET_LOCAL_NED", 0) - 5 * 50 * T < 5 * 50 * 0.6
+    # 10 Hz positions of the five carriers and the load: measured 3618 against 3612
+    assert abs(counts.get("GLOBAL_POSITION_INT", 0) - 6 * 10 * T) < 20
+    assert counts.get("HEARTBEAT", 0) > 11 * T  # 1 Hz from five carriers, the load and the streamer to each: measured 716
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
 
 

@@ -150,9 +150,9 @@ def test_longitudinal_trim_converges_and_the_trim_holds_the_shipped_model(heavy_
     assert got[0] == pytest.approx(alpha_deg, abs=0.05)
     assert got[1] == pytest.approx(throttle, abs=0.005)
     assert got[2] == pytest.approx(pitch_trim, abs=0.005)
-    assert abs(res[0]) < 1e-4      # measured up to 3.1e-5 m/s^2
+    assert abs(res[0]) < 6e-5      # measured up to 3.1e-5 m/s^2
     assert abs(res[1]) < 3e-4      # measured up to 1.5e-4 m/s^2 (FGTrim's tolerance: 3e-4 m/s^2)
-    assert abs(res[2]) < 1e-6      # measured below 1e-15 rad/s^2
+    assert abs(res[2]) < 1e-13     # measured below 1e-15 rad/s^2 (the pitch-trim axis solves qdot to rounding)
     elevator_rad = fdm["fcs/x8/elevator-rad"]
 
     # the same trim on the shipped model: propeller spun up with the airframe held, then released
@@ -172,9 +172,9 @@ def test_longitudinal_trim_converges_and_the_trim_holds_the_shipped_model(heavy_
     dth = ship["attitude/theta-deg"] - th0
     print(f"  held on the shipped model for 2 s: dV {dv:+.4f} m/s, dh {dh:+.4f} m, dtheta {dth:+.3f} deg, "
           f"roll {ship['attitude/phi-deg']:+.3f} deg (do_trim(0) leaves the propeller torque's roll)")
-    assert abs(dv) < 0.01                          # measured +0.0034 to +0.0043 m/s
-    assert abs(dh) < 0.025                         # measured -0.007 to -0.010 m
-    assert abs(dth) < 0.12                         # measured -0.043 to -0.052 deg
+    assert abs(dv) < 0.009                         # measured +0.0034 to +0.0043 m/s
+    assert abs(dh) < 0.02                          # measured -0.007 to -0.010 m
+    assert abs(dth) < 0.1                          # measured -0.043 to -0.052 deg
     assert abs(ship["attitude/phi-deg"]) < 4.5     # measured -1.6 to -2.2 deg: the roll is not trimmed
 
 
@@ -254,7 +254,7 @@ def test_ground_trim_converges_and_the_aircraft_stands_still():
     att = np.array([fdm["attitude/phi-deg"], fdm["attitude/theta-deg"], fdm["attitude/psi-deg"]])
     print(f"after 10 s: moved {np.linalg.norm(moved) * 1e3:.4f} mm, attitude change {np.abs(att - att0).max():.2e} deg, "
           f"speed {fdm['velocities/vg-fps'] * FT * 1e3:.4f} mm/s")
-    assert np.linalg.norm(moved) < 2e-6             # measured 5e-7 m (the old contacts: 0.39 m, tumbled)
+    assert np.linalg.norm(moved) < 1e-6             # measured 5e-7 m (the old contacts: 0.39 m, tumbled)
     assert np.abs(att - att0).max() < 2e-5          # measured 9e-6 deg
     assert fdm["velocities/vg-fps"] * FT < 1e-6     # measured 0
 
@@ -313,8 +313,8 @@ def test_contact_modes_are_resolved_by_the_integration_step():
 
 
 @pytest.mark.parametrize("direction, force_n, bound_m", [
-    ((0.0, 1.0), 13.0, 2.5e-3),   # measured 1.1 mm
-    ((1.0, 0.0), 8.0, 1.5e-4),    # measured 0.06 mm
+    ((0.0, 1.0), 13.0, 2.2e-3),   # measured 1.1 mm
+    ((1.0, 0.0), 8.0, 1.2e-4),    # measured 0.06 mm
 ])
 def test_friction_holds_it_against_a_push(direction, force_n, bound_m):
     """A pull at the tow hook after the ground trim, heading north: sideways (east; measured to hold

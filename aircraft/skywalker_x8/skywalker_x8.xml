@@ -37,10 +37,10 @@
     alpha 5.04 / 2.68 / 1.12 deg, throttle 0.550 / 0.671 / 0.883, pitch trim -0.180 / +0.011 /
     +0.137 (elevons -4.5 / +0.3 / +3.4 deg), residual |udot|, |wdot| below 2e-4 m/s^2; and that
     trim, applied to this model with its propeller spun up by stepping at the model's own rate
-    while the airframe is held at the initial condition (run_ic under trim status, then run),
-    holds it: 2 s later the airspeed is within 0.005 m/s and the height within 1.1 cm (the roll
-    that do_trim(0) leaves to the propeller torque has grown to 1.6 to 2.2 deg;
-    tests/test_x8_stock_jsbsim.py). A plain JSBSim user trims that way or with the
+    while the airframe is held at the initial condition (repeat: fdm.set_trim_status(True);
+    fdm.run_ic(); fdm.set_trim_status(False); fdm.run()), holds it: 2 s later the airspeed is
+    within 0.005 m/s and the height within 1.1 cm (the roll that do_trim(0) leaves to the
+    propeller torque has grown to 1.6 to 2.2 deg; tests/test_x8_stock_jsbsim.py). A plain JSBSim user trims that way or with the
     heavier copy; the values agree with nonstop_mav's own trim (alpha 2.68 deg, throttle 0.671,
     elevator +0.011 at 18 m/s).
   - do_trim(1), full: cannot converge for this aircraft, whatever the propeller. Its axes add

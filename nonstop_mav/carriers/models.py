@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..errors import InputError
+
 FT_M = 0.3048
 IN_M = 0.0254
 LBF_N = 4.4482216152605
@@ -33,8 +35,9 @@ SLUG_KG = LBF_N / FT_M
 AIRCRAFT_PATH_ENV = "NONSTOP_MAV_AIRCRAFT_PATH"
 
 
-class AircraftModelError(RuntimeError):
-    """A model that is missing, unreadable, or (at run time) does not load cleanly in JSBSim."""
+class AircraftModelError(InputError):
+    """A model that is missing, unreadable, does not load cleanly in JSBSim, or cannot fly the
+    state asked of it (bad input: one line for the user, exit code 2)."""
 
 
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
@@ -150,7 +153,7 @@ def _figures(model: str, d: Path) -> ModelFigures:
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
         raise AircraftModelError(f"{model}: cannot read figures.yaml ({e})") from None
     mass_kg = _num(mb, "emptywt", _MASS, "LBS") + sum(_num(pm, "weight", _MASS, "LBS") for pm in mb.findall("pointmass"))
-    return ModelFigures(
+    fig = ModelFigures(
         name=model,
         mass_kg=mass_kg,
         span_m=_num(metrics, "wingspan", _LEN, "FT"),
@@ -165,6 +168,14 @@ def _figures(model: str, d: Path) -> ModelFigures:
         excess_thrust_by_airspeed_mps2=_by_airspeed(perf, "excess_thrust_by_airspeed_mps2"),
         braking_by_airspeed_mps2=_by_airspeed(perf, "braking_by_airspeed_mps2"),
     )
+    checked = {f: getattr(fig, f) for f in ("mass_kg", "span_m", "wing_area_m2", "chord_m", "stall_speed_mps", "max_level_speed_mps",
+                                            "cruise_speed_mps", "climb_rate_quarter_weight_pull_mps", "bank_max_rad")}
+    checked.update({f"{key} at {v:g} m/s": x for key in ("excess_thrust_by_airspeed_mps2", "braking_by_airspeed_mps2")
+                    for v, x in getattr(fig, key)})
+    for name, value in checked.items():
+        if not (math.isfinite(value) and value > 0):
+            raise AircraftModelError(f"{model}: {name} must be a finite number > 0, got {value!r}")
+    return fig
 
 
 def _by_airspeed(perf: dict, key: str) -> tuple[tuple[float, float], ...]:
@@ -221,6 +232,15 @@ def _terms(product: ET.Element, outer: tuple[str, ...] = ()):
 
 
 def aero_coefficients(model: str, aircraft_dir: str | Path | None = None) -> dict:
+    """The aircraft's aerodynamic coefficients and inertia, read back from NAME.xml (see
+    _aero_coefficients); AircraftModelError naming what is missing or not understood."""
+    try:
+        return _aero_coefficients(model, aircraft_dir)
+    except (AttributeError, KeyError, TypeError, ValueError) as e:
+        raise AircraftModelError(f"{model}: aerodynamics or mass balance incomplete ({type(e).__name__}: {e})") from None
+
+
+def _aero_coefficients(model: str, aircraft_dir: str | Path | None = None) -> dict:
     """The aircraft's aerodynamic coefficients and inertia, read back from NAME.xml.
 
     Keys: cl_alpha, cd_alpha, cm_alpha (each (alpha_rad tuple, value tuple)), cl_q, cl_de,

@@ -98,7 +98,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop), daemon=True)
     carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
     fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
-                         speedup=opts.speedup, rate_hz=rate, link_down=dict(opts.link_down),
+                         speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
+                         link_down=dict(opts.link_down),
                          connect_timeout_s=2 * opts.connect_timeout_s + 30.0, controller_alive=proc.is_alive, say=say)
     load_sim = LoadSim(LoadParams.of(m.load), orbit.b_frd_m, orbit.cables, fleet.dt_s, orbit.wind_ned_mps)
     observers = [load_observer(LoadPublisher(m.origin, fleet.outlet), orbit)]

@@ -51,16 +51,16 @@ def bind_ports(endpoints: list[str]) -> list[int]:
     return ports
 
 
-def gcs_socket(gcs: str | None) -> UdpSocket | None:
-    """The ground-station link (telemetry out to udpout:HOST:PORT), or None."""
+def gcs_socket(gcs: str | None, source: str = "--gcs") -> UdpSocket | None:
+    """The ground-station link (telemetry out to udpout:HOST:PORT), or None; errors name `source`."""
     if gcs is None:
         return None
     try:
         kind, host, port = parse_udp_endpoint(gcs)
     except ValueError as e:
-        raise InputError(f"--gcs: {e}") from None
+        raise InputError(f"{source}: {e}") from None
     if kind != "udpout":
-        raise InputError(f"--gcs: telemetry is sent out to a ground station: use udpout:HOST:PORT, got {gcs!r}")
+        raise InputError(f"{source}: telemetry is sent out to a ground station: use udpout:HOST:PORT, got {gcs!r}")
     return UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port))
 
 
@@ -72,7 +72,7 @@ class MavlinkFleet:
     """
 
     def __init__(self, carriers: list[Carrier], ports: list[int], origin: GeodeticOrigin, gcs: str | None,
-                 tlog_path: str, *, lockstep: bool, speedup: float, rate_hz: float,
+                 tlog_path: str, *, lockstep: bool, speedup: float, rate_hz: float, gcs_source: str = "--gcs",
                  link_down: dict[int, float] | None = None, connect_timeout_s: float = 60.0,
                  controller_alive: Callable[[], bool] = lambda: True, say=None):
         self.lockstep, self.speedup, self.rate_hz = lockstep, speedup, rate_hz
@@ -86,7 +86,7 @@ class MavlinkFleet:
                     self.socks.append(UdpSocket(bind=("127.0.0.1", port)))
                 except OSError as e:
                     raise InputError(f"flight.carriers[{i}]: cannot listen on 127.0.0.1:{port} ({e.strerror})") from None
-            self.gcs = gcs_socket(gcs)
+            self.gcs = gcs_socket(gcs, gcs_source)
         except InputError:
             self.close()
             raise

@@ -15,8 +15,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import atomic_writer
-from ..mission import parse_mission
-from ..paper.periodic import TrigSeries
+from ..mission import METHODS, parse_mission
+from ..paper.periodic import TrigSeries, certified_min
 from .designer import make_orbit
 from .kinematics import TimeLaw
 from .plan import Plan, checked_plan
@@ -24,6 +24,7 @@ from .report import summary
 
 PLAN_FORMAT = "nonstop-mav-plan"
 PLAN_VERSION = 2
+FORCE_MAX_N = 1e6  # no cable force of a plan comes near: beyond it the file is corrupt
 
 
 def plan_to_dict(plan: Plan) -> dict:
@@ -88,12 +89,22 @@ def load_plan(path: str | Path) -> Plan:
     n = m.n
     if coef.ndim != 3 or coef.shape[1:] != (n, 3) or coef.shape[0] % 2 != 1 or not np.all(np.isfinite(coef)):
         raise InputError(f"{path}: orbit.force_coef_n must be finite with shape (1 + 2H, {n}, 3), got {coef.shape}")
-    if lengths.shape != (n,) or not np.all(lengths > 0):
-        raise InputError(f"{path}: orbit.length_m must be {n} positive lengths")
+    if np.abs(coef).max() > FORCE_MAX_N:
+        raise InputError(f"{path}: orbit.force_coef_n holds forces beyond {FORCE_MAX_N:g} N")
+    if lengths.shape != (n,) or not np.all(np.isfinite(lengths)) or not np.all((lengths > 0) & (lengths <= 1e4)):
+        raise InputError(f"{path}: orbit.length_m must be {n} lengths in (0, 10 km]")
     if tau.ndim != 1 or tau.shape[0] % 2 != 1 or not np.all(np.isfinite(tau)) or tau[0] <= 0:
         raise InputError(f"{path}: orbit.time_law_coef_s_per_rad is malformed")
+    if certified_min(lambda s_: TrigSeries(tau)(s_)).lower_bound[0] <= 0:
+        raise InputError(f"{path}: orbit.time_law_coef_s_per_rad: dt/ds must stay > 0 over the whole orbit (time would run backwards)")
     if not isinstance(stretch, bool):
         raise InputError(f"{path}: orbit.stretch_planned must be true or false")
+    if method not in METHODS:
+        raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
     orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch)
-    plan_time = data.get("summary", {}).get("plan_time_s", 0.0) if isinstance(data.get("summary"), dict) else 0.0
-    return checked_plan(m, method, orbit, plan_time_s=float(plan_time) if isinstance(plan_time, (int, float)) else 0.0)
+    summary_ = data.get("summary")
+    plan_time = summary_.get("plan_time_s", 0.0) if isinstance(summary_, dict) else 0.0
+    try:
+        return checked_plan(m, method, orbit, plan_time_s=float(plan_time) if isinstance(plan_time, (int, float)) else 0.0)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
+        raise InputError(f"{path}: the orbit cannot be checked ({type(e).__name__}: {e})") from None

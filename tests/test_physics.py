@@ -1,4 +1,4 @@
-"""Geodetic <-> local NED round trips and rotation conventions."""
+"""physics/: geodetic <-> local NED round trips and rotation conventions."""
 
 import numpy as np
 
