@@ -79,10 +79,10 @@ def make_fdm(model: str, aircraft_dir: str | Path | None = None, dt_s: float = 1
         ok, err = False, str(e)
     else:
         err = ""
-    msgs = [t for _, t in rec.records[n0:]]
+    msgs = [" ".join(t.split()) for _, t in rec.records[n0:]]  # JSBSim's own line breaks: one line each
     del rec.records[n0:]
     if not ok:
-        raise AircraftModelError(f"JSBSim could not load {model!r} from {d}: {err} {' | '.join(msgs)}".strip())
+        raise AircraftModelError(" ".join(f"JSBSim could not load {model!r} from {d}: {err} {' | '.join(msgs)}".split()))
     fdm.set_dt(dt_s)
     return fdm, msgs
 

@@ -85,6 +85,9 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         raise InputError(f"flight.carriers: {len(endpoints)} endpoints for {n} carriers")
     ports = bind_ports(endpoints)
     gcs_spec = m.flight.gcs if opts.gcs == "mission" else opts.gcs
+    # the carriers first: a model JSBSim cannot load, or a state it cannot trim, stops the flight
+    # before anything is written
+    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
     plan_path = out / "plan.json"
@@ -96,7 +99,6 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     scfg = StreamerConfig(endpoints=endpoints, rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, stop_sending=dict(opts.stop_sending))
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop), daemon=True)
-    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
     fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
                          speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
                          link_down=dict(opts.link_down),
