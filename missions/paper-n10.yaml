@@ -1,11 +1,14 @@
 # The paper's own simulation, n = 10 (section V), written out as a mission: ten attachments on a
-# 1.2 m ring around the centre of mass, the paper's 0.5 kg load with J = 0.01 I, 0.8 m cables of
-# 700 N/m and 1 N s/m; the paper's A from default_rng(10). Method paper: lambda(s) = A (cos s,
-# sin s), t = s (a 2 pi s period), cables planned without stretch, flown at their literal rest length.
-# This ring's A plans a minimum tension of only 0.15 N, and flown its cables do go slack: 45 slack
-# events in ten periods with setpoints at every 4 ms step (tests/test_sim.py), more over MAVLink at
-# 50 Hz, where the ideal carriers extrapolate each setpoint along its velocity; the load still holds
-# within 8 mm and 0.5 deg. The paper's n = 5 draw (paper-n5.yaml) keeps every cable taut.
+# 1.2 m ring around the centre of mass (nonstop_mav.paper.linear.ring_attachments, written to
+# full precision: the null-space basis N, and so what A means, shifts with the digits), the
+# paper's 0.5 kg load with J = 0.01 I, 0.8 m cables of 700 N/m and 1 N s/m, the paper's A from
+# default_rng(10). Method paper: lambda(s) = A (cos s, sin s), t = s (a 2 pi s period), cables
+# planned without stretch, flown at their literal rest length.
+# This A plans a minimum tension of only 0.30 N (the best of the 20 baseline seeds), and flown
+# the lines do go slack now and then: 41 slack events in ten periods with setpoints at every 4 ms
+# step (19 with cables: {rest_length: pretensioned}), more over MAVLink at 50 Hz, where the ideal
+# carriers extrapolate each setpoint along its velocity; the load still holds within 9 mm and
+# 0.3 deg. The paper's n = 5 draw (paper-n5.yaml) keeps every cable taut.
 #
 #     nonstop-mav fly missions/paper-n10.yaml --carriers ideal --lockstep
 name: paper-n10
@@ -17,16 +20,16 @@ load:
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
   attachments_frd_m:
-    - [1.200000, 0.000000, 0.000000]
-    - [0.970820, 0.705342, 0.000000]
-    - [0.370820, 1.141268, 0.000000]
-    - [-0.370820, 1.141268, 0.000000]
-    - [-0.970820, 0.705342, 0.000000]
-    - [-1.200000, 0.000000, 0.000000]
-    - [-0.970820, -0.705342, 0.000000]
-    - [-0.370820, -1.141268, 0.000000]
-    - [0.370820, -1.141268, 0.000000]
-    - [0.970820, -0.705342, 0.000000]
+    - [1.2, 0.0, 0.0]
+    - [0.9708203932499369, 0.7053423027509678, 0.0]
+    - [0.37082039324993693, 1.141267819554184, 0.0]
+    - [-0.3708203932499368, 1.1412678195541843, 0.0]
+    - [-0.9708203932499367, 0.7053423027509679, 0.0]
+    - [-1.2, 1.4695761589768238e-16, 0.0]
+    - [-0.9708203932499371, -0.7053423027509677, 0.0]
+    - [-0.37082039324993704, -1.141267819554184, 0.0]
+    - [0.37082039324993665, -1.1412678195541843, 0.0]
+    - [0.9708203932499367, -0.705342302750968, 0.0]
 cables:
   length_m: 0.8
   stiffness_n_per_m: 700

@@ -131,6 +131,11 @@ def paper_runs():
 
 
 PAPER_CASES = [("paper-n5", "given"), ("paper-n5", "pretensioned"), ("paper-n10", "given")]
+OFFSET_BOUNDS = {  # (mean, RMS) of the prediction's error relative to the flown offset: about twice the measured
+    ("paper-n5", "given"): (0.008, 0.009),          # measured 0.41 %, 0.46 %
+    ("paper-n5", "pretensioned"): (0.011, 0.012),   # measured 0.56 %, 0.59 %
+    ("paper-n10", "given"): (0.07, 0.15),           # measured 3.5 %, 7.7 %: its 41 slack events are outside a linear model
+}
 
 
 def test_the_paper_mission_holds_the_load_as_the_paper_says(paper_runs):
@@ -157,10 +162,18 @@ def test_paper_vertical_offset_is_explained_by_cable_length_errors(paper_runs, c
     pred = quasi_static_offset(orbit, log.time_s, log.hook_pos_ned_m)
     after = log.time_s > orbit.period_s
     dz = log.load_pos_ned_m[after, 2] - orbit.load_pos_ned_m[2]
-    # measured: mean within 0.4 % (n5 given), 0.6 % (n5 pretensioned), 1.9 % (n10);
-    # RMS of the difference 0.5 %, 0.6 %, 4.4 % of the offset's RMS
-    assert abs(pred[after, 2].mean() - dz.mean()) < 0.04 * abs(dz.mean())
-    assert np.sqrt(np.mean((pred[after, 2] - dz) ** 2)) < 0.09 * np.sqrt(np.mean(dz**2))
+    mean_bound, rms_bound = OFFSET_BOUNDS[case]
+    assert abs(pred[after, 2].mean() - dz.mean()) < mean_bound * abs(dz.mean())
+    assert np.sqrt(np.mean((pred[after, 2] - dz) ** 2)) < rms_bound * np.sqrt(np.mean(dz**2))
+
+
+def test_the_paper_ring_holds_the_load_though_its_lines_go_slack(paper_runs):
+    """The paper's n = 10 draw plans only 0.30 N of minimum tension: flown, lines go slack now
+    and then (the paper's A does not promise more), and the load still holds."""
+    plan, log, m = paper_runs["paper-n10", "given"]
+    assert plan.problem1.tension_min_n == pytest.approx(0.300, abs=0.001)
+    assert m["load_position_error_m"]["max"] < 0.017 and m["load_attitude_error_deg"]["max"] < 0.55  # measured 8.43 mm, 0.273 deg
+    assert 20 <= m["slack_events"] <= 82  # measured 41
 
 
 def test_fixed_wing_load_step_converges():
