@@ -6,7 +6,7 @@
 # planned without stretch, flown at their literal rest length.
 # This A plans a minimum tension of only 0.30 N (the best of the 20 baseline seeds), and flown
 # the lines do go slack now and then: 41 slack events in ten periods with setpoints at every 4 ms
-# step (19 with cables: {rest_length: pretensioned}), more over MAVLink at 50 Hz, where the ideal
+# step (19 with cables: {rest_length: pretensioned}), 63 over MAVLink at 50 Hz, where the ideal
 # carriers extrapolate each setpoint along its velocity; the load still holds within 9 mm and
 # 0.3 deg. The paper's n = 5 draw (paper-n5.yaml) keeps every cable taut.
 #
