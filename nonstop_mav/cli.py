@@ -1,8 +1,9 @@
-"""The `nonstop-mav` command line.
+"""The `nonstop-mav` command line: plan, fly, stream, keygen.
 
-Exit codes: 0 success (a flyable plan, a completed flight), 1 the job ran but the result is
-not acceptable (plan not flyable, flight ended early), 2 bad input (one line per problem on
-stderr, no traceback), 130 interrupted.
+Exit codes: 0 success (a flyable plan; a flight whose status is ok), 1 the job ran but the
+result is not acceptable (a plan not flyable; a flight degraded, or one that could not start),
+2 bad input (one line per problem on stderr, no traceback), 3 the load was lost, 130
+interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import argparse
 import dataclasses
 import json
 import math
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -18,7 +20,10 @@ from pathlib import Path
 from . import __version__
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
-from .flight.fly import FlyOptions, fly
+from .flight.fly import FlyOptions, LinkSpec, fly
+from .mavlink.conventions import default_endpoints
+from .mavlink.signing import new_key, read_key, write_key
+from .mavlink.streamer import Streamer, StreamerConfig
 from .mission import load_mission, planning_source
 from .planner.plan import make_plan
 from .planner.plan_file import load_plan, save_plan
@@ -69,31 +74,91 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0 if plan.feasible else 1
 
 
-def cmd_fly(args: argparse.Namespace) -> int:
+_TERMINATED = False
+
+
+def _on_sigterm(signum, frame):
+    """SIGTERM ends a flight as Ctrl-C does (summary, logs, the streamer stopped), exit 143."""
+    global _TERMINATED
+    _TERMINATED = True
+    raise KeyboardInterrupt
+
+
+def _check_clock_args(args: argparse.Namespace) -> None:
     if not (math.isfinite(args.speedup) and 0 < args.speedup <= 1000):
         raise InputError(f"--speedup: must be a number in (0, 1000], got {args.speedup:g}")
     if args.duration is not None and not (math.isfinite(args.duration) and 0.1 <= args.duration <= 86400):
         raise InputError(f"--duration: must be a number of seconds in [0.1, 86400], got {args.duration:g}")
+
+
+def _mission_and_plan(args: argparse.Namespace):
     m = load_mission(args.mission)
-    out = _out_dir(args.out or str(Path("out") / m.name))  # before planning: a bad folder fails at once
     if args.plan:
         plan = load_plan(args.plan)
         if planning_source(plan.mission.source) != planning_source(m.source):
             raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
-        plan = dataclasses.replace(plan, mission=m)  # the mission's own flight section
-    else:
-        plan = make_plan(m)
+        return m, dataclasses.replace(plan, mission=m)  # the mission's own flight section
+    return m, make_plan(m)
+
+
+def _link_spec(args: argparse.Namespace) -> LinkSpec:
+    for name, v, hi in (("--link-loss", args.link_loss, 1.0), ("--link-burst-ms", args.link_burst_ms, 1e5),
+                        ("--link-burst-rate", args.link_burst_rate, 100.0), ("--link-latency-ms", args.link_latency_ms, 1e4)):
+        if not (math.isfinite(v) and 0 <= v <= hi) or (name == "--link-loss" and v >= 1):
+            raise InputError(f"{name}: must be a number in [0, {hi:g}{')' if name == '--link-loss' else ']'}, got {v:g}")
+    rate = args.link_burst_rate if args.link_burst_rate > 0 else (0.5 if args.link_burst_ms > 0 else 0.0)
+    return LinkSpec(args.link_loss, args.link_burst_ms / 1000.0, rate, args.link_latency_ms / 1000.0, args.link_seed)
+
+
+EXIT = {"ok": 0, "lost": 3, "interrupted": 130, "terminated": 143}
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    _check_clock_args(args)
+    link = _link_spec(args)
+    m = load_mission(args.mission)
+    out = _out_dir(args.out or str(Path("out") / m.name))  # before planning: a bad folder fails at once
+    m, plan = _mission_and_plan(args)
     if not plan.feasible:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
-                      out=out, progress=not args.quiet)
+                      out=out, progress=not args.quiet, signing=args.signing or "mission", link=link)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     summary = fly(plan, opts)
+    if _TERMINATED and summary["status"] != "lost":
+        summary["status"] = "terminated"
     if args.json:
         print(json.dumps(json_safe(summary)))
     else:
         print(format_flight(summary))
-    return 0 if summary["status"] == "ok" else (130 if summary["status"] == "interrupted" else 1)
+    return EXIT.get(summary["status"], 1)
+
+
+def cmd_stream(args: argparse.Namespace) -> int:
+    """Stream a plan to running vehicles (a real team, or a flight's simulated carriers)."""
+    _check_clock_args(args)
+    m, plan = _mission_and_plan(args)
+    choice = args.signing or m.flight.signing
+    if choice == "auto":
+        raise InputError("--signing: a streamer joins a team: give the team's key file (or 'off')")
+    key = None if choice == "off" else read_key(choice)
+    endpoints = list(m.flight.carriers or default_endpoints(m.n))
+    cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
+                         speedup=args.speedup, duration_s=float(args.duration or m.flight.duration_s), key=key)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        rep = Streamer(plan.orbit, m.origin, cfg).run()
+    except ValueError as e:
+        raise InputError(f"flight.carriers: {e}") from None
+    print(json.dumps(json_safe(rep.__dict__)))
+    return 0 if rep.status == "ok" else 1
+
+
+def cmd_keygen(args: argparse.Namespace) -> int:
+    write_key(args.path, new_key())
+    print(f"wrote a team key to {args.path} (owner-only); give it to every member: flight.signing: {args.path}")
+    return 0
 
 
 def format_flight(s: dict) -> str:
@@ -101,7 +166,8 @@ def format_flight(s: dict) -> str:
         return f"flight {s['mission']}: {s['status']}; {s['carriers']} carriers; wrote {', '.join(s['files'].values())}"
     p, a = s["load_position_error_m"], s["load_attitude_error_deg"]
     lines = [
-        f"flight {s['mission']}: {s['status']}; {s['carriers']} {s['carrier_model']} carriers, {s['clock']}",
+        f"flight {s['mission']}: {s['status']}; {s['carriers']} {s['carrier_model']} carriers, {s['clock']}, signing {s['signing']}",
+        *(f"  {r}" for r in s["status_reasons"]),
         f"  {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s ({s['real_time_factor']:.1f}x real time)",
         f"  load position error after the first period: max {p['max']:.3f} m, rms {p['rms']:.3f} m",
         f"  load attitude error after the first period: max {a['max']:.2f} deg, rms {a['rms']:.2f} deg",
@@ -109,7 +175,7 @@ def format_flight(s: dict) -> str:
         f"tension {s['tension_n']['min']:.2f} - {s['tension_n']['max']:.2f} N, slack events {s['slack_events']}",
         f"  setpoints received {s['setpoints_received']}, rate {s['setpoint_rate_hz']['min']:.2f} - {s['setpoint_rate_hz']['max']:.2f} Hz"
         f" (requested {s['setpoint_rate_hz']['requested']:g})",
-        f"  link losses {len(s['link_losses'])}; final modes {', '.join(s['final_modes'])}",
+        f"  link losses {len(s['link_losses'])}; refused {sum(s['refused'].values())} packets; final modes {', '.join(s['final_modes'])}",
         f"  wrote {', '.join(s['files'].values())}",
     ]
     return "\n".join(lines)
@@ -137,7 +203,25 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     f.add_argument("--out", metavar="DIR", help="where the CSV log, .tlog and plots go (default out/MISSION)")
     f.add_argument("--quiet", action="store_true", help="no progress lines")
+    f.add_argument("--signing", metavar="KEY", help="the team's key file, 'auto' (a new key for the flight) or 'off' (default: flight.signing)")
+    f.add_argument("--link-loss", type=float, default=0.0, metavar="P", help="drop this share of each carrier's incoming packets")
+    f.add_argument("--link-burst-ms", type=float, default=0.0, metavar="MS", help="outages of this length on each carrier's link")
+    f.add_argument("--link-burst-rate", type=float, default=0.0, metavar="HZ", help="how often the outages come (default 0.5 Hz)")
+    f.add_argument("--link-latency-ms", type=float, default=0.0, metavar="MS", help="delay what gets through")
+    f.add_argument("--link-seed", type=int, default=0, metavar="N", help="seed of the degraded links")
     f.set_defaults(func=cmd_fly)
+    st = sub.add_parser("stream", help="stream a plan to running vehicles (flight.carriers) over MAVLink")
+    st.add_argument("mission", help="mission file (YAML)")
+    st.add_argument("--plan", metavar="FILE", help="stream this plan file instead of planning")
+    st.add_argument("--duration", type=float, metavar="S", help="phase-clock seconds to stream (default: flight.duration_s)")
+    st.add_argument("--speedup", type=float, default=1.0, metavar="X", help="the vehicles' clock speed (wall-clock mode)")
+    st.add_argument("--lockstep", action="store_true", help="the vehicles run in lockstep")
+    st.add_argument("--frame", choices=("local", "global"), default="local")
+    st.add_argument("--signing", metavar="KEY", help="the team's key file or 'off' (default: flight.signing)")
+    st.set_defaults(func=cmd_stream)
+    k = sub.add_parser("keygen", help="create a team's MAVLink 2 signing key file")
+    k.add_argument("path", help="where to write the key (refuses to overwrite)")
+    k.set_defaults(func=cmd_keygen)
     return ap
 
 
@@ -158,8 +242,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"nonstop-mav: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("nonstop-mav: interrupted", file=sys.stderr)
-        return 130
+        print(f"nonstop-mav: {'terminated' if _TERMINATED else 'interrupted'}", file=sys.stderr)
+        return 143 if _TERMINATED else 130
 
 
 if __name__ == "__main__":

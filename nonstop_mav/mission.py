@@ -132,11 +132,39 @@ class DesignConfig:
 
 
 @dataclass(frozen=True)
+class FailsafeSpec:
+    """The companions' cooperative failsafe (carriers/companion.py): takeover_s of ground-link
+    silence before a companion flies the plan itself, hold_s of that before the team's safe
+    action, which lowers the formation by descent_m ("floor": as far as the carriers' altitude
+    floor allows, less 2 m) at descent_mps."""
+
+    takeover_s: float = 0.25
+    hold_s: float = 60.0
+    descent_m: float | str = "floor"
+    descent_mps: float = 0.5
+
+
+@dataclass(frozen=True)
+class SafetySpec:
+    """The load's safety envelope: beyond either error (anywhere in the flight) the load is lost."""
+
+    load_position_error_max_m: float = 2.0
+    load_attitude_error_max_deg: float = 30.0
+
+
+@dataclass(frozen=True)
 class FlightConfig:
+    """duration_s, setpoint_rate_hz; carriers, gcs: MAVLink connection strings; signing: the
+    team's key file, "auto" (the file given by `fly --signing`, else a new key for the flight) or
+    "off"; failsafe and safety: see FailsafeSpec and SafetySpec."""
+
     duration_s: float = 120.0
     setpoint_rate_hz: float = SETPOINT_RATE_HZ_DEFAULT
     carriers: tuple[str, ...] | None = None  # MAVLink connection strings, one per carrier
     gcs: str | None = GCS_DEFAULT
+    signing: str = "auto"
+    failsafe: FailsafeSpec = FailsafeSpec()
+    safety: SafetySpec = SafetySpec()
 
 
 @dataclass(frozen=True)
@@ -351,7 +379,7 @@ def parse_mission(data: Any) -> Mission:
 
     flight = FlightConfig()
     if "flight" in top:
-        fd = r.section(top["flight"], "flight", (), ("duration_s", "setpoint_rate_hz", "carriers", "gcs"))
+        fd = r.section(top["flight"], "flight", (), ("duration_s", "setpoint_rate_hz", "carriers", "gcs", "signing", "failsafe", "safety"))
         if fd is not None:
             dur = r.number(fd, "duration_s", "flight", default=FlightConfig.duration_s, gt=0, le=86400)
             rate = r.number(fd, "setpoint_rate_hz", "flight", default=FlightConfig.setpoint_rate_hz, gt=0, le=500)
@@ -371,8 +399,27 @@ def parse_mission(data: Any) -> Mission:
                 r.err("flight.gcs", f"must be a MAVLink connection string or null, got {_kind(gcs)}")
             elif gcs is not None:
                 _udpout(r, "flight.gcs", gcs)
+            signing = r.string(fd, "signing", "flight", default="auto")
+            failsafe, safety = FailsafeSpec(), SafetySpec()
+            if "failsafe" in fd:
+                fs = r.section(fd["failsafe"], "flight.failsafe", (), ("takeover_s", "hold_s", "descent_m", "descent_mps"))
+                if fs is not None:
+                    desc = fs.get("descent_m", "floor")
+                    if desc != "floor":
+                        desc = r.number(fs, "descent_m", "flight.failsafe", ge=0, le=1000)
+                    failsafe = FailsafeSpec(
+                        takeover_s=float(r.number(fs, "takeover_s", "flight.failsafe", default=0.25, gt=0, le=0.9) or 0.25),
+                        hold_s=float(r.number(fs, "hold_s", "flight.failsafe", default=60.0, ge=0, le=86400) or 0.0),
+                        descent_m=desc if desc is not None else 0.0,
+                        descent_mps=float(r.number(fs, "descent_mps", "flight.failsafe", default=0.5, gt=0, le=5) or 0.5))
+            if "safety" in fd:
+                sf = r.section(fd["safety"], "flight.safety", (), ("load_position_error_max_m", "load_attitude_error_max_deg"))
+                if sf is not None:
+                    safety = SafetySpec(
+                        float(r.number(sf, "load_position_error_max_m", "flight.safety", default=2.0, gt=0, le=1e4) or 2.0),
+                        float(r.number(sf, "load_attitude_error_max_deg", "flight.safety", default=30.0, gt=0, le=180) or 30.0))
             flight = FlightConfig(duration_s=float(dur or FlightConfig.duration_s), setpoint_rate_hz=float(rate or FlightConfig.setpoint_rate_hz),
-                                  carriers=carriers, gcs=gcs)
+                                  carriers=carriers, gcs=gcs, signing=signing or "auto", failsafe=failsafe, safety=safety)
 
     if cables is not None and cables.rest_length == "pretensioned" and design.method != "paper":
         r.err("cables.rest_length", "pretensioned is only for method paper: a fixed-wing plan already places each hook "

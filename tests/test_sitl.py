@@ -22,7 +22,7 @@ from pymavlink import mavutil
 from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
-from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser
+from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser, px4_main_sub
 from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.planner.plan import make_plan
@@ -145,22 +145,29 @@ def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):
     assert s["slack_events"] == 0
 
 
-def test_lost_link_falls_back_to_loiter_and_is_reported(n5_plan, tmp_path):
+def test_lost_link_companion_flies_the_plan_and_is_reported(n5_plan, tmp_path):
+    """Carrier 2's radio dies at 4 s: its companion flies the plan on its own within takeover_s
+    of the last setpoint it held (the streamer sends 0.5 s ahead), the load does not notice, the
+    streamer reports the loss after its 5 s timeout, and the summary says degraded."""
     ports = free_ports(5)
     opts = FlyOptions(duration_s=16.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link_down={2: 4.0})
     s = fly(n5_plan, opts)
-    assert s["status"] == "ok"
-    assert s["final_modes"][2] == "LOITER"
-    assert [m for i, m in enumerate(s["final_modes"]) if i != 2] == ["OFFBOARD"] * 4
+    assert s["status"] == "degraded" and "the failsafe flew: HOLD" in s["status_reasons"]
+    assert s["final_modes"] == ["OFFBOARD"] * 5  # the autopilot still takes setpoints: now the companion's
+    assert s["final_companion_modes"] == ["LINK", "LINK", "HOLD", "LINK", "LINK"]
+    ((sysid, (t_hold, mode)),) = s["failsafe"]["events"]
+    assert sysid == 3 and mode == "HOLD" and 4.0 < t_hold <= 4.0 + 0.5 + 0.25 + 0.02  # measured 4.65 s
     (loss,) = s["link_losses"]
     assert loss["carrier"] == 2 and 4.0 + 5.0 <= loss["lost_at_s"] <= 4.0 + 5.0 + 1.0
-    assert s["airspeed_mps"]["min"] > 12.0  # the lost carrier kept flying
+    # the load as in a flight without a fault (0.206 m, 8.15 deg over three periods): measured 0.247 m, 8.66 deg
+    assert s["load_position_error_m"]["max"] < 0.42 and s["load_attitude_error_deg"]["max"] < 16.0
+    assert s["slack_events"] == 0 and s["airspeed_mps"]["min"] > 14.0
     log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
     texts = []
     while (m := log.recv_match(type="STATUSTEXT")) is not None:
         texts.append((m.get_srcSystem(), m.text))
-    assert (3, "setpoints lost: loitering around the last target") in texts
+    assert (3, "ground link lost: companion flies the plan") in texts
 
 
 def test_wall_clock_rate_and_phase_skew(n5_plan, tmp_path):
@@ -210,12 +217,12 @@ def test_bridge_survives_malformed_and_unaddressed_packets():
         send(raw)
     assert (b.armed, b.mode, b.queue, b.latest_ms) == (False, MODE_MANUAL, [], -1)
     assert b.stats.malformed >= 5
-    # ... and still works: arm, OFFBOARD, a setpoint.
+    # ... and still works: OFFBOARD (PX4's main/sub mode; this peer becomes the controller), arm, a setpoint.
+    send(peer.command_long_encode(3, 1, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *px4_main_sub(MODE_OFFBOARD), 0, 0, 0, 0).pack(peer))
     send(peer.command_long_encode(3, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(peer))
-    send(peer.command_long_encode(3, 1, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_OFFBOARD, 0, 0, 0, 0, 0).pack(peer))
     send(sp_ok.pack(peer))
-    assert b.armed and b.mode == MODE_OFFBOARD and b.latest_ms == 0 and len(b.queue) == 1
-    np.testing.assert_allclose(b.queue[0].pos_ned_m, [1, 2, -50])
+    assert b.armed and b.mode == MODE_OFFBOARD and b.controller == (245, 191) and b.latest_ms == 0 and len(b.queue) == 1
+    np.testing.assert_allclose(b.queue[0][0].pos_ned_m, [1, 2, -50])
     acks = []
     rx = new_parser()
     tx.settimeout(0.5)

@@ -1,23 +1,33 @@
 """`nonstop-mav fly`: the whole chain over real UDP sockets.
 
 This process runs the one simulation loop (sim.loop.simulate) with a MavlinkFleet: the load,
-the cables and the carriers (JSBSim or ideal), each carrier behind a MAVLink bridge on
-127.0.0.1, and the load's publisher; a second process runs the streamer, which knows the
-vehicles only by their connection strings. Clocks:
+the cables and the carriers (JSBSim or ideal), each carrier with its companion computer behind a
+MAVLink bridge on 127.0.0.1, and the load's publisher; a second process runs the streamer, which
+knows the vehicles only by their connection strings. Every link is signed with the team's key
+unless signing is off. Clocks:
 
 - wall clock (speedup X, 1 = real time): the simulation keeps pace with the wall clock and
   carriers apply setpoints as they arrive;
 - lockstep: as fast as the CPU allows and deterministic: before each step the simulation waits
   until every carrier holds the setpoint of that instant (a carrier whose link has died is not
-  waited for beyond a second of wall time).
+  waited for beyond a second of wall time; its companion flies on).
 
-The flight starts once every carrier is armed in OFFBOARD with its first setpoint. Ctrl-C
-stops the run cleanly; the logs written so far are kept.
+The flight starts once every carrier is armed in OFFBOARD with its first setpoint. The flight
+watches its streamer: a streamer that dies or falls silent is reported within 2 s (the
+companions fly the plan meanwhile). Ctrl-C and SIGTERM stop the run cleanly; the logs written so
+far are kept and the streamer is stopped with the flight.
+
+The summary's status says what happened to the load:
+- ok: every limit held, no slack, no failsafe used;
+- degraded: the load held, but something did not (the reasons are listed); a limit the plan
+  itself breaks (the paper's missions) was the planner's to report and is not counted again;
+- lost: the load left its safety envelope (flight.safety) at some moment of the flight.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import queue
 import sys
 import time
@@ -26,22 +36,40 @@ from pathlib import Path
 
 import numpy as np
 
+from ..carriers.companion import FailsafeConfig
 from ..carriers.factory import make_carriers
 from ..errors import InputError
 from ..mavlink.bridge import LoadPublisher
 from ..mavlink.conventions import default_endpoints
+from ..mavlink.signing import new_key, read_key, write_key
 from ..mavlink.streamer import StreamerConfig
+from ..mavlink.udp import LinkImpairment
+from ..mission import Mission
 from ..physics.rotations import R_to_euler, quat_to_R, rotation_angle_deg
 from ..planner.plan import Plan
 from ..planner.plan_file import save_plan
 from ..plots import plot_flight
 from ..sim.load import LoadSim, StepRecord
-from ..sim.log import write_csv
+from ..sim.log import FlightLog, write_csv
 from ..sim.loop import Progress, planned_start, simulate
-from ..sim.metrics import flight_metrics
+from ..sim.metrics import flight_metrics, load_errors
 from ..sim.rigid import LoadParams
 from .host import FlightAborted, MavlinkFleet, bind_ports
 from .streamer_process import run_streamer_process
+
+STREAMER_SILENT_S = 2.0
+"""A streamer not heard by any carrier for this long (wall clock) is reported as silent."""
+
+
+@dataclass
+class LinkSpec:
+    """A degraded radio on every carrier's link, on purpose (mavlink.udp.LinkImpairment)."""
+
+    loss: float = 0.0
+    burst_s: float = 0.0
+    burst_rate_hz: float = 0.0
+    latency_s: float = 0.0
+    seed: int = 0
 
 
 @dataclass
@@ -49,11 +77,13 @@ class FlyOptions:
     duration_s: float | None = None  # None: the mission's flight.duration_s
     speedup: float = 1.0
     lockstep: bool = False
-    carriers: str = "jsbsim"  # or "ideal"
+    carriers: str = "jsbsim"  # or "ideal", "kinematic"
     frame: str = "local"  # setpoint message: local (LOCAL_NED) or global (GLOBAL_INT)
     gcs: str | None = "mission"  # "mission": the mission's flight.gcs; None: off
     out: Path = Path("out")
     progress: bool = True
+    signing: str = "mission"  # "mission": flight.signing; "off"; "auto"; or a key file
+    link: LinkSpec = field(default_factory=LinkSpec)
     endpoints: list[str] | None = None  # override the mission's flight.carriers
     link_down: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection in the streamer
@@ -72,6 +102,64 @@ def load_observer(pub: LoadPublisher, orbit):
     return observe
 
 
+class StreamerWatch:
+    """An observer that checks the streamer four times a wall second: a process that died, or a
+    controller no carrier has heard for STREAMER_SILENT_S, is reported (once per episode)."""
+
+    def __init__(self, proc, fleet: MavlinkFleet, say):
+        self.proc, self.fleet, self.say = proc, fleet, say
+        self.events: list[dict] = []
+        self.dead = False
+        self.silent = False
+        self._next = 0.0
+
+    def __call__(self, rec: StepRecord) -> None:
+        w = time.perf_counter()
+        if w < self._next:
+            return
+        self._next = w + 0.25
+        if not self.dead and not self.proc.is_alive():
+            self.dead = True
+            self._event("streamer died", rec.time_s)
+        gap = self.fleet.controller_silent_s()
+        if gap is not None and gap > STREAMER_SILENT_S and not self.silent:
+            self.silent = True
+            self._event(f"streamer silent for {gap:.1f} s", rec.time_s)
+        elif gap is not None and gap < 0.5 and self.silent:
+            self.silent = False
+            self._event("streamer heard again", rec.time_s)
+
+    def _event(self, what: str, t: float) -> None:
+        self.events.append({"event": what, "sim_time_s": round(t, 3), "wall_time_s": round(time.perf_counter(), 3)})
+        self.say(f"fly: {what} (t = {t:.1f} s)")
+
+
+def team_key(m: Mission, opts: FlyOptions, out: Path) -> tuple[bytes | None, str]:
+    """The team's signing key and where it came from: a key file, a new key written to
+    out/team.key for this flight, or None (signing off)."""
+    choice = m.flight.signing if opts.signing == "mission" else opts.signing
+    if choice == "off":
+        return None, "off"
+    if choice == "auto":
+        path = out / "team.key"
+        path.unlink(missing_ok=True)
+        key = new_key()
+        write_key(path, key)
+        return key, str(path)
+    return read_key(choice), choice
+
+
+def failsafe_config(plan: Plan) -> FailsafeConfig:
+    """The mission's failsafe, with the descent "floor" worked out from the plan: as far as the
+    lowest point of any carrier's orbit stays 2 m above the altitude floor."""
+    fs = plan.mission.flight.failsafe
+    depth = fs.descent_m
+    if depth == "floor":
+        lowest = float(np.min(plan.report.extremes["altitude_agl_min_m"]))
+        depth = max(0.0, lowest - plan.mission.aircraft.altitude_min_agl_m - 2.0)
+    return FailsafeConfig(takeover_s=fs.takeover_s, hold_s=fs.hold_s, descent_m=float(depth), descent_mps=fs.descent_mps)
+
+
 def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     """Fly a plan over MAVLink; returns the summary (the `fly --json` object)."""
     say = log or (lambda s: print(s, file=sys.stderr, flush=True))
@@ -85,30 +173,42 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         raise InputError(f"flight.carriers: {len(endpoints)} endpoints for {n} carriers")
     ports = bind_ports(endpoints)
     gcs_spec = m.flight.gcs if opts.gcs == "mission" else opts.gcs
-    # the carriers first: a model JSBSim cannot load, or a state it cannot trim, stops the flight
-    # before anything is written
+    # the carriers first: a model JSBSim cannot load stops the flight before anything is written
     carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
+    key, key_source = team_key(m, opts, out)
     plan_path = out / "plan.json"
     save_plan(plan, plan_path)
+    failsafe = failsafe_config(plan)
 
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
     stop = ctx.Event()
     scfg = StreamerConfig(endpoints=endpoints, rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
-                          duration_s=duration, connect_timeout_s=opts.connect_timeout_s, stop_sending=dict(opts.stop_sending))
-    proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop), daemon=True)
+                          duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
+                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
+    proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
+                       kwargs={"parent_pid": os.getpid()}, daemon=True)
+    ln = opts.link
+    impair = None
+    if ln.loss > 0 or ln.burst_s > 0 or ln.latency_s > 0:
+        def impair(i):
+            return LinkImpairment(ln.loss, ln.burst_s, ln.burst_rate_hz, ln.latency_s, seed=ln.seed * 1000 + i)
+    params = {"NAV_FS_TAKEOVER": failsafe.takeover_s, "NAV_FS_HOLD": failsafe.hold_s,
+              "NAV_FS_DESCENT": failsafe.descent_m, "NAV_FS_DESC_RATE": failsafe.descent_mps}
     fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
                          speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
+                         plan=orbit, failsafe=failsafe, key=key, impairment=impair, params=params,
                          link_down=dict(opts.link_down),
                          connect_timeout_s=2 * opts.connect_timeout_s + 30.0, controller_alive=proc.is_alive, say=say)
     load_sim = LoadSim(LoadParams.of(m.load), orbit.b_frd_m, orbit.cables, fleet.dt_s, orbit.wind_ned_mps)
-    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet), orbit)]
+    watch = StreamerWatch(proc, fleet, say)
+    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), orbit), watch]
     if opts.progress:
         observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say))
 
-    status = "ok"
+    status = None
     flog = None
     proc.start()
     try:
@@ -122,13 +222,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     finally:
         wall_total = time.perf_counter() - (fleet.wall_start or time.perf_counter())
         stop.set()
-        try:
-            srep = results.get(timeout=15.0)
-        except queue.Empty:
-            srep = {"status": "streamer did not report", "setpoints_sent": [], "link_losses": []}
-        proc.join(timeout=5.0)
-        if proc.is_alive():
-            proc.terminate()
+        srep = _streamer_report(proc, results)
         host_stats = fleet.finish()
     if flog is None:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
@@ -136,31 +230,95 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     ac = m.aircraft
     plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
                 (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n))
-    if status == "ok" and srep.get("status") != "ok":
-        status = srep["status"]
-    return _summary(status, plan, flog, host_stats, srep, wall_total, rate, opts, out)
+    return _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe)
 
 
-def _summary(status, plan, flog, host_stats, srep, wall_total, rate, opts, out) -> dict:
+def _streamer_report(proc, results) -> dict:
+    """The streamer's report, waiting only while it is alive to send one; then it is stopped."""
+    deadline = time.perf_counter() + 15.0
+    rep = None
+    while rep is None and time.perf_counter() < deadline:
+        try:
+            rep = results.get(timeout=0.2)
+        except queue.Empty:
+            if not proc.is_alive():
+                break
+    proc.join(timeout=2.0)
+    if proc.is_alive():
+        proc.terminate()
+        proc.join(timeout=2.0)
+    return rep or {"status": "streamer did not report", "setpoints_sent": [], "link_losses": [], "refused": {}}
+
+
+def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], watch_events: list[dict],
+             srep: dict) -> tuple[str, list[str]]:
+    """ok, degraded or lost, with the reasons (see the module docstring)."""
+    m = plan.mission
+    safe = m.flight.safety
+    pe, ae = load_errors(flog, plan.orbit.load_pos_ned_m, plan.orbit.R_ned_from_frd)
+    if pe.max() > safe.load_position_error_max_m or ae.max() > safe.load_attitude_error_max_deg:
+        return "lost", [f"the load left its safety envelope: {pe.max():.2f} m and {ae.max():.1f} deg "
+                        f"(flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"]
+    reasons = []
+    ac = m.aircraft
+    ex = plan.report.extremes
+    if met["slack_events"] > 0:
+        reasons.append(f"{met['slack_events']} slack events")
+    # A limit the plan itself breaks (the paper's missions crawl at under 1 m/s) was reported by
+    # the planner; the flight is judged against the limits its plan keeps.
+    if flog.tension_n.max() > ac.tension_max_n and ex["tension_max_n"].max() <= ac.tension_max_n:
+        reasons.append(f"tension {flog.tension_n.max():.1f} N above the {ac.tension_max_n:g} N limit")
+    if flog.airspeed_mps.min() < ac.airspeed_min_mps and ex["airspeed_min_mps"].min() >= ac.airspeed_min_mps:
+        reasons.append(f"airspeed {flog.airspeed_mps.min():.1f} m/s below the {ac.airspeed_min_mps:g} m/s floor")
+    modes = {mo for row in flog.modes for mo in row}
+    if "LOITER" in modes:
+        reasons.append("a carrier's autopilot fell back to loitering")
+    if modes & {"HOLD", "DESCEND", "LOW"}:
+        reasons.append("the failsafe flew: " + ", ".join(sorted(modes & {"HOLD", "DESCEND", "LOW"})))
+    if srep.get("link_losses"):
+        reasons.append(f"{len(srep['link_losses'])} link losses")
+    if watch_events:
+        reasons.append("; ".join(e["event"] for e in watch_events))
+    if srep.get("status") not in ("ok", None):
+        reasons.append(f"streamer: {srep['status']}")
+    return ("degraded" if reasons else "ok"), reasons
+
+
+def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rate, opts, out, key_source, failsafe) -> dict:
     orbit = plan.orbit
     met = flight_metrics(flog, orbit)
+    whole = flight_metrics(flog, orbit, skip_s=0.0)
+    verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep)
+    if status is None:
+        status = verdict
+    else:
+        reasons = [status] + reasons
+        if verdict == "lost":
+            status = "lost"
     rates = [(h["applied"] - 1) / (h["last_s"] - h["first_s"]) for h in host_stats
              if h["first_s"] is not None and h["last_s"] is not None and h["last_s"] > h["first_s"]]
-    # Phase skew: for each setpoint instant every carrier received, the spread of wall arrival.
+    # Phase skew: for each setpoint instant every carrier received, the spread of its arrival.
     arrivals = [h["arrival_wall_s"] for h in host_stats]
     common = set.intersection(*(set(a) for a in arrivals)) if arrivals else set()
     spreads = np.array([max(a[k] for a in arrivals) - min(a[k] for a in arrivals) for k in sorted(common)])
+    refused: dict[str, int] = {}
+    for h in host_stats:
+        for k, v in h["refused"].items():
+            refused[k] = refused.get(k, 0) + v
     return {
         "status": status,
+        "status_reasons": reasons,
         "mission": plan.mission.name,
         "carriers": orbit.n,
         "carrier_model": opts.carriers,
         "clock": "lockstep" if opts.lockstep else f"wall x{opts.speedup:g}",
+        "signing": key_source,
         "sim_time_s": met["sim_time_s"],
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),
         "load_position_error_m": met["load_position_error_m"],
         "load_attitude_error_deg": met["load_attitude_error_deg"],
+        "whole_flight": {"load_position_error_m": whole["load_position_error_m"], "load_attitude_error_deg": whole["load_attitude_error_deg"]},
         "carrier_tracking_error_m": met["carrier_tracking_error_m"],
         "airspeed_mps": met["airspeed_mps"],
         "bank_deg_max": met["bank_deg_max"],
@@ -171,7 +329,15 @@ def _summary(status, plan, flog, host_stats, srep, wall_total, rate, opts, out) 
         "phase_skew_ms": {"max": float(spreads.max() * 1000) if spreads.size else None,
                           "p99": float(np.percentile(spreads, 99) * 1000) if spreads.size else None},
         "link_losses": srep.get("link_losses", []),
-        "final_modes": [h["mode"] for h in host_stats],
+        "streamer": {"status": srep.get("status"), "events": watch_events, "refused": srep.get("refused", {}),
+                     "safe_action_s": srep.get("safe_action_s")},
+        "refused": refused,
+        "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
+                     "events": [[h["sysid"], e] for h in host_stats if h["companion"] for e in h["companion"]["events"]],
+                     "link_setpoints_ignored": sum(h["companion"]["link_setpoints_ignored"] for h in host_stats if h["companion"])},
+        "dropped_by_impairment": sum(h["dropped_by_impairment"] for h in host_stats),
+        "final_modes": [h["mode"] for h in host_stats],  # the autopilots' (HEARTBEAT), what a ground station shows
+        "final_companion_modes": [h["companion"]["mode"] if h["companion"] else None for h in host_stats],
         "malformed_packets": sum(h["malformed"] for h in host_stats),
         "files": {k: str(out / f) for k, f in (("plan", "plan.json"), ("tlog", "flight.tlog"), ("csv", "flight.csv"), ("plot", "flight.png"))},
     }

@@ -1,11 +1,13 @@
 """The MAVLink-hosted fleet: every carrier behind its own MAVLink bridge on a UDP port.
 
-MavlinkFleet implements sim.fleet.Fleet. It owns the carriers (JSBSim or ideal) and, for each,
-its VehicleBridge on 127.0.0.1, plus the ground-station link and the .tlog. reset() puts the
-carriers in their planned state and waits, on the ground clock (t = 0), until a controller
-(the streamer) has armed every carrier in OFFBOARD with a first setpoint. Each step it reads
-the sockets, waits for the setpoints of the instant (lockstep) or keeps pace with the wall clock,
-hands the carriers their due setpoints, steps them and publishes their telemetry.
+MavlinkFleet implements sim.fleet.Fleet. It owns the carriers (JSBSim or ideal), each with its
+companion computer (carriers/companion.py: it flies the plan itself when the ground link
+fails) and its VehicleBridge on 127.0.0.1, plus the ground-station link and the .tlog. reset()
+puts the carriers in their planned state and waits, on the ground clock (t = 0), until a
+controller (the streamer) has armed every carrier in OFFBOARD with a first setpoint. Each step
+it reads the sockets (the ground station's link too: its requests go to the bridges, whose
+authority rules decide), waits for the setpoints of the instant (lockstep) or keeps pace with
+the wall clock, hands the carriers their due setpoints, steps them and publishes their telemetry.
 
 (Running part of the fleet in a worker process was measured: with the autopilot at 60 Hz the
 exchange costs about what it saves on two cores, so everything stays in one process.)
@@ -19,11 +21,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..carriers.base import Carrier, CarrierState
+from ..carriers.base import Carrier, CarrierState, TargetSource
+from ..carriers.companion import CompanionCarrier, FailsafeConfig
 from ..errors import InputError
-from ..mavlink.bridge import Outlet, UdpSocket, VehicleBridge
+from ..mavlink.bridge import Outlet, VehicleBridge
 from ..mavlink.conventions import MODE_NAMES, carrier_sysid, parse_udp_endpoint, tick_index, tick_ms
 from ..mavlink.tlog import TlogWriter
+from ..mavlink.udp import LinkImpairment, UdpSocket
 from ..physics.geodesy import GeodeticOrigin
 
 LOCKSTEP_GIVE_UP_S = 1.0
@@ -67,12 +71,18 @@ def gcs_socket(gcs: str | None, source: str = "--gcs") -> UdpSocket | None:
 class MavlinkFleet:
     """Carriers behind MAVLink bridges on `ports`, clocked in lockstep or at `speedup` x real time.
 
-    controller_alive() is asked while waiting for control; connect_timeout_s bounds that wait.
-    link_down: fault injection, carrier index -> simulation time its radio link dies.
+    plan: the team's TargetSource, loaded into every carrier's companion (None: no companions,
+    a carrier whose setpoints stop falls back to its autopilot's loiter); failsafe: the
+    companions' rule; key: the team's signing key (None: signing off); impairment: a function
+    carrier index -> LinkImpairment of its radio (None: a clean link). controller_alive() is
+    asked while waiting for control; connect_timeout_s bounds that wait. link_down: fault
+    injection, carrier index -> simulation time its radio link dies.
     """
 
     def __init__(self, carriers: list[Carrier], ports: list[int], origin: GeodeticOrigin, gcs: str | None,
                  tlog_path: str, *, lockstep: bool, speedup: float, rate_hz: float, gcs_source: str = "--gcs",
+                 plan: TargetSource | None = None, failsafe: FailsafeConfig | None = None, key: bytes | None = None,
+                 impairment: Callable[[int], LinkImpairment] | None = None, params: dict[str, float] | None = None,
                  link_down: dict[int, float] | None = None, connect_timeout_s: float = 60.0,
                  controller_alive: Callable[[], bool] = lambda: True, say=None):
         self.lockstep, self.speedup, self.rate_hz = lockstep, speedup, rate_hz
@@ -90,11 +100,17 @@ class MavlinkFleet:
         except InputError:
             self.close()
             raise
+        if plan is not None:
+            carriers = [CompanionCarrier(c, i, plan, failsafe or FailsafeConfig(), rate_hz) for i, c in enumerate(carriers)]
         self.carriers = carriers
+        self.companions = [c for c in carriers if isinstance(c, CompanionCarrier)]
         self.tlog = TlogWriter(tlog_path)
         self.outlet = Outlet(self.gcs, self.tlog)
-        self.bridges = [VehicleBridge(carrier_sysid(i), c, s, origin, self.outlet, lockstep)
+        self.bridges = [VehicleBridge(carrier_sysid(i), c, s, origin, self.outlet, lockstep, key=key,
+                                      impairment=impairment(i) if impairment is not None else None,
+                                      on_abort=self.team_abort if self.companions else None, params=params)
                         for i, (c, s) in enumerate(zip(carriers, self.socks))]
+        self.aborted_at_s: float | None = None
         for i, t_down in (link_down or {}).items():
             self.bridges[i].link_down_at_s = float(t_down)
         self.dt_s = carriers[0].dt_s
@@ -119,6 +135,7 @@ class MavlinkFleet:
     def step(self, time_s: float, hook_force_ned_n: np.ndarray) -> list[CarrierState]:
         for b in self.bridges:
             b.poll(time_s)
+        self._poll_gcs(time_s)
         if self.lockstep:
             self._wait_for_setpoints(time_s)
         for b in self.bridges:
@@ -130,6 +147,29 @@ class MavlinkFleet:
         if not self.lockstep:
             self._idle_until(self.wall_start + t1 / self.speedup, t1)
         return states
+
+    # --- the ground station and the team
+    def _poll_gcs(self, time_s: float) -> None:
+        """What a ground station sends back over its link goes to every bridge: each acts on what
+        is addressed to it, under its own authority rules."""
+        if self.gcs is None:
+            return
+        for data, _addr, arrival in self.gcs.recv_all():
+            for b in self.bridges:
+                b.handle(data, time_s, arrival)
+
+    def team_abort(self, time_s: float) -> bool:
+        """The team abort (a ground station's LOITER): every companion begins the safe action now."""
+        if self.aborted_at_s is None:
+            self.aborted_at_s = time_s
+            for c in self.companions:
+                c.begin_safe_action(time_s)
+        return True
+
+    def controller_silent_s(self) -> float | None:
+        """Wall seconds since any carrier last heard its controller (None before control)."""
+        heard = [b.stats.controller_heard_wall_s for b in self.bridges if b.stats.controller_heard_wall_s is not None]
+        return time.time() - max(heard) if heard else None
 
     # --- clocks
     def _wait_for_control(self, time_s: float) -> None:
@@ -144,6 +184,7 @@ class MavlinkFleet:
                     b.heartbeat(time_s)
             for b in self.bridges:
                 b.poll(time_s)
+            self._poll_gcs(time_s)
             if all(b.ready for b in self.bridges):
                 return
             if not self.controller_alive() or w > deadline:
@@ -193,11 +234,17 @@ class MavlinkFleet:
     def finish(self) -> list[dict]:
         """Per carrier: final mode and what it measured of the stream; closes everything."""
         out = []
-        for b in self.bridges:
+        for i, b in enumerate(self.bridges):
             st = b.stats
+            c = self.carriers[i]
+            comp = ({"mode": c.mode, "events": c.events, "link_setpoints_ignored": c.link_setpoints_ignored}
+                    if isinstance(c, CompanionCarrier) else None)
             out.append({"sysid": b.sysid, "mode": MODE_NAMES[b.reported_mode], "received": st.setpoints_received,
                         "applied": st.setpoints_applied, "first_s": st.first_setpoint_s, "last_s": st.last_setpoint_s,
-                        "malformed": st.malformed, "arrival_wall_s": dict(st.arrival_wall_s)})
+                        "malformed": st.malformed, "refused": dict(st.refused), "signatures": dict(b.verifier.counts),
+                        "controller": b.controller, "companion": comp,
+                        "dropped_by_impairment": b.impairment.dropped if b.impairment is not None else 0,
+                        "arrival_wall_s": dict(st.arrival_wall_s)})
         self.tlog.close()
         self.close()
         return out

@@ -1,30 +1,66 @@
 """The streamer's own process: it reads the plan file the flight wrote and streams its orbit.
 
 Plans are the planner's and the streamer is the MAVLink layer's, which knows none: this is
-where the two meet (the orbit is the streamer's TargetSource).
+where the two meet (the orbit is the streamer's TargetSource, the team's safe action its
+LoweredTargets). The process ends with the flight: when told to, when its parent dies (Linux:
+the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM.
 """
 
 from __future__ import annotations
 
+import ctypes
+import os
 import signal
+import sys
 
+from ..carriers.companion import FailsafeConfig, LoweredTargets
 from ..mavlink.streamer import StreamReport, Streamer, StreamerConfig
 from ..planner.plan_file import load_plan
 
+_PR_SET_PDEATHSIG = 1
 
-def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, ready_event=None) -> None:
+
+def _die_with_parent() -> None:
+    """Ask the kernel to SIGTERM this process when its parent dies (Linux only)."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        except (OSError, AttributeError):
+            pass
+
+
+class _Stop:
+    """is_set(): the flight said stop, or the parent is gone."""
+
+    def __init__(self, event, parent_pid: int):
+        self.event, self.parent_pid = event, parent_pid
+
+    def is_set(self) -> bool:
+        return self.event.is_set() or os.getppid() != self.parent_pid
+
+
+def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
+                         ready_event=None, parent_pid: int | None = None) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
 
-    Ctrl-C reaches the whole process group; the flight decides, and stops this process
-    through stop_event, so the report still comes back.
+    Ctrl-C reaches the whole process group; the flight decides, and stops this process through
+    stop_event, so the report still comes back. failsafe: the companions' rule, which the
+    streamer follows when it loses a carrier (None: no companions).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(143))
+    _die_with_parent()
+    stop = _Stop(stop_event, parent_pid if parent_pid is not None else os.getppid())
     try:
         plan = load_plan(plan_path)
-        s = Streamer(plan.orbit, plan.mission.origin, cfg)
+        safe = None
+        if failsafe is not None:
+            def safe(t0, orbit=plan.orbit, fs=failsafe):
+                return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
+        s = Streamer(plan.orbit, plan.mission.origin, cfg, safe_action=safe)
         if ready_event is not None:
             ready_event.set()
-        rep = s.run(stop_event)
+        rep = s.run(stop)
     except Exception as e:  # noqa: BLE001 - the parent reports it as the run's status
         rep = StreamReport(status=f"streamer failed: {type(e).__name__}: {e}")
     result_queue.put(rep.__dict__)

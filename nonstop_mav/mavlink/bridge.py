@@ -1,29 +1,45 @@
 """The simulation side of MAVLink: one MAVLink 2 vehicle per carrier, and the load's publisher.
 
-A VehicleBridge owns a UDP socket bound on 127.0.0.1 (the way a SITL autopilot listens) and
-answers whoever talks to it. Each simulation step the flight loop calls poll() (read every
-waiting datagram, act on what is addressed to this vehicle), apply_due() (hand the carrier the
-latest setpoint that is due) and publish() (telemetry at autopilot-like rates, stamped with the
-simulation clock). Everything it sends also goes to the ground-station link and the .tlog.
+A VehicleBridge owns a UDP socket bound on 127.0.0.1 (the way a SITL autopilot listens). Each
+simulation step the flight loop calls poll() (read every waiting datagram, act on what may act
+on this vehicle), apply_due() (hand the carrier the latest setpoint that is due) and publish()
+(telemetry at autopilot-like rates, stamped with the simulation clock). Everything it sends also
+goes to the ground-station link and the .tlog.
 
-Malformed datagrams, messages for other vehicles and unknown messages change nothing.
+What a vehicle obeys (its authority rules):
+- With signing on (a team key), every packet must carry a good signature with a timestamp above
+  the last of its stream (mavlink/signing.py); everything else is refused and counted.
+- The controller is the system and component that first put the vehicle into OFFBOARD. From
+  then on only the controller's setpoints and commands are obeyed. A ground station (system
+  255, or component MAV_COMP_ID_MISSIONPLANNER) can never become the controller.
+- A ground station may send one command: the team abort, MAV_CMD_DO_SET_MODE to AUTO.LOITER.
+  It is accepted (when the vehicle has a companion to run the team's safe action, see
+  carriers/companion.py) and handed to on_abort, which applies it to the whole team at once;
+  a lone carrier loitering would drop the load on the others. Every other command from anyone
+  but the controller is answered COMMAND_ACK DENIED; setpoints from anyone else are ignored.
+- Parameter requests are answered by anyone allowed to talk (the parameters are read-only:
+  PARAM_SET is answered with the unchanged value).
+- Setpoints stamped more than SETPOINT_FUTURE_S ahead are refused, and at most MAX_QUEUE wait.
+Refusals are counted per reason in stats.refused, sent as NAMED_VALUE_INT REFUSED at 1 Hz, and
+said once per source in a STATUSTEXT. Malformed datagrams and unknown messages change nothing.
 """
 
 from __future__ import annotations
 
 import math
-import socket
-import struct
-import sys
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from ..carriers.base import Carrier, CarrierState, Setpoint
 from ..physics.geodesy import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
 from .conventions import (
+    AUTOPILOT,
     CARRIER_COMPID,
+    GCS_COMPID,
+    GCS_SYSID,
     IGNORE_ACC,
     IGNORE_POS,
     IGNORE_VEL,
@@ -33,87 +49,24 @@ from .conventions import (
     MODE_NAMES,
     MODE_OFFBOARD,
     TELEMETRY_PERIODS_S,
+    carrier_link_id,
     mavlink2,
     new_parser,
     parse_datagram,
+    px4_mode,
 )
+from .signing import Verifier, keep_clock, sign_outgoing
 from .tlog import EPOCH_US, TlogWriter
+from .udp import LinkImpairment, UdpSocket
 
 M = mavlink2
 SEVERITY_NOTICE = M.MAV_SEVERITY_NOTICE
 SEVERITY_WARNING = M.MAV_SEVERITY_WARNING
 
-
-_SO_TIMESTAMPNS = 35  # Linux: the kernel stamps each datagram's arrival (struct timespec, CLOCK_REALTIME)
-_STAMP_SPACE = socket.CMSG_SPACE(16)
-
-
-def _kernel_stamp(ancillary) -> float:
-    """The receive timestamp among a datagram's ancillary data (s since the epoch), else now."""
-    for level, kind, data in ancillary:
-        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(data) >= 16:
-            sec, nsec = struct.unpack("qq", data[:16])
-            return sec + 1e-9 * nsec
-    return time.time()
-
-
-class UdpSocket:
-    """A non-blocking UDP socket that replies to every peer it has heard from (like pymavlink's
-    udpin), or sends to one fixed address (udpout).
-
-    recv_all() returns each datagram with its arrival time: the kernel's receive timestamp where
-    the platform gives one (Linux), so the arrival is measured when the datagram reached the
-    socket and not when this process got round to reading it; time.time() otherwise.
-    """
-
-    def __init__(self, bind: tuple[str, int] | None = None, target: tuple[str, int] | None = None):
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setblocking(False)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-        try:
-            self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
-            self._stamped = sys.platform.startswith("linux")
-        except OSError:
-            self._stamped = False
-        if bind is not None:
-            self.sock.bind(bind)  # no SO_REUSEADDR: two vehicles on one port must fail loudly
-        self.target = target
-        self.peers: list[tuple[str, int]] = [] if target is None else [target]
-
-    @property
-    def port(self) -> int:
-        return self.sock.getsockname()[1]
-
-    def recv_all(self) -> list[tuple[bytes, tuple[str, int], float]]:
-        """Every waiting datagram as (data, sender, arrival time in s since the epoch)."""
-        out = []
-        while True:
-            try:
-                if self._stamped:
-                    data, anc, _flags, addr = self.sock.recvmsg(65535, _STAMP_SPACE)
-                    arrival = _kernel_stamp(anc)
-                else:
-                    (data, addr), arrival = self.sock.recvfrom(65535), time.time()
-            except (BlockingIOError, InterruptedError):
-                return out
-            except OSError:  # e.g. ICMP port unreachable reported on a udpout socket
-                continue
-            if self.target is None and addr not in self.peers:
-                self.peers.append(addr)
-            out.append((data, addr, arrival))
-
-    def send(self, packet: bytes) -> None:
-        for p in self.peers:
-            try:
-                self.sock.sendto(packet, p)
-            except OSError:
-                pass  # nobody listening (a ground station that is not running): not our problem
-
-    def fileno(self) -> int:
-        return self.sock.fileno()
-
-    def close(self) -> None:
-        self.sock.close()
+SETPOINT_FUTURE_S = 2.0
+"""A setpoint stamped further ahead of the vehicle's clock than this is refused (the streamer
+runs at most half a second ahead)."""
+MAX_QUEUE = 256
 
 
 class Outlet:
@@ -131,7 +84,10 @@ class Outlet:
 
 @dataclass
 class BridgeStats:
-    """What one vehicle measured about the stream it received (simulation clock)."""
+    """What one vehicle measured about the stream it received (simulation clock).
+
+    refused: per reason, what was not obeyed; controller_heard_s: when the controller was last
+    heard (simulation time); arrival_wall_s: setpoint time_boot_ms -> arrival (s since the epoch)."""
 
     setpoints_received: int = 0
     setpoints_applied: int = 0
@@ -140,39 +96,61 @@ class BridgeStats:
     malformed: int = 0
     ignored: int = 0
     commands: int = 0
-    arrival_wall_s: dict[int, float] = field(default_factory=dict)  # setpoint time_boot_ms -> arrival (s since the epoch)
+    refused: dict[str, int] = field(default_factory=dict)
+    controller_heard_s: float | None = None
+    controller_heard_wall_s: float | None = None
+    arrival_wall_s: dict[int, float] = field(default_factory=dict)
+
+
+def _is_gcs(src_system: int, src_component: int) -> bool:
+    return src_system == GCS_SYSID or src_component == GCS_COMPID
 
 
 class VehicleBridge:
     """MAVLink face of one simulated carrier (system id sysid, component 1, fixed wing).
 
-    Setpoints are honoured only in OFFBOARD mode and while armed; each carries its phase-clock
-    time in time_boot_ms and is applied when the simulation reaches that time (lockstep) or on
-    arrival (wall clock). When the carrier's autopilot falls back to loitering after a setpoint
-    timeout, the HEARTBEAT's mode says LOITER and a STATUSTEXT says why.
+    Setpoints are honoured only from the controller, in OFFBOARD and while armed; each carries
+    its phase-clock time in time_boot_ms and is applied when the simulation reaches that time
+    (lockstep) or on arrival (wall clock). key: the team's signing key (None: signing off);
+    impairment: a degraded radio on purpose; on_abort(time_s) -> bool: the team abort (None: a
+    ground station's abort is denied); params: read-only parameters for ground stations.
+    When the carrier's autopilot falls back to loitering after a setpoint timeout, the
+    HEARTBEAT's mode says LOITER and a STATUSTEXT says why; so does a companion holding the orbit.
     """
 
     def __init__(self, sysid: int, carrier: Carrier, sock: UdpSocket, origin: GeodeticOrigin, outlet: Outlet,
-                 lockstep: bool = False):
+                 lockstep: bool = False, *, key: bytes | None = None, impairment: LinkImpairment | None = None,
+                 on_abort: Callable[[float], bool] | None = None, params: dict[str, float] | None = None):
         self.sysid, self.carrier, self.sock, self.origin, self.outlet = sysid, carrier, sock, origin, outlet
         self.lockstep = lockstep
         self.mav = new_parser(sysid, CARRIER_COMPID)
+        if key is not None:
+            sign_outgoing(self.mav, key, carrier_link_id(sysid))
+        self.verifier = Verifier(key)
         self.parser = new_parser()
+        self.impairment = impairment
+        self.on_abort = on_abort
+        self.params = {"SYSID_THISMAV": float(sysid), **(params or {})}
         self.armed = False
         self.mode = MODE_MANUAL
         self.reported_mode = MODE_MANUAL
-        self.queue: list[Setpoint] = []
+        self.controller: tuple[int, int] | None = None
+        self.controller_addr: tuple[str, int] | None = None
+        self.queue: list[tuple[Setpoint, float]] = []  # (setpoint, earliest simulation time to apply it)
         self.latest_ms = -1  # time_boot_ms of the newest setpoint received
         self.applied_time_s: float | None = None
         self.stats = BridgeStats()
+        self._told: set = set()  # (source, reason) already said in a STATUSTEXT
         self._next = {name: 0.0 for name in TELEMETRY_PERIODS_S}
         self._next_due = 0.0  # min of _next: most steps have nothing to send
         self._tension_n = 0.0
         self.link_down_at_s: float | None = None  # fault injection: the radio link dies then
         self.time_s = 0.0
+        self._companion_mode = None
 
     # --- sending
     def _send(self, msg, time_s: float, to_peer: bool = True) -> None:
+        keep_clock(self.mav)
         packet = msg.pack(self.mav)
         if to_peer and not self.link_down:
             self.sock.send(packet)
@@ -191,7 +169,7 @@ class VehicleBridge:
         elif self.reported_mode == MODE_LOITER:
             base |= M.MAV_MODE_FLAG_AUTO_ENABLED
         status = M.MAV_STATE_ACTIVE if self.armed else M.MAV_STATE_STANDBY
-        self._send(self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_GENERIC, base, self.reported_mode, status), time_s)
+        self._send(self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, AUTOPILOT, base, self.reported_mode, status), time_s)
 
     def system_time(self, time_s: float) -> None:
         """SYSTEM_TIME now: in lockstep it tells the streamer where the clock stands."""
@@ -239,11 +217,14 @@ class VehicleBridge:
                                                    int(round(100 * st.throttle)), float(self.origin.alt_m - st.hook_pos_ned_m[2]), -v[2]), time_s)
             elif name == "NAMED_VALUE_FLOAT":
                 self._send(self.mav.named_value_float_encode(ms, b"TENSION", float(tension_n)), time_s)
+            elif name == "NAMED_VALUE_INT":
+                self._send(self.mav.named_value_int_encode(ms, b"REFUSED", sum(self.stats.refused.values())), time_s)
         self._next_due = min(nxt.values())
 
     def _track_mode(self, time_s: float, st: CarrierState) -> None:
         """The mode a ground station sees: the commanded one, or LOITER when the autopilot fell
-        back after losing its setpoints (said once, with the reason)."""
+        back after losing its setpoints (said once, with the reason); a companion that took
+        over the orbit, or began the team's safe action, says so too."""
         mode = self.mode
         if self.mode == MODE_OFFBOARD and st.mode == "LOITER":
             mode = MODE_LOITER
@@ -255,18 +236,29 @@ class VehicleBridge:
             elif mode == MODE_OFFBOARD and old == MODE_LOITER:
                 self.statustext(time_s, "setpoints resumed: OFFBOARD")
             self.heartbeat(time_s)
+        if st.mode != self._companion_mode:
+            texts = {"HOLD": ("ground link lost: companion flies the plan", SEVERITY_WARNING),
+                     "DESCEND": ("team safe action: lowering the load", SEVERITY_WARNING),
+                     "LOW": ("team safe action: holding at the floor", SEVERITY_WARNING)}
+            if st.mode in texts:
+                self.statustext(time_s, *texts[st.mode])
+            elif self._companion_mode == "HOLD" and st.mode == "OFFBOARD":
+                self.statustext(time_s, "ground link back: streamer in control")
+            self._companion_mode = st.mode
 
     # --- receiving
     def poll(self, time_s: float) -> None:
         """Read and act on every waiting datagram."""
         self.time_s = time_s
-        for data, _addr, arrival in self.sock.recv_all():
+        for data, addr, arrival in self.sock.recv_all():
             if self.link_down:
                 continue  # the radio is dead: nothing arrives
-            self.handle(data, time_s, arrival)
+            self.handle(data, time_s, arrival, addr)
 
-    def handle(self, data: bytes, time_s: float, arrival_s: float | None = None) -> None:
-        """Act on one datagram received at arrival_s (s since the epoch; default: now)."""
+    def handle(self, data: bytes, time_s: float, arrival_s: float | None = None, addr: tuple[str, int] | None = None) -> None:
+        """Act on one datagram received at arrival_s (s since the epoch; default: now) from addr."""
+        if self.impairment is not None and not self.impairment.passes(time_s):
+            return
         self._arrival_s = time.time() if arrival_s is None else arrival_s
         msgs = parse_datagram(self.parser, data)
         if not msgs:
@@ -276,21 +268,45 @@ class VehicleBridge:
             if t == "BAD_DATA":
                 self.stats.malformed += 1
                 continue
+            src = (msg.get_srcSystem(), msg.get_srcComponent())
+            why = self.verifier.check(msg.get_msgbuf(), *src)
+            if why is not None:
+                self._refuse(why, src, time_s)
+                continue
             if self.outlet.tlog is not None:
                 self.outlet.tlog.write(time_s, msg.get_msgbuf())
+            if addr is not None and (src == self.controller or self.controller is None or _is_gcs(*src)):
+                # who hears this vehicle: its controller (never dropped), ground stations, and
+                # before anyone took control whoever talked to it
+                self.sock.add_peer(addr, pin=src == self.controller)
+            if src == self.controller:
+                self.stats.controller_heard_s = time_s
+                self.stats.controller_heard_wall_s = self._arrival_s
             try:
-                self._dispatch(t, msg, time_s)
+                self._dispatch(t, msg, time_s, src, addr)
             except (ValueError, TypeError, AttributeError, OverflowError):
                 self.stats.malformed += 1  # a well-formed packet with nonsense in it
+
+    def _refuse(self, reason: str, src: tuple[int, int], time_s: float, say: str | None = None) -> None:
+        self.stats.refused[reason] = self.stats.refused.get(reason, 0) + 1
+        if (src, reason) not in self._told and len(self._told) < 64:
+            self._told.add((src, reason))
+            self.statustext(time_s, say or f"refused {src[0]}/{src[1]}: {reason}", SEVERITY_WARNING)
 
     def _addressed(self, msg) -> bool:
         ts, tc = getattr(msg, "target_system", 0), getattr(msg, "target_component", 0)
         return ts in (0, self.sysid) and tc in (0, CARRIER_COMPID)
 
-    def _dispatch(self, t: str, msg, time_s: float) -> None:
+    def _dispatch(self, t: str, msg, time_s: float, src: tuple[int, int], addr) -> None:
         if t in ("SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT"):
             if not self._addressed(msg) or msg.target_system != self.sysid:
                 self.stats.ignored += 1
+                return
+            if self.controller is None:
+                self.stats.ignored += 1  # PX4's rule: a setpoint stream comes before OFFBOARD
+                return
+            if src != self.controller:
+                self._refuse("setpoint from another than the controller", src, time_s)
                 return
             sp = self._setpoint(t, msg)
             if sp is None:
@@ -300,19 +316,32 @@ class VehicleBridge:
             if self.mode != MODE_OFFBOARD or not self.armed:
                 self.stats.ignored += 1
                 return
+            if sp.time_s > time_s + SETPOINT_FUTURE_S:
+                self._refuse("setpoint stamped too far ahead", src, time_s)
+                return
             ms = int(msg.time_boot_ms)
             self.stats.arrival_wall_s.setdefault(ms, self._arrival_s)
+            if len(self.stats.arrival_wall_s) > 1 << 17:  # a day of ticks at most
+                self.stats.arrival_wall_s.pop(next(iter(self.stats.arrival_wall_s)))
             self.latest_ms = max(self.latest_ms, ms)
-            self.queue.append(sp)
+            delay = self.impairment.latency_s if self.impairment is not None else 0.0
+            self.queue.append((sp, time_s + delay))
+            if len(self.queue) > MAX_QUEUE:
+                self.queue.pop(0)
+                self._refuse("setpoint queue full", src, time_s)
         elif t == "COMMAND_LONG":
             if not self._addressed(msg) or msg.target_system != self.sysid:
                 self.stats.ignored += 1
                 return
             self.stats.commands += 1
-            self._command(msg, time_s)
-        elif t == "PARAM_REQUEST_LIST" and self._addressed(msg):
-            # Ground stations ask for parameters before they settle; we have one to show.
-            self._send(self.mav.param_value_encode(b"SYSID_THISMAV", float(self.sysid), M.MAV_PARAM_TYPE_INT32, 1, 0), time_s)
+            self._command(msg, time_s, src, addr)
+        elif t == "SET_MODE":
+            if msg.target_system != self.sysid:
+                self.stats.ignored += 1
+                return
+            self._set_mode(int(msg.base_mode), int(msg.custom_mode), time_s, src, addr, ack=None)
+        elif t in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET") and self._addressed(msg):
+            self._param(t, msg, time_s, src)
         elif t == "MISSION_REQUEST_LIST" and self._addressed(msg):
             self._send(self.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type), time_s)
         else:
@@ -339,47 +368,108 @@ class VehicleBridge:
             return None
         return Setpoint(msg.time_boot_ms / 1000.0, pos, None if vel is None else np.array(vel), None if acc is None else np.array(acc))
 
-    def _command(self, msg, time_s: float) -> None:
+    def _ack(self, cmd: int, result: int, src: tuple[int, int], time_s: float) -> None:
+        self._send(self.mav.command_ack_encode(cmd, result, 0, 0, src[0], src[1]), time_s)
+
+    def _command(self, msg, time_s: float, src: tuple[int, int], addr) -> None:
         cmd = msg.command
+        if cmd == M.MAV_CMD_DO_SET_MODE:
+            custom = px4_mode(int(msg.param2), int(msg.param3))
+            self._set_mode(int(msg.param1), custom, time_s, src, addr, ack=cmd)
+            return
+        if cmd in (M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
+            what = int(msg.param1) if cmd == M.MAV_CMD_REQUEST_MESSAGE else M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+            self._ack(cmd, M.MAV_RESULT_ACCEPTED if what in (M.MAVLINK_MSG_ID_HEARTBEAT, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+                      else M.MAV_RESULT_UNSUPPORTED, src, time_s)
+            if what == M.MAVLINK_MSG_ID_HEARTBEAT:
+                self.heartbeat(time_s)
+            elif what == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+                caps = (M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                        | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT)
+                self._send(self.mav.autopilot_version_encode(caps, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid), time_s)
+            return
+        if cmd != M.MAV_CMD_COMPONENT_ARM_DISARM:
+            self._ack(cmd, M.MAV_RESULT_UNSUPPORTED, src, time_s)  # whoever asks: nothing else is implemented
+            return
+        if src != self.controller:
+            why = "only its controller commands a carrier" if self.controller is not None else "no controller has taken this carrier"
+            self._refuse("command from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
+            self._ack(cmd, M.MAV_RESULT_DENIED, src, time_s)
+            return
         result = M.MAV_RESULT_ACCEPTED
-        if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
-            if msg.param1 == 1:
-                self.armed = True
-            elif msg.param1 == 0:
-                if time_s > 0:
-                    result = M.MAV_RESULT_DENIED  # a flying fixed-wing does not stop its motor on request
-                else:
-                    self.armed = False
-            else:
-                result = M.MAV_RESULT_DENIED
-        elif cmd == M.MAV_CMD_DO_SET_MODE:
-            custom = int(msg.param2)
-            if int(msg.param1) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and custom in MODE_NAMES:
-                if custom != self.mode:
-                    self.mode = custom
-                    self.statustext(time_s, f"mode {MODE_NAMES[custom]}")
-                if custom != MODE_OFFBOARD:
-                    self.queue.clear()
-            else:
-                result = M.MAV_RESULT_DENIED
-        elif cmd == M.MAV_CMD_REQUEST_MESSAGE and int(msg.param1) == M.MAVLINK_MSG_ID_HEARTBEAT:
-            self.heartbeat(time_s)
+        if msg.param1 == 1:
+            self.armed = True
+        elif msg.param1 == 0 and time_s <= 0:
+            self.armed = False
         else:
-            result = M.MAV_RESULT_UNSUPPORTED
-        self._send(self.mav.command_ack_encode(cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()), time_s)
-        if cmd in (M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE) and result == M.MAV_RESULT_ACCEPTED:
+            result = M.MAV_RESULT_DENIED  # a flying fixed-wing does not stop its motor on request
+        self._ack(cmd, result, src, time_s)
+        if result == M.MAV_RESULT_ACCEPTED:
             self.heartbeat(time_s)
+
+    def _set_mode(self, base: int, custom: int, time_s: float, src: tuple[int, int], addr, ack: int | None) -> None:
+        """A mode change (COMMAND_LONG DO_SET_MODE, acknowledged, or the SET_MODE message)."""
+        result = M.MAV_RESULT_ACCEPTED
+        if not base & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or custom not in MODE_NAMES:
+            result = M.MAV_RESULT_DENIED
+        elif src == self.controller or (self.controller is None and custom == MODE_OFFBOARD and not _is_gcs(*src)):
+            if self.controller is None:
+                self.controller, self.controller_addr = src, addr
+                if addr is not None:
+                    self.sock.add_peer(addr, pin=True)
+                self.statustext(time_s, f"controller {src[0]}/{src[1]} took control")
+            if custom != self.mode:
+                self.mode = custom
+                self.statustext(time_s, f"mode {MODE_NAMES[custom]}")
+            if custom != MODE_OFFBOARD:
+                self.queue.clear()
+        elif _is_gcs(*src) and custom == MODE_LOITER and self.on_abort is not None and self.on_abort(time_s):
+            self.statustext(time_s, f"team abort from {src[0]}/{src[1]}: safe action", SEVERITY_WARNING)
+        else:
+            result = M.MAV_RESULT_DENIED
+            why = "only the team abort (LOITER) is open to a ground station" if _is_gcs(*src) else "not the controller"
+            self._refuse("mode change from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
+        if ack is not None:
+            self._ack(ack, result, src, time_s)
+        if result == M.MAV_RESULT_ACCEPTED:
+            self.heartbeat(time_s)
+
+    def _param(self, t: str, msg, time_s: float, src: tuple[int, int]) -> None:
+        names = list(self.params)
+
+        def value(i):
+            name = names[i]
+            kind = M.MAV_PARAM_TYPE_INT32 if name == "SYSID_THISMAV" else M.MAV_PARAM_TYPE_REAL32
+            self._send(self.mav.param_value_encode(name.encode(), float(self.params[name]), kind, len(names), i), time_s)
+
+        if t == "PARAM_REQUEST_LIST":
+            for i in range(len(names)):
+                value(i)
+            return
+        pid = msg.param_id.decode(errors="replace") if isinstance(msg.param_id, bytes) else str(msg.param_id)
+        pid = pid.rstrip("\x00")
+        idx = names.index(pid) if pid in names else (int(msg.param_index) if t == "PARAM_REQUEST_READ" else -1)
+        if not 0 <= idx < len(names):
+            self._refuse("unknown parameter", src, time_s)
+            return
+        if t == "PARAM_SET":
+            self._refuse("parameters are read-only", src, time_s, f"{names[idx]} is read-only here")
+        value(idx)
 
     # --- handing setpoints to the carrier
     def apply_due(self, time_s: float, tolerance_s: float) -> None:
-        """Give the carrier the newest queued setpoint whose time has come (time <= now + tol)."""
+        """Give the carrier the newest queued setpoint whose time has come (time <= now + tol,
+        and past any impairment's latency)."""
         if not self.queue:
             return
-        due = [sp for sp in self.queue if sp.time_s <= time_s + tolerance_s]
+        last = self.applied_time_s if self.applied_time_s is not None else -math.inf
+        due = [e for e in self.queue if last < e[0].time_s <= time_s + tolerance_s and e[1] <= time_s + 1e-9]
         if not due:
+            if self.queue and self.queue[0][0].time_s <= last:
+                self.queue = [e for e in self.queue if e[0].time_s > last]  # older than what flies: stale
             return
-        sp = max(due, key=lambda s: s.time_s)
-        self.queue = [s for s in self.queue if s.time_s > sp.time_s]
+        sp = max(due, key=lambda e: e[0].time_s)[0]
+        self.queue = [e for e in self.queue if e[0].time_s > sp.time_s]
         self.carrier.set_setpoint(sp)
         self.applied_time_s = sp.time_s
         self.stats.setpoints_applied += 1
@@ -399,9 +489,11 @@ class VehicleBridge:
 class LoadPublisher:
     """The load's pose for ground stations: a MAV_TYPE_GENERIC vehicle, system id 100."""
 
-    def __init__(self, origin: GeodeticOrigin, outlet: Outlet):
+    def __init__(self, origin: GeodeticOrigin, outlet: Outlet, key: bytes | None = None):
         self.origin, self.outlet = origin, outlet
         self.mav = new_parser(LOAD_SYSID, 1)
+        if key is not None:
+            sign_outgoing(self.mav, key, carrier_link_id(LOAD_SYSID))
         self._next_hb = 0.0
         self._next_pos = 0.0
 
@@ -429,4 +521,5 @@ class LoadPublisher:
             out.append(self.mav.named_value_float_encode(ms, b"POS_ERR", float(pos_err_m)))
             out.append(self.mav.named_value_float_encode(ms, b"ATT_ERR", float(att_err_deg)))
         for msg in out:
+            keep_clock(self.mav)
             self.outlet.copy(time_s, msg.pack(self.mav))

@@ -2,7 +2,10 @@
 
 - MAVLink 2 (pymavlink's v20 common dialect).
 - Carrier i (0-based) is system id i + 1, component 1 (MAV_COMP_ID_AUTOPILOT1),
-  MAV_TYPE_FIXED_WING, MAV_AUTOPILOT_GENERIC, each on its own UDP port on 127.0.0.1.
+  MAV_TYPE_FIXED_WING, each on its own UDP port on 127.0.0.1. Its HEARTBEAT declares
+  MAV_AUTOPILOT_PX4 and encodes its mode as PX4 does (main mode in bits 16-23 of custom_mode,
+  sub mode in bits 24-31), so that MAVProxy and QGroundControl name the modes: MANUAL,
+  OFFBOARD, AUTO.LOITER. Only the encoding is PX4's; the vehicle behind it is nonstop-mav's.
 - The streamer is system id 245, component MAV_COMP_ID_ONBOARD_COMPUTER (191), and announces
   itself with a 1 Hz HEARTBEAT (MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID).
 - The load's pose is published as system id 100 (MAV_TYPE_GENERIC), so a ground station
@@ -12,7 +15,8 @@
   the streamer stamps each setpoint with the phase-clock time it is for: setpoint j is for
   tick_ms(j, rate) (the tick grid, shared by the streamer and the vehicles that wait for it).
 
-Custom modes (HEARTBEAT.custom_mode, MAV_CMD_DO_SET_MODE param2), shown by name in STATUSTEXT:
+- Signing: MAVLink 2 signing on every link of a team, one key per team (mavlink/signing.py);
+  the streamer signs on link id 1, each carrier on link id 10 + its system id.
 """
 
 from __future__ import annotations
@@ -29,11 +33,33 @@ GCS_DEFAULT = "udpout:127.0.0.1:14550"
 CARRIER_BASE_PORT = 14600  # carrier i listens on 127.0.0.1:(14601 + i) unless the mission says otherwise
 SETPOINT_RATE_HZ_DEFAULT = 50.0
 
-MODE_MANUAL = 0
-MODE_OFFBOARD = 1  # follow SET_POSITION_TARGET_* (PX4 OFFBOARD, ArduPilot GUIDED)
-MODE_LOITER = 2  # circle the last target (setpoint loss fallback)
+AUTOPILOT = mavlink2.MAV_AUTOPILOT_PX4  # the mode encoding carriers declare (see above)
+
+
+def px4_mode(main: int, sub: int = 0) -> int:
+    """HEARTBEAT.custom_mode of PX4 main mode `main` and sub mode `sub`."""
+    return (main << 16) | (sub << 24)
+
+
+def px4_main_sub(custom_mode: int) -> tuple[int, int]:
+    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+
+
+MODE_MANUAL = px4_mode(1)  # PX4 MANUAL
+MODE_OFFBOARD = px4_mode(6)  # PX4 OFFBOARD: follow SET_POSITION_TARGET_*
+MODE_LOITER = px4_mode(4, 3)  # PX4 AUTO.LOITER: circle the last target (setpoint loss fallback)
 MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_OFFBOARD: "OFFBOARD", MODE_LOITER: "LOITER"}
 MODE_BY_NAME = {v: k for k, v in MODE_NAMES.items()}
+
+STREAMER_LINK_ID = 1
+
+
+def carrier_link_id(sysid: int) -> int:
+    return (10 + sysid) & 0xFF
+
+
+GCS_SYSID = 255  # ground stations' customary system id (MAVProxy, QGroundControl)
+GCS_COMPID = mavlink2.MAV_COMP_ID_MISSIONPLANNER  # 190
 
 # SET_POSITION_TARGET type_mask bits: a set bit means "ignore this field".
 IGNORE_POS = 0b000000111
@@ -56,6 +82,7 @@ TELEMETRY_PERIODS_S = {
     "ATTITUDE": 0.1,
     "VFR_HUD": 0.25,
     "NAMED_VALUE_FLOAT": 0.1,
+    "NAMED_VALUE_INT": 1.0,
 }
 
 

@@ -21,12 +21,12 @@ import select
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from ..carriers.base import TargetSource
 from ..physics.geodesy import GeodeticOrigin, ned_to_geodetic
-from .bridge import UdpSocket
 from .conventions import (
     IGNORE_YAW,
     IGNORE_YAW_RATE,
@@ -34,15 +34,19 @@ from .conventions import (
     MODE_OFFBOARD,
     SETPOINT_RATE_HZ_DEFAULT,
     STREAMER_COMPID,
+    STREAMER_LINK_ID,
     STREAMER_SYSID,
     carrier_sysid,
     mavlink2,
     new_parser,
     parse_datagram,
     parse_udp_endpoint,
+    px4_main_sub,
     tick_index,
     tick_ms,
 )
+from .signing import Verifier, keep_clock, sign_outgoing
+from .udp import UdpSocket
 
 M = mavlink2
 
@@ -57,24 +61,44 @@ class StreamerConfig:
     duration_s: float = 120.0
     connect_timeout_s: float = 30.0
     lead_s: float = 0.5  # lockstep: how far ahead of the reported clock to stream
+    key: bytes | None = None  # the team's signing key (None: signing off)
+    hold_after_loss_s: float | None = None  # a carrier silent this long after its last message: team safe action (None: never)
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
 
 
 @dataclass
 class StreamReport:
+    """What the streamer did and saw. refused: per reason, received packets it did not trust
+    (strangers' addresses, missing or bad signatures, replays, clock jumps it cannot explain);
+    safe_action_s: when it switched the team to the safe action (None: never)."""
+
     status: str = "ok"
     setpoints_sent: list[int] = field(default_factory=list)
     link_losses: list[dict] = field(default_factory=list)
     sim_time_s: float = 0.0
     messages_received: int = 0
     malformed_received: int = 0
+    refused: dict[str, int] = field(default_factory=dict)
+    safe_action_s: float | None = None
 
 
 class Streamer:
-    """Streams `targets` (hook targets in local NED at `origin`) to the vehicles of cfg.endpoints."""
+    """Streams `targets` (hook targets in local NED at `origin`) to the vehicles of cfg.endpoints.
 
-    def __init__(self, targets: TargetSource, origin: GeodeticOrigin, cfg: StreamerConfig, log=None):
+    It trusts only its own carriers: a datagram must come from the address it streams to, and,
+    with a team key, be signed (mavlink/signing.py); a clock jump no elapsed time explains is
+    refused, not adopted. safe_action(t0) -> TargetSource: the team's safe action from t0, which
+    the streamer switches everyone to when one carrier has been silent for
+    cfg.hold_after_loss_s (that carrier's companion goes there on its own; the others follow it
+    together).
+    """
+
+    MAX_CLOCK_RATE = {True: 1000.0, False: 1.5}  # lockstep, wall clock (times the speed-up)
+
+    def __init__(self, targets: TargetSource, origin: GeodeticOrigin, cfg: StreamerConfig, log=None,
+                 safe_action: Callable[[float], TargetSource] | None = None):
         self.targets, self.origin, self.cfg = targets, origin, cfg
+        self.safe_action = safe_action
         self.n = len(cfg.endpoints)
         self.log = log or (lambda s: print(s, file=sys.stderr, flush=True))
         self.socks = []
@@ -84,7 +108,11 @@ class Streamer:
                 raise ValueError(f"{ep!r}: the streamer connects out to vehicles; use udpout:HOST:PORT")
             self.socks.append(UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port)))
         self.mav = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+        if cfg.key is not None:
+            sign_outgoing(self.mav, cfg.key, STREAMER_LINK_ID)
+        self.verifier = Verifier(cfg.key)
         self.parsers = [new_parser() for _ in range(self.n)]
+        self.clock_wall = [None] * self.n  # wall time of each vehicle's last clock update
         self.report = StreamReport(setpoints_sent=[0] * self.n)
         self.seen_hb = [False] * self.n
         self.acked = [{M.MAV_CMD_DO_SET_MODE: False, M.MAV_CMD_COMPONENT_ARM_DISARM: False} for _ in range(self.n)]
@@ -97,7 +125,11 @@ class Streamer:
 
     # --- plumbing
     def _send(self, i: int, msg) -> None:
+        keep_clock(self.mav)
         self.socks[i].send(msg.pack(self.mav))
+
+    def _refuse(self, reason: str) -> None:
+        self.report.refused[reason] = self.report.refused.get(reason, 0) + 1
 
     def _heartbeat_all(self) -> None:
         for i in range(self.n):
@@ -109,7 +141,10 @@ class Streamer:
         for i, s in enumerate(self.socks):
             if s not in r:
                 continue
-            for data, _, _ in s.recv_all():
+            for data, addr, _ in s.recv_all():
+                if addr != s.target and not (addr[1] == s.target[1] and s.target[0] == "localhost"):
+                    self._refuse("datagram from a stranger's address")
+                    continue
                 for msg in parse_datagram(self.parsers[i], data):
                     t = msg.get_type()
                     if t == "BAD_DATA":
@@ -117,18 +152,34 @@ class Streamer:
                         continue
                     if msg.get_srcSystem() != carrier_sysid(i):
                         continue
+                    why = self.verifier.check(msg.get_msgbuf(), msg.get_srcSystem(), msg.get_srcComponent())
+                    if why is not None:
+                        self._refuse(why)
+                        continue
+                    ms = getattr(msg, "time_boot_ms", None)
+                    if ms is not None and ms > 0 and not self._plausible_clock(i, ms / 1000.0, wall):
+                        self._refuse("clock jump")
+                        continue
                     self.report.messages_received += 1
                     self.last_heard[i] = self.now()
                     if t == "HEARTBEAT":
                         self.seen_hb[i] = True
                     elif t == "COMMAND_ACK" and msg.result == M.MAV_RESULT_ACCEPTED and msg.command in self.acked[i]:
                         self.acked[i][msg.command] = True
-                    ms = getattr(msg, "time_boot_ms", None)
                     if ms is not None and ms > 0:
                         ts = ms / 1000.0
-                        self.clock[i] = max(self.clock[i], ts)
+                        if ts > self.clock[i]:
+                            self.clock[i], self.clock_wall[i] = ts, wall
                         self.offset = max(self.offset, ts - self.cfg.speedup * wall)
                         self.last_heard[i] = max(self.last_heard[i], self.now())
+
+    def _plausible_clock(self, i: int, ts: float, wall: float) -> bool:
+        """A vehicle's clock may run ahead only as fast as the simulation can: at most
+        MAX_CLOCK_RATE times the wall time since its last update, plus a second."""
+        if self.clock_wall[i] is None:
+            return ts <= self.cfg.duration_s + 3600.0 if self.cfg.lockstep else True
+        rate = self.MAX_CLOCK_RATE[self.cfg.lockstep] * (1.0 if self.cfg.lockstep else self.cfg.speedup)
+        return ts <= self.clock[i] + rate * (wall - self.clock_wall[i]) + 1.0
 
     def now(self) -> float:
         """The shared phase clock (s)."""
@@ -190,6 +241,10 @@ class Streamer:
         self.log(f"streamer: {self.n} carriers answered")
         return True
 
+    def _start_tick(self) -> int:
+        """The tick of the phase clock now: a streamer started mid-flight streams from here."""
+        return tick_index(self.now(), self.cfg.rate_hz)
+
     def take_control(self) -> bool:
         t_end = time.perf_counter() + self.cfg.connect_timeout_s
         next_try = 0.0
@@ -202,16 +257,20 @@ class Streamer:
             if w >= next_try:
                 next_try = w + 0.3
                 self._heartbeat_all()
+                j0 = self._start_tick()
                 for i in range(self.n):
-                    self._send_tick(i, 0)  # a setpoint stream must exist before OFFBOARD
+                    self._send_tick(i, j0)  # a setpoint stream must exist before OFFBOARD
                     if not self.acked[i][M.MAV_CMD_DO_SET_MODE]:
+                        main, sub = px4_main_sub(MODE_OFFBOARD)
                         self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_DO_SET_MODE, 0,
-                                                                   M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_OFFBOARD, 0, 0, 0, 0, 0))
+                                                                   M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, 0, 0, 0, 0))
                     if not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM]:
                         self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
             self._receive(0.02)
+        j0 = self._start_tick()
         for i in range(self.n):
-            self._send_tick(i, 0)
+            self._send_tick(i, j0)
+            self.next_tick[i] = j0
         self.log("streamer: every carrier is armed in OFFBOARD; streaming")
         return True
 
@@ -265,12 +324,22 @@ class Streamer:
                 self.report.link_losses.append({"carrier": i, "sysid": carrier_sysid(i), "lost_at_s": round(t, 3),
                                                 "silent_s": round(silent, 3), "regained_at_s": None})
                 self.log(f"streamer: LINK LOST to carrier {i} (system {carrier_sysid(i)}): no message for {silent:.1f} s")
+                hold = self.cfg.hold_after_loss_s
+                if hold is not None and self.safe_action is not None and self.report.safe_action_s is None:
+                    # that carrier's companion begins the safe action after its hold: all follow it together
+                    t0 = self.last_heard[i] + hold
+                    self.targets, self._ticks = self.safe_action(t0), {}
+                    self.report.safe_action_s = round(t0, 3)
+                    self.log(f"streamer: the team follows carrier {i} into the safe action at t = {t0:.2f} s")
             elif self.lost[i] and silent < 1.0:
                 self.lost[i] = False
-                self.report.link_losses[-1]["regained_at_s"] = round(t, 3)
+                open_loss = next(x for x in reversed(self.report.link_losses) if x["carrier"] == i)
+                open_loss["regained_at_s"] = round(t, 3)
                 self.log(f"streamer: link to carrier {i} regained")
 
     def run(self, stop_event=None) -> StreamReport:
+        """Connect, take control, stream until the flight ends or stop_event (anything with
+        is_set()) is set."""
         try:
             if self.connect() and self.take_control():
                 self.stream(stop_event)

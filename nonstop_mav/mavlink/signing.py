@@ -1,0 +1,126 @@
+"""MAVLink 2 message signing for a team: key files, signing what is sent, checking what arrives.
+
+A team shares one 32-byte secret key (a key file: 64 hexadecimal characters, created by
+`nonstop-mav keygen`). Every packet a member sends carries the MAVLink 2 signature: link id,
+a 48-bit timestamp (10 microseconds since 2015-01-01 00:00 UTC) and the first 6 bytes of
+SHA-256(key, packet). What arrives is checked here, not by pymavlink: pymavlink records a
+stream's new timestamp before it checks the signature, so one forged packet with a far-future
+timestamp locks the genuine stream out, and it accepts a new stream's timestamp up to a minute
+old. Verifier records a timestamp only for a packet whose signature is good, refuses any
+timestamp not above the last one of its stream (a replay), and any that runs more than
+FUTURE_S ahead of its own clock.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import os
+import secrets
+import struct
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+
+KEY_BYTES = 32
+EPOCH_2015_S = 1420070400.0
+FUTURE_S = 60.0
+"""A signed timestamp more than this far ahead of the receiver's clock is refused."""
+
+
+def timestamp_now() -> int:
+    """The current MAVLink signing timestamp (units of 10 us since 2015-01-01 00:00 UTC)."""
+    return int((time.time() - EPOCH_2015_S) * 1e5)
+
+
+def new_key() -> bytes:
+    return secrets.token_bytes(KEY_BYTES)
+
+
+def write_key(path: str | Path, key: bytes) -> None:
+    """Write a key file readable by its owner only (0600); refuses to overwrite."""
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        raise InputError(f"{path}: exists; a team key is not overwritten (remove it first)") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot create the key file ({e.strerror})") from None
+    with os.fdopen(fd, "w") as f:
+        f.write(key.hex() + "\n")
+
+
+def read_key(path: str | Path) -> bytes:
+    """A key file's 32 bytes; InputError naming the problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="ascii").strip()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such key file (create one with `nonstop-mav keygen {path}`)") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read the key file ({e})") from None
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) != KEY_BYTES:
+        raise InputError(f"{path}: not a key file (expected {2 * KEY_BYTES} hexadecimal characters)")
+    return key
+
+
+def sign_outgoing(mav, key: bytes, link_id: int) -> None:
+    """Make a pymavlink encoder sign every packet it packs with `key` on link `link_id`."""
+    mav.signing.secret_key = key
+    mav.signing.link_id = link_id & 0xFF
+    mav.signing.timestamp = timestamp_now()
+    mav.signing.sign_outgoing = True
+
+
+def keep_clock(mav) -> None:
+    """Keep an encoder's signing timestamp at least the wall clock (pymavlink only counts up)."""
+    if mav.signing.sign_outgoing:
+        now = timestamp_now()
+        if mav.signing.timestamp < now:
+            mav.signing.timestamp = now
+
+
+@dataclass
+class Verifier:
+    """Checks the signatures of received packets (key None: accepts everything, signing off).
+
+    Counts: accepted, unsigned (no signature), bad (wrong signature), replayed (timestamp not
+    above the stream's last), future (timestamp too far ahead)."""
+
+    key: bytes | None
+    last: dict[tuple[int, int, int], int] = field(default_factory=dict)
+    counts: dict[str, int] = field(default_factory=lambda: {"accepted": 0, "unsigned": 0, "bad": 0, "replayed": 0, "future": 0})
+    max_streams: int = 1024
+
+    def check(self, msgbuf: bytes, src_system: int, src_component: int) -> str | None:
+        """None if the packet may be used, else the reason it is refused."""
+        if self.key is None:
+            return None
+        if len(msgbuf) < 12 + 13 or msgbuf[0] != 0xFD or not msgbuf[2] & 0x01:
+            self.counts["unsigned"] += 1
+            return "unsigned"
+        link_id = msgbuf[-13]
+        tlow, thigh = struct.unpack("<IH", bytes(msgbuf[-12:-6]))
+        stamp = tlow + (thigh << 32)
+        digest = hashlib.sha256(self.key + bytes(msgbuf[:-6])).digest()[:6]
+        if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
+            self.counts["bad"] += 1
+            return "bad signature"
+        stream = (link_id, src_system, src_component)
+        if stamp <= self.last.get(stream, -1):
+            self.counts["replayed"] += 1
+            return "replayed"
+        if stamp > timestamp_now() + int(FUTURE_S * 1e5):
+            self.counts["future"] += 1
+            return "timestamp in the future"
+        if stream not in self.last and len(self.last) >= self.max_streams:
+            self.last.pop(next(iter(self.last)))  # bounded: forget the oldest stream
+        self.last[stream] = stamp
+        self.counts["accepted"] += 1
+        return None

@@ -1,0 +1,147 @@
+"""UDP for MAVLink: a socket with kernel receive timestamps and a bounded peer table, and an
+impairment that degrades a link on purpose (loss, bursts, latency) for tests and benchmarks."""
+
+from __future__ import annotations
+
+import math
+import socket
+import struct
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+_SO_TIMESTAMPNS = 35  # Linux: the kernel stamps each datagram's arrival (struct timespec, CLOCK_REALTIME)
+_STAMP_SPACE = socket.CMSG_SPACE(16)
+
+
+def _kernel_stamp(ancillary) -> float:
+    """The receive timestamp among a datagram's ancillary data (s since the epoch), else now."""
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(data) >= 16:
+            sec, nsec = struct.unpack("qq", data[:16])
+            return sec + 1e-9 * nsec
+    return time.time()
+
+
+class UdpSocket:
+    """A non-blocking UDP socket that sends to one fixed address (udpout) or, bound (udpin), to
+    the peers its owner accepts with add_peer(): at most MAX_PEERS, the least recently heard
+    dropped first, so a flood of strangers from ever-new ports cannot grow it.
+
+    recv_all() returns each datagram with its arrival time: the kernel's receive timestamp where
+    the platform gives one (Linux), so the arrival is measured when the datagram reached the
+    socket and not when this process got round to reading it; time.time() otherwise.
+    """
+
+    MAX_PEERS = 4
+
+    def __init__(self, bind: tuple[str, int] | None = None, target: tuple[str, int] | None = None):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+            self._stamped = sys.platform.startswith("linux")
+        except OSError:
+            self._stamped = False
+        if bind is not None:
+            self.sock.bind(bind)  # no SO_REUSEADDR: two vehicles on one port must fail loudly
+        self.target = target
+        self.peers: list[tuple[str, int]] = [] if target is None else [target]
+        self.pinned: set[tuple[str, int]] = set()
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def recv_all(self) -> list[tuple[bytes, tuple[str, int], float]]:
+        """Every waiting datagram as (data, sender, arrival time in s since the epoch)."""
+        out = []
+        while True:
+            try:
+                if self._stamped:
+                    data, anc, _flags, addr = self.sock.recvmsg(65535, _STAMP_SPACE)
+                    arrival = _kernel_stamp(anc)
+                else:
+                    (data, addr), arrival = self.sock.recvfrom(65535), time.time()
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:  # e.g. ICMP port unreachable reported on a udpout socket
+                continue
+            out.append((data, addr, arrival))
+
+    def add_peer(self, addr: tuple[str, int], pin: bool = False) -> None:
+        """Reply to addr from now on (a bound socket): the most recent MAX_PEERS are kept, and a
+        pinned peer (the vehicle's controller) is never dropped."""
+        if self.target is not None:
+            return
+        if pin:
+            self.pinned.add(addr)
+        if addr in self.peers:
+            if self.peers[-1] != addr:
+                self.peers.remove(addr)
+                self.peers.append(addr)
+            return
+        self.peers.append(addr)
+        while len(self.peers) > self.MAX_PEERS + len(self.pinned):
+            drop = next((p for p in self.peers if p not in self.pinned), None)
+            if drop is None:
+                break
+            self.peers.remove(drop)
+
+    def send(self, packet: bytes) -> None:
+        for p in self.peers:
+            try:
+                self.sock.sendto(packet, p)
+            except OSError:
+                pass  # nobody listening (a ground station that is not running): not our problem
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+@dataclass
+class LinkImpairment:
+    """A radio link degraded on purpose, on the simulation clock (so lockstep stays deterministic).
+
+    loss: the share of packets dropped at random; bursts of burst_s seconds in which every packet
+    is dropped arrive at random at burst_rate_hz on average (a Poisson process); latency_s
+    delays what gets through. Seeded: the same seed drops the same packets.
+    """
+
+    loss: float = 0.0
+    burst_s: float = 0.0
+    burst_rate_hz: float = 0.0
+    latency_s: float = 0.0
+    seed: int = 0
+    dropped: int = 0
+    passed: int = 0
+    _rng: np.random.Generator = field(init=False, repr=False)
+    _burst_end: float = field(init=False, default=-math.inf)
+    _next_burst: float = field(init=False, default=math.inf)
+
+    def __post_init__(self):
+        self._rng = np.random.default_rng(self.seed)
+        if self.burst_s > 0 and self.burst_rate_hz > 0:
+            self._next_burst = self._rng.exponential(1.0 / self.burst_rate_hz)
+
+    @property
+    def active(self) -> bool:
+        return self.loss > 0 or (self.burst_s > 0 and self.burst_rate_hz > 0) or self.latency_s > 0
+
+    def passes(self, time_s: float) -> bool:
+        """Whether a packet received at time_s gets through."""
+        while time_s >= self._next_burst:
+            self._burst_end = self._next_burst + self.burst_s
+            self._next_burst = self._burst_end + self._rng.exponential(1.0 / self.burst_rate_hz)
+        ok = time_s >= self._burst_end and not (self.loss > 0 and self._rng.random() < self.loss)
+        if ok:
+            self.passed += 1
+        else:
+            self.dropped += 1
+        return ok
