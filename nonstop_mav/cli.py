@@ -117,6 +117,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
     _check_clock_args(args)
     link = _link_spec(args)
     m = load_mission(args.mission)
+    signing = args.signing or m.flight.signing
+    if signing not in ("auto", "off"):
+        read_key(signing)  # a bad key file fails before anything is written
     out = _out_dir(args.out or str(Path("out") / m.name))  # before planning: a bad folder fails at once
     m, plan = _mission_and_plan(args)
     if not plan.feasible:
@@ -156,8 +159,10 @@ def cmd_stream(args: argparse.Namespace) -> int:
 
 
 def cmd_keygen(args: argparse.Namespace) -> int:
-    write_key(args.path, new_key())
-    print(f"wrote a team key to {args.path} (owner-only); give it to every member: flight.signing: {args.path}")
+    passphrase, _ = new_key()
+    write_key(args.path, passphrase)
+    print(f"wrote a team key to {args.path} (owner-only); give it to every member: flight.signing: {args.path}; "
+          "a ground station takes its passphrase (MAVProxy: signing key PASSPHRASE)")
     return 0
 
 

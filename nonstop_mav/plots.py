@@ -80,14 +80,17 @@ def plot_profiles(orbit: Orbit, m: Mission, path: Path, title: str = "") -> None
     plt.close(fig)
 
 
-def plot_flight(log: FlightLog, orbit: Orbit, path: Path, title: str = "", airspeed_limits=None, tension_limits=None) -> None:
-    """Load position and attitude error, cable tensions and airspeeds against time."""
-    pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
+def plot_flight(log: FlightLog, orbit: Orbit, path: Path, title: str = "", airspeed_limits=None, tension_limits=None,
+                load_ref_ned_m=None) -> None:
+    """Load position and attitude error (from the held pose, or load_ref_ned_m (steps, 3) where
+    the load is meant to be), cable tensions and airspeeds against time."""
+    ref = np.broadcast_to(orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m, log.load_pos_ned_m.shape)
+    pe, ae = load_errors(log, ref, orbit.R_ned_from_frd)
     t = log.time_s
     fig, axs = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
     axs[0].plot(t, pe, color="k", lw=1.0, label="|position error|")
     for j, name in enumerate("NED"):
-        axs[0].plot(t, log.load_pos_ned_m[:, j] - orbit.load_pos_ned_m[j], lw=0.8, label=f"{name} error")
+        axs[0].plot(t, log.load_pos_ned_m[:, j] - ref[:, j], lw=0.8, label=f"{name} error")
     axs[0].set_ylabel("load position error [m]")
     axs[0].legend(fontsize=7, ncol=4)
     axs[1].plot(t, ae, color="k", lw=1.0)

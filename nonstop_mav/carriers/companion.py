@@ -46,12 +46,29 @@ class FailsafeConfig:
     descent_mps: float = 0.5
 
 
+def descent_m(t_s, t0_s: float, depth_m: float, rate_mps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The safe action's lowering (m, + down) and its rate and acceleration at times t_s: a ramp
+    from t0_s to depth_m with zero speed at both ends, d = depth (1 - cos(pi tau)) / 2 with
+    tau = (t - t0) / T and T = depth / rate (rate: the mean vertical speed, m/s)."""
+    t = np.asarray(t_s, float)
+    if depth_m <= 0:
+        z = np.zeros_like(t)
+        return z, z, z
+    T = depth_m / rate_mps
+    tau = np.clip((t - t0_s) / T, 0.0, 1.0)
+    on = (tau > 0) & (tau < 1)
+    w = math.pi / T
+    d = 0.5 * depth_m * (1.0 - np.cos(math.pi * tau))
+    v = np.where(on, 0.5 * depth_m * w * np.sin(math.pi * tau), 0.0)
+    a = np.where(on, 0.5 * depth_m * w * w * np.cos(math.pi * tau), 0.0)
+    return d, v, a
+
+
 class LoweredTargets:
-    """`targets` lowered from time t0_s by depth_m on a smooth ramp (zero speed at both ends):
-    d(t) = depth (1 - cos(pi tau)) / 2, tau = (t - t0) / T, T = depth / rate. A TargetSource."""
+    """`targets` lowered from time t0_s by depth_m at a mean rate_mps (descent_m). A TargetSource."""
 
     def __init__(self, targets: TargetSource, t0_s: float, depth_m: float, rate_mps: float):
-        self.base, self.t0_s, self.depth_m = targets, float(t0_s), float(depth_m)
+        self.base, self.t0_s, self.depth_m, self.rate_mps = targets, float(t0_s), float(depth_m), float(rate_mps)
         self.duration_s = depth_m / rate_mps if depth_m > 0 else 0.0
 
     @property
@@ -60,14 +77,10 @@ class LoweredTargets:
 
     def targets(self, t_s: np.ndarray):
         pos, vel, acc = (a.copy() for a in self.base.targets(t_s))
-        if self.duration_s <= 0:
-            return pos, vel, acc
-        tau = np.clip((np.asarray(t_s, float) - self.t0_s) / self.duration_s, 0.0, 1.0)
-        on = (tau > 0) & (tau < 1)
-        w = math.pi / self.duration_s
-        pos[..., 2] += (0.5 * self.depth_m * (1.0 - np.cos(math.pi * tau)))[..., None]
-        vel[..., 2] += np.where(on, 0.5 * self.depth_m * w * np.sin(math.pi * tau), 0.0)[..., None]
-        acc[..., 2] += np.where(on, 0.5 * self.depth_m * w * w * np.cos(math.pi * tau), 0.0)[..., None]
+        d, v, a = descent_m(t_s, self.t0_s, self.depth_m, self.rate_mps)
+        pos[..., 2] += d[..., None]
+        vel[..., 2] += v[..., None]
+        acc[..., 2] += a[..., None]
         return pos, vel, acc
 
 

@@ -22,6 +22,8 @@ The summary's status says what happened to the load:
 - degraded: the load held, but something did not (the reasons are listed); a limit the plan
   itself breaks (the paper's missions) was the planner's to report and is not counted again;
 - lost: the load left its safety envelope (flight.safety) at some moment of the flight.
+Load errors are measured from where the load is meant to be: the held pose, lowered with the
+formation once the team's safe action has begun (load_reference).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..carriers.companion import FailsafeConfig
+from ..carriers.companion import FailsafeConfig, descent_m
 from ..carriers.factory import make_carriers
 from ..errors import InputError
 from ..mavlink.bridge import LoadPublisher
@@ -57,8 +59,9 @@ from ..sim.rigid import LoadParams
 from .host import FlightAborted, MavlinkFleet, bind_ports
 from .streamer_process import run_streamer_process
 
-STREAMER_SILENT_S = 2.0
-"""A streamer not heard by any carrier for this long (wall clock) is reported as silent."""
+STREAMER_SILENT_S = 1.5
+"""A streamer not heard by any carrier for this long (wall clock) is reported as silent (checked
+four times a second: within 1.75 s)."""
 
 
 @dataclass
@@ -85,7 +88,8 @@ class FlyOptions:
     signing: str = "mission"  # "mission": flight.signing; "off"; "auto"; or a key file
     link: LinkSpec = field(default_factory=LinkSpec)
     endpoints: list[str] | None = None  # override the mission's flight.carriers
-    link_down: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
+    streamer_endpoints: list[str] | None = None  # where the streamer connects (default: endpoints), e.g. a radio relay
+    link_down: dict[int, float | tuple[float, float]] = field(default_factory=dict)  # fault injection: carrier -> sim time (or (down, up))
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection in the streamer
     connect_timeout_s: float = 30.0
 
@@ -143,8 +147,8 @@ def team_key(m: Mission, opts: FlyOptions, out: Path) -> tuple[bytes | None, str
     if choice == "auto":
         path = out / "team.key"
         path.unlink(missing_ok=True)
-        key = new_key()
-        write_key(path, key)
+        passphrase, key = new_key()
+        write_key(path, passphrase)
         return key, str(path)
     return read_key(choice), choice
 
@@ -185,7 +189,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
     stop = ctx.Event()
-    scfg = StreamerConfig(endpoints=endpoints, rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
+    scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
                           hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
@@ -227,10 +231,12 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     if flog is None:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
     write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
+    summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe)
     ac = m.aircraft
     plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
-                (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n))
-    return _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe)
+                (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n),
+                load_ref_ned_m=load_reference(plan, flog, failsafe, host_stats, srep)[0])
+    return summary
 
 
 def _streamer_report(proc, results) -> dict:
@@ -250,12 +256,31 @@ def _streamer_report(proc, results) -> dict:
     return rep or {"status": "streamer did not report", "setpoints_sent": [], "link_losses": [], "refused": {}}
 
 
+def load_reference(plan: Plan, flog: FlightLog, failsafe: FailsafeConfig, host_stats: list[dict], srep: dict):
+    """Where the load is meant to be at each logged step (steps, 3), and when the team's safe
+    action began: the held position, lowered by the mean of the carriers' descents (each from
+    its companion's DESCEND, else from the streamer's switch to the safe action). (None, None)
+    when no carrier began one."""
+    t0s = []
+    for h in host_stats:
+        comp = h["companion"]
+        t0 = next((t for t, mo in comp["events"] if mo == "DESCEND"), None) if comp else None
+        t0s.append(t0 if t0 is not None else srep.get("safe_action_s"))
+    if all(t is None or t >= flog.time_s[-1] for t in t0s):
+        return None, None
+    d = sum(descent_m(flog.time_s, t0, failsafe.descent_m, failsafe.descent_mps)[0] for t0 in t0s if t0 is not None) / len(t0s)
+    ref = np.tile(plan.orbit.load_pos_ned_m, (len(d), 1))
+    ref[:, 2] += d
+    return ref, min(t for t in t0s if t is not None)
+
+
 def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], watch_events: list[dict],
-             srep: dict) -> tuple[str, list[str]]:
+             srep: dict, load_ref_ned_m=None) -> tuple[str, list[str]]:
     """ok, degraded or lost, with the reasons (see the module docstring)."""
     m = plan.mission
     safe = m.flight.safety
-    pe, ae = load_errors(flog, plan.orbit.load_pos_ned_m, plan.orbit.R_ned_from_frd)
+    ref = plan.orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m
+    pe, ae = load_errors(flog, ref, plan.orbit.R_ned_from_frd)
     if pe.max() > safe.load_position_error_max_m or ae.max() > safe.load_attitude_error_max_deg:
         return "lost", [f"the load left its safety envelope: {pe.max():.2f} m and {ae.max():.1f} deg "
                         f"(flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"]
@@ -286,9 +311,17 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
 
 def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rate, opts, out, key_source, failsafe) -> dict:
     orbit = plan.orbit
-    met = flight_metrics(flog, orbit)
-    whole = flight_metrics(flog, orbit, skip_s=0.0)
-    verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep)
+    ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
+    met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
+    whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
+    verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref)
+    safe_action = None
+    if ref is not None:
+        pe, ae = load_errors(flog, ref, orbit.R_ned_from_frd)
+        during = flog.time_s >= t_safe
+        safe_action = {"start_s": t_safe, "depth_m": failsafe.descent_m, "rate_mps": failsafe.descent_mps,
+                       "lowered_m": float(ref[-1, 2] - orbit.load_pos_ned_m[2]),
+                       "load_position_error_m_max": float(pe[during].max()), "load_attitude_error_deg_max": float(ae[during].max())}
     if status is None:
         status = verdict
     else:
@@ -333,6 +366,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
                      "safe_action_s": srep.get("safe_action_s")},
         "refused": refused,
         "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
+                     "safe_action": safe_action,
                      "events": [[h["sysid"], e] for h in host_stats if h["companion"] for e in h["companion"]["events"]],
                      "link_setpoints_ignored": sum(h["companion"]["link_setpoints_ignored"] for h in host_stats if h["companion"])},
         "dropped_by_impairment": sum(h["dropped_by_impairment"] for h in host_stats),

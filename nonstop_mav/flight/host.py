@@ -76,14 +76,14 @@ class MavlinkFleet:
     companions' rule; key: the team's signing key (None: signing off); impairment: a function
     carrier index -> LinkImpairment of its radio (None: a clean link). controller_alive() is
     asked while waiting for control; connect_timeout_s bounds that wait. link_down: fault
-    injection, carrier index -> simulation time its radio link dies.
+    injection, carrier index -> simulation time its radio link dies, or (dies, comes back).
     """
 
     def __init__(self, carriers: list[Carrier], ports: list[int], origin: GeodeticOrigin, gcs: str | None,
                  tlog_path: str, *, lockstep: bool, speedup: float, rate_hz: float, gcs_source: str = "--gcs",
                  plan: TargetSource | None = None, failsafe: FailsafeConfig | None = None, key: bytes | None = None,
                  impairment: Callable[[int], LinkImpairment] | None = None, params: dict[str, float] | None = None,
-                 link_down: dict[int, float] | None = None, connect_timeout_s: float = 60.0,
+                 link_down: dict[int, float | tuple[float, float]] | None = None, connect_timeout_s: float = 60.0,
                  controller_alive: Callable[[], bool] = lambda: True, say=None):
         self.lockstep, self.speedup, self.rate_hz = lockstep, speedup, rate_hz
         self.connect_timeout_s, self.controller_alive = connect_timeout_s, controller_alive
@@ -111,8 +111,10 @@ class MavlinkFleet:
                                       on_abort=self.team_abort if self.companions else None, params=params)
                         for i, (c, s) in enumerate(zip(carriers, self.socks))]
         self.aborted_at_s: float | None = None
-        for i, t_down in (link_down or {}).items():
-            self.bridges[i].link_down_at_s = float(t_down)
+        for i, when in (link_down or {}).items():
+            down, up = (when, None) if isinstance(when, (int, float)) else when
+            self.bridges[i].link_down_at_s = float(down)
+            self.bridges[i].link_up_at_s = None if up is None else float(up)
         self.dt_s = carriers[0].dt_s
         self.tol = 1e-6 if lockstep else 1.0 / rate_hz
         self.stalled = [False] * len(self.bridges)

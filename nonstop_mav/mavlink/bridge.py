@@ -17,8 +17,11 @@ What a vehicle obeys (its authority rules):
   carriers/companion.py) and handed to on_abort, which applies it to the whole team at once;
   a lone carrier loitering would drop the load on the others. Every other command from anyone
   but the controller is answered COMMAND_ACK DENIED; setpoints from anyone else are ignored.
-- Parameter requests are answered by anyone allowed to talk (the parameters are read-only:
-  PARAM_SET is answered with the unchanged value).
+- Read-only requests (parameters, AUTOPILOT_VERSION, HEARTBEAT, the mission count) are answered
+  to anyone, signed or not, at most UNSIGNED_ANSWERS_PER_S a second when unsigned: they reveal
+  no more than the telemetry every listener hears. The parameters are read-only (PARAM_SET is
+  answered with the unchanged value). An unsigned or wrongly signed command is answered
+  COMMAND_ACK DENIED (at the same bounded rate) and changes nothing.
 - Setpoints stamped more than SETPOINT_FUTURE_S ahead are refused, and at most MAX_QUEUE wait.
 Refusals are counted per reason in stats.refused, sent as NAMED_VALUE_INT REFUSED at 1 Hz, and
 said once per source in a STATUSTEXT. Malformed datagrams and unknown messages change nothing.
@@ -27,6 +30,7 @@ said once per source in a STATUSTEXT. Malformed datagrams and unknown messages c
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -63,10 +67,33 @@ M = mavlink2
 SEVERITY_NOTICE = M.MAV_SEVERITY_NOTICE
 SEVERITY_WARNING = M.MAV_SEVERITY_WARNING
 
+SETPOINT_STALE_S = 0.5
+"""A setpoint stamped this far behind the vehicle's clock is dropped, not flown (PX4's offboard
+loss timeout is of this order): after a stall, what was queued is history."""
 SETPOINT_FUTURE_S = 2.0
 """A setpoint stamped further ahead of the vehicle's clock than this is refused (the streamer
 runs at most half a second ahead)."""
 MAX_QUEUE = 256
+UNSIGNED_ANSWERS_PER_S = 20.0
+READ_ONLY = {"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "MISSION_REQUEST_LIST"}
+READ_ONLY_COMMANDS = {M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES}
+
+
+class RateBudget:
+    """At most rate_per_s events a (wall) second, in bursts of up to `burst`: a token bucket."""
+
+    def __init__(self, rate_per_s: float, burst: float):
+        self.rate, self.burst = rate_per_s, burst
+        self.tokens, self.t = burst, time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self.t) * self.rate)
+        self.t = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
 
 
 class Outlet:
@@ -97,6 +124,7 @@ class BridgeStats:
     ignored: int = 0
     commands: int = 0
     refused: dict[str, int] = field(default_factory=dict)
+    unsigned_reads: int = 0  # read-only requests answered without a signature
     controller_heard_s: float | None = None
     controller_heard_wall_s: float | None = None
     arrival_wall_s: dict[int, float] = field(default_factory=dict)
@@ -141,10 +169,12 @@ class VehicleBridge:
         self.applied_time_s: float | None = None
         self.stats = BridgeStats()
         self._told: set = set()  # (source, reason) already said in a STATUSTEXT
+        self._answers = RateBudget(UNSIGNED_ANSWERS_PER_S, UNSIGNED_ANSWERS_PER_S)
         self._next = {name: 0.0 for name in TELEMETRY_PERIODS_S}
         self._next_due = 0.0  # min of _next: most steps have nothing to send
         self._tension_n = 0.0
         self.link_down_at_s: float | None = None  # fault injection: the radio link dies then
+        self.link_up_at_s: float | None = None  # ... and comes back then (None: never)
         self.time_s = 0.0
         self._companion_mode = None
 
@@ -158,7 +188,9 @@ class VehicleBridge:
 
     @property
     def link_down(self) -> bool:
-        return self.link_down_at_s is not None and self.time_s >= self.link_down_at_s
+        """Fault injection: the radio is dead from link_down_at_s until link_up_at_s (None: for good)."""
+        return (self.link_down_at_s is not None and self.time_s >= self.link_down_at_s
+                and (self.link_up_at_s is None or self.time_s < self.link_up_at_s))
 
     def heartbeat(self, time_s: float) -> None:
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -195,8 +227,9 @@ class VehicleBridge:
                 self.heartbeat(time_s)
             elif name == "SYS_STATUS":
                 sensors = M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_GPS
+                healthy = sensors | M.MAV_SYS_STATUS_GEOFENCE  # no fence, and none breached (MAVProxy reads this bit)
                 cur = st.aero.current_a if st.aero is not None else 0.0
-                self._send(self.mav.sys_status_encode(sensors, sensors, sensors, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0), time_s)
+                self._send(self.mav.sys_status_encode(sensors, sensors, healthy, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0), time_s)
             elif name == "SYSTEM_TIME":
                 self.system_time(time_s)
             elif name == "GLOBAL_POSITION_INT":
@@ -271,7 +304,14 @@ class VehicleBridge:
             src = (msg.get_srcSystem(), msg.get_srcComponent())
             why = self.verifier.check(msg.get_msgbuf(), *src)
             if why is not None:
+                read_only = t in READ_ONLY or (t == "COMMAND_LONG" and msg.command in READ_ONLY_COMMANDS)
+                if why == "unsigned" and read_only and self._answers.take():
+                    self.stats.unsigned_reads += 1
+                    self._dispatch_guarded(t, msg, time_s, src, None)
+                    continue
                 self._refuse(why, src, time_s)
+                if t == "COMMAND_LONG" and self._addressed(msg) and self._answers.take():
+                    self._ack(msg.command, M.MAV_RESULT_DENIED, src, time_s)
                 continue
             if self.outlet.tlog is not None:
                 self.outlet.tlog.write(time_s, msg.get_msgbuf())
@@ -282,10 +322,13 @@ class VehicleBridge:
             if src == self.controller:
                 self.stats.controller_heard_s = time_s
                 self.stats.controller_heard_wall_s = self._arrival_s
-            try:
-                self._dispatch(t, msg, time_s, src, addr)
-            except (ValueError, TypeError, AttributeError, OverflowError):
-                self.stats.malformed += 1  # a well-formed packet with nonsense in it
+            self._dispatch_guarded(t, msg, time_s, src, addr)
+
+    def _dispatch_guarded(self, t: str, msg, time_s: float, src: tuple[int, int], addr) -> None:
+        try:
+            self._dispatch(t, msg, time_s, src, addr)
+        except (ValueError, TypeError, AttributeError, OverflowError):
+            self.stats.malformed += 1  # a well-formed packet with nonsense in it
 
     def _refuse(self, reason: str, src: tuple[int, int], time_s: float, say: str | None = None) -> None:
         self.stats.refused[reason] = self.stats.refused.get(reason, 0) + 1
@@ -392,7 +435,7 @@ class VehicleBridge:
             self._ack(cmd, M.MAV_RESULT_UNSUPPORTED, src, time_s)  # whoever asks: nothing else is implemented
             return
         if src != self.controller:
-            why = "only its controller commands a carrier" if self.controller is not None else "no controller has taken this carrier"
+            why = "not the controller" if self.controller is not None else "no controller yet"
             self._refuse("command from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
             self._ack(cmd, M.MAV_RESULT_DENIED, src, time_s)
             return
@@ -427,7 +470,7 @@ class VehicleBridge:
             self.statustext(time_s, f"team abort from {src[0]}/{src[1]}: safe action", SEVERITY_WARNING)
         else:
             result = M.MAV_RESULT_DENIED
-            why = "only the team abort (LOITER) is open to a ground station" if _is_gcs(*src) else "not the controller"
+            why = "a GCS may only abort (LOITER)" if _is_gcs(*src) else "not the controller"
             self._refuse("mode change from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
         if ack is not None:
             self._ack(ack, result, src, time_s)
@@ -439,8 +482,11 @@ class VehicleBridge:
 
         def value(i):
             name = names[i]
-            kind = M.MAV_PARAM_TYPE_INT32 if name == "SYSID_THISMAV" else M.MAV_PARAM_TYPE_REAL32
-            self._send(self.mav.param_value_encode(name.encode(), float(self.params[name]), kind, len(names), i), time_s)
+            v = float(self.params[name])
+            kind = M.MAV_PARAM_TYPE_REAL32
+            if name == "SYSID_THISMAV":  # PX4 sends integers byte-wise in the float field
+                kind, v = M.MAV_PARAM_TYPE_INT32, struct.unpack("<f", struct.pack("<i", int(v)))[0]
+            self._send(self.mav.param_value_encode(name.encode(), v, kind, len(names), i), time_s)
 
         if t == "PARAM_REQUEST_LIST":
             for i in range(len(names)):
@@ -463,6 +509,7 @@ class VehicleBridge:
         if not self.queue:
             return
         last = self.applied_time_s if self.applied_time_s is not None else -math.inf
+        last = max(last, time_s - SETPOINT_STALE_S)
         due = [e for e in self.queue if last < e[0].time_s <= time_s + tolerance_s and e[1] <= time_s + 1e-9]
         if not due:
             if self.queue and self.queue[0][0].time_s <= last:

@@ -1,9 +1,10 @@
 """MAVLink 2 message signing for a team: key files, signing what is sent, checking what arrives.
 
-A team shares one 32-byte secret key (a key file: 64 hexadecimal characters, created by
-`nonstop-mav keygen`). Every packet a member sends carries the MAVLink 2 signature: link id,
-a 48-bit timestamp (10 microseconds since 2015-01-01 00:00 UTC) and the first 6 bytes of
-SHA-256(key, packet). What arrives is checked here, not by pymavlink: pymavlink records a
+A team shares one secret: a key file holding one passphrase line (created by `nonstop-mav
+keygen`); the 32-byte signing key is its SHA-256, as MAVProxy derives it (`signing key
+PASSPHRASE` gives a ground station the team's key). Every packet a member sends carries the
+MAVLink 2 signature: link id, a 48-bit timestamp (10 microseconds since 2015-01-01 00:00 UTC)
+and the first 6 bytes of SHA-256(key, packet). What arrives is checked here, not by pymavlink: pymavlink records a
 stream's new timestamp before it checks the signature, so one forged packet with a far-future
 timestamp locks the genuine stream out, and it accepts a new stream's timestamp up to a minute
 old. Verifier records a timestamp only for a packet whose signature is good, refuses any
@@ -24,7 +25,7 @@ from pathlib import Path
 
 from ..errors import InputError
 
-KEY_BYTES = 32
+PASSPHRASE_MIN_CHARS = 16
 EPOCH_2015_S = 1420070400.0
 FUTURE_S = 60.0
 """A signed timestamp more than this far ahead of the receiver's clock is refused."""
@@ -35,12 +36,25 @@ def timestamp_now() -> int:
     return int((time.time() - EPOCH_2015_S) * 1e5)
 
 
-def new_key() -> bytes:
-    return secrets.token_bytes(KEY_BYTES)
+def new_passphrase() -> str:
+    """A random passphrase (256 bits, URL-safe characters: types into any ground station)."""
+    return secrets.token_urlsafe(32)
 
 
-def write_key(path: str | Path, key: bytes) -> None:
-    """Write a key file readable by its owner only (0600); refuses to overwrite."""
+def key_of(passphrase: str) -> bytes:
+    """The 32-byte signing key of a passphrase: SHA-256 of its ASCII bytes (MAVProxy's rule)."""
+    return hashlib.sha256(passphrase.encode("ascii")).digest()
+
+
+def new_key() -> tuple[str, bytes]:
+    """A new team passphrase and its key."""
+    p = new_passphrase()
+    return p, key_of(p)
+
+
+def write_key(path: str | Path, passphrase: str) -> None:
+    """Write a key file (the passphrase, one line) readable by its owner only (0600); refuses
+    to overwrite."""
     path = Path(path)
     try:
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
@@ -49,25 +63,26 @@ def write_key(path: str | Path, key: bytes) -> None:
     except OSError as e:
         raise InputError(f"{path}: cannot create the key file ({e.strerror})") from None
     with os.fdopen(fd, "w") as f:
-        f.write(key.hex() + "\n")
+        f.write(passphrase + "\n")
 
 
 def read_key(path: str | Path) -> bytes:
-    """A key file's 32 bytes; InputError naming the problem."""
+    """The signing key of a key file; InputError naming the problem."""
     path = Path(path)
     try:
         text = path.read_text(encoding="ascii").strip()
     except FileNotFoundError:
         raise InputError(f"{path}: no such key file (create one with `nonstop-mav keygen {path}`)") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read the key file ({e})") from None
-    try:
-        key = bytes.fromhex(text)
-    except ValueError:
-        key = b""
-    if len(key) != KEY_BYTES:
-        raise InputError(f"{path}: not a key file (expected {2 * KEY_BYTES} hexadecimal characters)")
-    return key
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a key file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a key file (a passphrase of printable ASCII characters)") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read the key file ({e.strerror})") from None
+    if "\n" in text or not text.isprintable() or " " in text or len(text) < PASSPHRASE_MIN_CHARS:
+        raise InputError(f"{path}: not a key file (one line: a passphrase of at least {PASSPHRASE_MIN_CHARS} "
+                         "printable ASCII characters, no spaces)")
+    return key_of(text)
 
 
 def sign_outgoing(mav, key: bytes, link_id: int) -> None:

@@ -293,6 +293,8 @@ class Streamer:
                 next_hb, next_wall = t + 1.0, w + 0.2
             if cfg.lockstep:
                 for i in range(self.n):
+                    # never behind the vehicle's clock: after a stall, resume from its present
+                    self.next_tick[i] = max(self.next_tick[i], tick_index(self.clock[i], cfg.rate_hz))
                     limit = min(self.clock[i] + cfg.lead_s, cfg.duration_s + period)
                     while self.tick_time(self.next_tick[i]) <= limit:
                         self._send_tick(i, self.next_tick[i])

@@ -50,7 +50,7 @@ class UdpSocket:
             self.sock.bind(bind)  # no SO_REUSEADDR: two vehicles on one port must fail loudly
         self.target = target
         self.peers: list[tuple[str, int]] = [] if target is None else [target]
-        self.pinned: set[tuple[str, int]] = set()
+        self.pinned: tuple[str, int] | None = None
 
     @property
     def port(self) -> int:
@@ -73,23 +73,21 @@ class UdpSocket:
             out.append((data, addr, arrival))
 
     def add_peer(self, addr: tuple[str, int], pin: bool = False) -> None:
-        """Reply to addr from now on (a bound socket): the most recent MAX_PEERS are kept, and a
-        pinned peer (the vehicle's controller) is never dropped."""
+        """Reply to addr from now on (a bound socket): the most recent MAX_PEERS are kept, and
+        the pinned peer (the vehicle's controller, at its latest address: a restarted streamer
+        replaces the old one) is never dropped."""
         if self.target is not None:
             return
         if pin:
-            self.pinned.add(addr)
+            self.pinned = addr
         if addr in self.peers:
             if self.peers[-1] != addr:
                 self.peers.remove(addr)
                 self.peers.append(addr)
-            return
-        self.peers.append(addr)
-        while len(self.peers) > self.MAX_PEERS + len(self.pinned):
-            drop = next((p for p in self.peers if p not in self.pinned), None)
-            if drop is None:
-                break
-            self.peers.remove(drop)
+        else:
+            self.peers.append(addr)
+        while len(self.peers) > self.MAX_PEERS + (self.pinned is not None):
+            self.peers.remove(next(p for p in self.peers if p != self.pinned))
 
     def send(self, packet: bytes) -> None:
         for p in self.peers:

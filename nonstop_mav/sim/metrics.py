@@ -10,20 +10,23 @@ from .log import FlightLog
 
 
 def load_errors(log: FlightLog, held_pos_ned_m: np.ndarray, held_R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step."""
+    """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step, from
+    the held pose: held_pos_ned_m (3,), or (steps, 3) when the held position moves (a descent)."""
     pos_err = np.linalg.norm(log.load_pos_ned_m - held_pos_ned_m, axis=1)
     att_err = np.array([rotation_angle_deg(quat_to_R(q), held_R) for q in log.load_quat_wxyz])
     return pos_err, att_err
 
 
-def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None) -> dict:
-    """The flight's figures; load errors after the first orbit period (or skip_s)."""
+def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None, load_ref_ned_m: np.ndarray | None = None) -> dict:
+    """The flight's figures; load errors after the first orbit period (or skip_s), from the
+    orbit's held position or, given, load_ref_ned_m (steps, 3): where the load is meant to be."""
     skip = orbit.period_s if skip_s is None else skip_s
     after = log.time_s >= skip - 1e-9
     if not np.any(after):
         after = np.ones_like(log.time_s, bool)
-    pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
-    dz = log.load_pos_ned_m[:, 2] - orbit.load_pos_ned_m[2]
+    ref = orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m
+    pe, ae = load_errors(log, ref, orbit.R_ned_from_frd)
+    dz = log.load_pos_ned_m[:, 2] - np.broadcast_to(ref, log.load_pos_ned_m.shape)[:, 2]
     track = np.linalg.norm(log.hook_pos_ned_m - log.target_pos_ned_m, axis=-1)
 
     def mx_rms(x):

@@ -1,0 +1,222 @@
+"""Test and benchmark harness for the links (not part of the package): a flight run in a
+background thread, a ground station on the flight's GCS link, strangers on the same host, a
+recording relay between the streamer and one carrier (for replays), and the UDP ports a
+process listens on.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import socket
+import threading
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from nonstop_mav.flight.fly import FlyOptions, fly
+from nonstop_mav.mavlink.conventions import mavlink2, new_parser
+from nonstop_mav.mavlink.signing import sign_outgoing
+
+M = mavlink2
+
+
+class FlightThread(threading.Thread):
+    """fly(plan, opts) in a thread; .summary once joined (.error if it raised)."""
+
+    def __init__(self, plan, opts: FlyOptions):
+        super().__init__(daemon=True)
+        self.plan, self.opts = plan, opts
+        self.summary: dict | None = None
+        self.error: BaseException | None = None
+        self.log: list[str] = []
+
+    def run(self) -> None:
+        try:
+            self.summary = fly(self.plan, self.opts, log=self.log.append)
+        except BaseException as e:  # reported by the test
+            self.error = e
+
+    def streamer_pid(self, timeout_s: float = 30.0) -> int:
+        t_end = time.time() + timeout_s
+        while time.time() < t_end:
+            kids = mp.active_children()
+            if kids:
+                return kids[0].pid
+            time.sleep(0.05)
+        raise TimeoutError("no streamer process")
+
+    def result(self, timeout_s: float = 300.0) -> dict:
+        self.join(timeout_s)
+        if self.error is not None:
+            raise self.error
+        assert self.summary is not None, "the flight did not finish"
+        return self.summary
+
+
+def udp_ports(pid: int) -> list[int]:
+    """The local ports of the UDP sockets process pid holds (Linux /proc)."""
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    ports = []
+    for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
+        f = line.split()
+        if f[9] in inodes:
+            ports.append(int(f[1].split(":")[1], 16))
+    return sorted(ports)
+
+
+class GroundStation:
+    """A ground station bound on 127.0.0.1 (the flight's flight.gcs points at .port): it reads
+    what the vehicles send and answers over the same link, like MAVProxy or QGroundControl.
+
+    sysid/compid: who it claims to be (255/190, a GCS); key: sign with it (None: unsigned)."""
+
+    def __init__(self, sysid: int = 255, compid: int = 190, key: bytes | None = None, link_id: int = 7):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.05)
+        self.port = self.sock.getsockname()[1]
+        self.mav = new_parser(sysid, compid)
+        if key is not None:
+            sign_outgoing(self.mav, key, link_id)
+        self.rx = new_parser()
+        self.peer: tuple[str, int] | None = None
+        self.heartbeats: dict[int, object] = {}
+        self.time_ms: dict[int, int] = {}
+        self.texts: list[tuple[int, str]] = []
+        self.acks: list[tuple[int, int, int]] = []  # (from system, command, result)
+        self.params: dict[int, dict[str, float]] = {}
+        self.refused: dict[int, int] = {}
+
+    @property
+    def url(self) -> str:
+        return f"udpout:127.0.0.1:{self.port}"
+
+    def pump(self, seconds: float = 0.0) -> None:
+        """Read what arrives for `seconds` (0: what is waiting now)."""
+        t_end = time.time() + seconds
+        self.sock.settimeout(max(seconds, 1e-3))
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except socket.timeout:
+                return
+            self.peer = addr
+            for m in self.rx.parse_buffer(data) or []:
+                self._note(m)
+            left = t_end - time.time()
+            if left <= 0:
+                self.sock.settimeout(1e-4)  # drain what is waiting, then return
+            else:
+                self.sock.settimeout(left)
+
+    def _note(self, m) -> None:
+        t, src = m.get_type(), m.get_srcSystem()
+        if t == "HEARTBEAT":
+            self.heartbeats[src] = m
+        elif t == "STATUSTEXT":
+            self.texts.append((src, m.text))
+        elif t == "COMMAND_ACK":
+            self.acks.append((src, m.command, m.result))
+        elif t == "PARAM_VALUE":
+            self.params.setdefault(src, {})[m.param_id] = m.param_value
+        elif t == "NAMED_VALUE_INT" and m.name == "REFUSED":
+            self.refused[src] = m.value
+        if hasattr(m, "time_boot_ms") and t in ("GLOBAL_POSITION_INT", "ATTITUDE", "SYSTEM_TIME"):
+            self.time_ms[src] = max(self.time_ms.get(src, 0), m.time_boot_ms)
+
+    def sim_time_s(self) -> float:
+        return max(self.time_ms.values(), default=0) / 1000.0
+
+    def wait_sim_time(self, t_s: float, timeout_s: float = 120.0) -> None:
+        t_end = time.time() + timeout_s
+        while self.sim_time_s() < t_s:
+            if time.time() > t_end:
+                raise TimeoutError(f"the flight did not reach t = {t_s} s")
+            self.pump(0.02)
+
+    def send(self, msg, to: tuple[str, int] | None = None) -> None:
+        """Over the GCS link (default) or straight to a vehicle's address."""
+        self.sock.sendto(msg.pack(self.mav), to or self.peer)
+
+    def mode_name(self, sysid: int) -> str:
+        """The mode as pymavlink (MAVProxy's decoder) names it."""
+        return mavutil.mode_string_v10(self.heartbeats[sysid])
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class Stranger:
+    """A MAVLink sender on the same host from its own port, claiming any identity."""
+
+    def __init__(self, sysid: int, compid: int, key: bytes | None = None, link_id: int = 0):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.mav = new_parser(sysid, compid)
+        if key is not None:
+            sign_outgoing(self.mav, key, link_id)
+
+    def send(self, msg, port: int) -> None:
+        self.sock.sendto(msg.pack(self.mav), ("127.0.0.1", port))
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class RecordingRelay(threading.Thread):
+    """A relay between the streamer and one carrier that records every datagram the streamer
+    sends through it (a radio anyone can listen to) and can replay them later from the same
+    address, so that only the signature's timestamp tells the replay from the original."""
+
+    def __init__(self, vehicle_port: int):
+        super().__init__(daemon=True)
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the streamer talks to this
+        self.front.bind(("127.0.0.1", 0))
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the vehicle hears this
+        self.back.bind(("127.0.0.1", 0))
+        for s in (self.front, self.back):
+            s.settimeout(0.02)
+        self.port = self.front.getsockname()[1]
+        self.vehicle = ("127.0.0.1", vehicle_port)
+        self.streamer: tuple[str, int] | None = None
+        self.recorded: list[bytes] = []
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop.is_set():
+            for s in (self.front, self.back):
+                try:
+                    data, addr = s.recvfrom(65535)
+                except (socket.timeout, OSError):
+                    continue
+                if s is self.front:
+                    self.streamer = addr
+                    if len(self.recorded) < 20000:
+                        self.recorded.append(data)
+                    self.back.sendto(data, self.vehicle)
+                elif self.streamer is not None:
+                    self.front.sendto(data, self.streamer)
+
+    def replay(self, packets: list[bytes]) -> None:
+        for data in packets:
+            self.back.sendto(data, self.vehicle)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.join(2.0)
+        self.front.close()
+        self.back.close()
+
+
+def command_long(mav, target: int, command: int, *params: float):
+    p = list(params) + [0.0] * (7 - len(params))
+    return mav.command_long_encode(target, 1, command, 0, *p)

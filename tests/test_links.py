@@ -1,0 +1,607 @@
+"""The team's links under faults and strangers, over real sockets on 127.0.0.1.
+
+Authority and MAVLink 2 signing (hijack attempts change nothing: the flight is bit for bit the
+one flown without them), the ground-station link (PX4 mode names, parameters, commands, the
+team abort), the companions' failsafe (streamer stalled, killed and restarted, the hold expiring
+into the safe action), degraded radios, link states, SIGTERM, bad command lines, fuzzing.
+
+Normal figures of n5 in lockstep over 40 s, after the first period (the baseline fixture):
+load 0.193 m, 8.15 deg; a real-time flight's whole 16-22 s (the first period's capture
+included) measures 0.214 m, 8.4 deg with or without the faults below.
+"""
+
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from attacks import FlightThread, GroundStation, RecordingRelay, Stranger, command_long, udp_ports
+from harness import free_ports
+
+from nonstop_mav.carriers.ideal import KinematicCarrier
+from nonstop_mav.flight.fly import FlyOptions, LinkSpec, fly
+from nonstop_mav.mavlink.bridge import MAX_QUEUE, Outlet, VehicleBridge
+from nonstop_mav.mavlink.conventions import (
+    MODE_LOITER,
+    MODE_MANUAL,
+    MODE_OFFBOARD,
+    STREAMER_COMPID,
+    STREAMER_SYSID,
+    mavlink2,
+    new_parser,
+    px4_main_sub,
+)
+from nonstop_mav.mavlink.signing import new_key, sign_outgoing, write_key
+from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
+from nonstop_mav.mavlink.udp import UdpSocket
+from nonstop_mav.mission import load_mission
+from nonstop_mav.physics.geodesy import GeodeticOrigin
+from nonstop_mav.planner.plan import make_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+M = mavlink2
+NORMAL_M, NORMAL_DEG = 0.193, 8.15  # n5 after the first period (measured; the baseline fixture re-measures it)
+
+
+@pytest.fixture(scope="module")
+def n5_plan():
+    return make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+
+
+def team_key_file(tmp_path) -> tuple[Path, str, bytes]:
+    passphrase, key = new_key()
+    path = tmp_path / "team.key"
+    write_key(path, passphrase)
+    return path, passphrase, key
+
+
+def relayed_flight(plan, tmp_path, duration_s, gcs: GroundStation, key_path, **kw):
+    """A lockstep flight whose carrier 0 is reached through a recording relay."""
+    ports = free_ports(plan.orbit.n)
+    relay = RecordingRelay(ports[0])
+    relay.start()
+    seps = [f"udpout:127.0.0.1:{relay.port}"] + [f"udpout:127.0.0.1:{p}" for p in ports[1:]]
+    opts = FlyOptions(duration_s=duration_s, lockstep=True, gcs=gcs.url, out=tmp_path, progress=False, signing=str(key_path),
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], streamer_endpoints=seps, **kw)
+    return FlightThread(plan, opts), ports, relay
+
+
+@pytest.fixture(scope="module")
+def baseline(n5_plan, tmp_path_factory):
+    """n5, 40 s in lockstep through the relay, nobody interfering."""
+    tmp = tmp_path_factory.mktemp("baseline")
+    key_path, _, _ = team_key_file(tmp)
+    gcs = GroundStation()
+    ft, _, relay = relayed_flight(n5_plan, tmp / "out", 40.0, gcs, key_path)
+    ft.start()
+    while ft.is_alive():
+        gcs.pump(0.1)
+    s = ft.result()
+    relay.close()
+    gcs.close()
+    return s
+
+
+def load_figures(s, key="load_position_error_m"):
+    return s[key]["max"], s[key]["rms"]
+
+
+def test_baseline_is_a_clean_flight(baseline):
+    s = baseline
+    print(f"baseline: {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg")
+    assert s["status"] == "ok" and s["status_reasons"] == [] and s["refused"] == {}
+    assert s["final_companion_modes"] == ["LINK"] * 5 and s["failsafe"]["events"] == []
+    assert abs(s["load_position_error_m"]["max"] / NORMAL_M - 1) < 0.1
+    assert abs(s["load_attitude_error_deg"]["max"] / NORMAL_DEG - 1) < 0.1
+
+
+def test_every_hijack_attempt_is_refused_and_changes_nothing(n5_plan, baseline, tmp_path):
+    """The issue's attacks on a signed team in flight: MAVProxy-style mode changes to every
+    carrier (its own port and the GCS link), a stranger's setpoints far away, mode changes and
+    setpoints signed with a wrong key as the streamer, forged SYSTEM_TIME to the streamer as
+    systems 1-5, and a replay of what the streamer sent to carrier 0. None is obeyed: the flight
+    is bit for bit the baseline."""
+    key_path, _, _ = team_key_file(tmp_path)
+    gcs = GroundStation()  # without the key: unsigned
+    ft, ports, relay = relayed_flight(n5_plan, tmp_path / "out", 40.0, gcs, key_path)
+    ft.start()
+    spid = ft.streamer_pid()
+    gcs.wait_sim_time(3.0)
+    sports = udp_ports(spid)
+    assert len(sports) == 5
+    st, wrong = Stranger(255, 190), Stranger(255, 190, key=new_key()[1])
+    impostor = Stranger(STREAMER_SYSID, STREAMER_COMPID, key=new_key()[1])
+    main, sub = px4_main_sub(MODE_MANUAL)
+    sent = {"unsigned": 0, "bad signature": 0}
+    for i, p in enumerate(ports):
+        st.send(command_long(st.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub), p)
+        st.send(st.mav.set_mode_encode(i + 1, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_MANUAL), p)
+        gcs.send(command_long(gcs.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub))
+        sent["unsigned"] += 2 + 5  # what comes over the GCS link reaches all five carriers
+    for k in range(400):
+        ms = int(gcs.sim_time_s() * 1000) + 20
+        for i, p in enumerate(ports):
+            far = (ms, i + 1, 1, M.MAV_FRAME_LOCAL_NED, 0, 500, 500, -100, 0, 18, 0, 0, 0, 0, 0, 0)
+            st.send(st.mav.set_position_target_local_ned_encode(*far), p)
+            impostor.send(impostor.mav.set_position_target_local_ned_encode(*far), p)
+            sent["unsigned"] += 1
+            sent["bad signature"] += 1
+            if k % 40 == 0:
+                wrong.send(command_long(wrong.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub), p)
+                sent["bad signature"] += 1
+        if k % 20 == 0:
+            gcs.pump(0)
+    forged = 0
+    for sid in range(1, 6):
+        forger = Stranger(sid, 1)
+        for _ in range(20):
+            for sp in sports:
+                forger.send(forger.mav.system_time_encode(0, 3_000_000), sp)
+                forged += 1
+        forger.close()
+    replayed = relay.recorded[:200]
+    relay.replay(replayed)
+    t_attacks_end = gcs.sim_time_s()
+    while ft.is_alive():
+        gcs.pump(0.1)
+    s = ft.result()
+    relay.close()
+    gcs.close()
+    for x in (st, wrong, impostor):
+        x.close()
+    print(f"attacks until t = {t_attacks_end:.1f} s; refused {s['refused']}, streamer refused {s['streamer']['refused']}")
+    assert t_attacks_end < 39.0  # the attacks hit the flight, not its end
+    assert s["refused"] == {"unsigned": sent["unsigned"], "bad signature": sent["bad signature"], "replayed": len(replayed)}
+    assert s["streamer"]["refused"] == {"datagram from a stranger's address": forged}
+    # 0 obeyed: the same flight as without the attacks, to the last bit
+    for k in ("load_position_error_m", "load_attitude_error_deg", "carrier_tracking_error_m", "tension_n", "airspeed_mps"):
+        assert s[k] == baseline[k], k
+    assert s["status"] == "ok" and s["final_modes"] == ["OFFBOARD"] * 5 and s["final_companion_modes"] == ["LINK"] * 5
+    assert s["link_losses"] == [] and s["streamer"]["status"] == "ok"
+
+
+def test_streamer_trusts_only_signed_plausible_clocks():
+    """The streamer's side: from its carrier's own address, an unsigned SYSTEM_TIME and a signed
+    one that jumps 3000 s in a moment are refused; the genuine clock is kept."""
+    _, key = new_key()
+    vehicle = UdpSocket(bind=("127.0.0.1", 0))
+
+    class Still:
+        n = 1
+
+        def targets(self, t):
+            t = np.atleast_1d(t)
+            z = np.zeros((len(t), 1, 3))
+            return z + [0, 0, -50.0], z + [18.0, 0, 0], z
+
+    s = Streamer(Still(), GeodeticOrigin(47.0, 8.0, 400.0), StreamerConfig([f"udpout:127.0.0.1:{vehicle.port}"], key=key), log=lambda m: None)
+    good, plain = new_parser(1, 1), new_parser(1, 1)
+    sign_outgoing(good, key, 1)
+    to = ("127.0.0.1", s.socks[0].port)
+    vehicle.sock.sendto(good.system_time_encode(0, 1000).pack(good), to)
+    s._receive(0.2)
+    assert s.clock == [1.0]
+    vehicle.sock.sendto(plain.system_time_encode(0, 2000).pack(plain), to)
+    vehicle.sock.sendto(good.system_time_encode(0, 3_000_000).pack(good), to)
+    time.sleep(0.05)
+    s._receive(0.2)
+    assert s.clock == [1.0] and s.report.refused == {"unsigned": 1, "clock jump": 1}
+    vehicle.sock.sendto(good.system_time_encode(0, 1040).pack(good), to)  # 40 ms later: plausible
+    s._receive(0.2)
+    assert s.clock == [1.04]
+    for x in s.socks:
+        x.close()
+    vehicle.close()
+
+
+def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_plan, baseline, tmp_path):
+    """A ground station on the GCS link sees PX4 modes (pymavlink's decoder, MAVProxy's), gets
+    parameters (the integer byte-wise, as PX4 sends it) even unsigned, is answered DENIED to
+    MANUAL (signed or not), and its signed LOITER is the team abort: every companion lowers the
+    formation together, and the load comes down with it within twice its normal figures."""
+    key_path, _, key = team_key_file(tmp_path)
+    gcs = GroundStation(key=key)
+    ports = free_ports(5)
+    opts = FlyOptions(duration_s=60.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, signing=str(key_path),
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
+    ft = FlightThread(n5_plan, opts)
+    ft.start()
+    gcs.wait_sim_time(3.0)
+    assert sorted(k for k in gcs.heartbeats if k <= 5) == [1, 2, 3, 4, 5]
+    assert {gcs.mode_name(i) for i in range(1, 6)} == {"OFFBOARD"}
+    assert {gcs.heartbeats[i].autopilot for i in range(1, 6)} == {M.MAV_AUTOPILOT_PX4}
+    unsigned = new_parser(255, 190)
+    gcs.sock.sendto(unsigned.param_request_list_encode(0, 0).pack(unsigned), gcs.peer)
+    main, sub = px4_main_sub(MODE_MANUAL)
+    for i in range(1, 6):
+        gcs.send(command_long(gcs.mav, i, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub))
+    gcs.sock.sendto(command_long(unsigned, 3, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub).pack(unsigned), gcs.peer)
+    gcs.pump(1.0)
+    ids = {i: int(np.frombuffer(np.float32(p["SYSID_THISMAV"]).tobytes(), np.int32)[0]) for i, p in gcs.params.items() if "SYSID_THISMAV" in p}
+    assert ids == {i: i for i in range(1, 6)}
+    assert all(gcs.params[i]["NAV_FS_HOLD"] == 60.0 for i in range(1, 6))
+    denied = sorted(src for src, cmd, res in gcs.acks if cmd == M.MAV_CMD_DO_SET_MODE and res == M.MAV_RESULT_DENIED)
+    assert denied == [1, 2, 3, 3, 4, 5]
+    gcs.wait_sim_time(20.0)
+    main, sub = px4_main_sub(MODE_LOITER)
+    gcs.send(command_long(gcs.mav, 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub))
+    t_abort = gcs.sim_time_s()
+    while ft.is_alive():
+        gcs.pump(0.1)
+    s = ft.result()
+    gcs.close()
+    assert (1, M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED) in gcs.acks
+    assert (1, "team safe action: lowering the load") in gcs.texts
+    sa = s["failsafe"]["safe_action"]
+    print(f"team abort at {t_abort:.2f} s: {sa}")
+    starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
+    assert len(starts) == 1 and abs(starts.pop() - t_abort) < 0.5  # all five at the same instant
+    assert s["status"] == "degraded" and "the failsafe flew: DESCEND" in s["status_reasons"]
+    # the ramp (26.3 m at a mean 0.5 m/s) runs until the flight ends: measured 17.9 m lowered; the
+    # load's error from the lowered pose during the descent 0.231 m, 7.68 deg (bounds: twice normal)
+    assert 0.5 * sa["depth_m"] < sa["lowered_m"] < sa["depth_m"]
+    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+    assert s["slack_events"] == 0 and s["final_modes"] == ["OFFBOARD"] * 5 and s["final_companion_modes"] == ["DESCEND"] * 5
+
+
+def wall_flight(plan, tmp_path, duration_s, mission_path=None, **kw):
+    ports = free_ports(plan.orbit.n)
+    gcs = GroundStation()
+    opts = FlyOptions(duration_s=duration_s, gcs=gcs.url, out=tmp_path / "out", progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], **kw)
+    return FlightThread(plan, opts), gcs, ports
+
+
+def finish(ft, gcs):
+    while ft.is_alive():
+        gcs.pump(0.1)
+    s = ft.result()
+    gcs.close()
+    return s
+
+
+def companion_events(s, sysid=None):
+    return [(round(t, 3), m) for i, (t, m) in s["failsafe"]["events"] if sysid is None or i == sysid]
+
+
+@pytest.mark.parametrize("stall_s", [3.0, 10.0])
+def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stall_s):
+    """SIGSTOP the streamer 4 s into a real-time flight, SIGCONT stall_s later: fly reports it
+    silent within 2 s, the companions fly the plan meanwhile, the streamer retakes control in
+    phase, and the load stays within twice its normal figures, without slack."""
+    ft, gcs, _ = wall_flight(n5_plan, tmp_path, 4.0 + stall_s + 8.0)
+    ft.start()
+    pid = ft.streamer_pid()
+    gcs.wait_sim_time(4.0)
+    t_stop, w_stop = gcs.sim_time_s(), time.time()
+    os.kill(pid, signal.SIGSTOP)
+    gcs.pump(stall_s)
+    os.kill(pid, signal.SIGCONT)
+    t_cont = gcs.sim_time_s()
+    s = finish(ft, gcs)
+    ev = s["streamer"]["events"]
+    print(f"stall {stall_s} s: {ev}; companions {companion_events(s, 1)}; load {s['whole_flight']}")
+    silent = next(e for e in ev if e["event"].startswith("streamer silent"))
+    assert silent["wall_time_s"] - w_stop < 2.0  # measured 1.7 s
+    assert any(e["event"] == "streamer heard again" for e in ev)
+    for i in range(1, 6):
+        (t_hold, m1), (t_back, m2) = companion_events(s, i)
+        assert (m1, m2) == ("HOLD", "LINK")
+        assert t_stop < t_hold < t_stop + 0.5 and t_cont - 0.1 < t_back < t_cont + 1.0
+    w = s["whole_flight"]
+    assert w["load_position_error_m"]["max"] < 2 * NORMAL_M and w["load_attitude_error_deg"]["max"] < 2 * NORMAL_DEG
+    assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LINK"] * 5
+
+
+def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan, tmp_path):
+    """SIGKILL the streamer 4 s in; `nonstop-mav stream` started 2 s later (with the flight's
+    plan and key) retakes control mid-flight, in phase; the load never notices."""
+    ft, gcs, ports = wall_flight(n5_plan, tmp_path, 16.0)
+    ft.start()
+    pid = ft.streamer_pid()
+    gcs.wait_sim_time(4.0)
+    w_kill = time.time()
+    os.kill(pid, signal.SIGKILL)
+    gcs.pump(2.0)
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in ports]
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
+    out = tmp_path / "out"
+    new = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "stream", str(tmp_path / "m.yaml"), "--plan", str(out / "plan.json"),
+                            "--signing", str(out / "team.key"), "--duration", "16"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    s = finish(ft, gcs)
+    o, e = new.communicate(timeout=60)
+    print(f"restart: {s['streamer']['events']}; companions {companion_events(s, 1)}; load {s['whole_flight']}")
+    assert new.returncode == 0, e
+    rep = json.loads(o)
+    assert rep["status"] == "ok" and min(rep["setpoints_sent"]) > 100
+    died = s["streamer"]["events"][0]
+    assert died["event"] == "streamer died" and died["wall_time_s"] - w_kill < 0.5
+    for i in range(1, 6):
+        assert [m for _, m in companion_events(s, i)] == ["HOLD", "LINK"]
+    w = s["whole_flight"]
+    assert w["load_position_error_m"]["max"] < 2 * NORMAL_M and w["load_attitude_error_deg"]["max"] < 2 * NORMAL_DEG
+    assert s["slack_events"] == 0 and s["final_companion_modes"] == ["LINK"] * 5
+
+
+def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
+    """flight.failsafe.hold_s 5: with the streamer dead, the companions hold the orbit 5 s, then
+    lower the formation to its floor (26.3 m at a mean 0.5 m/s) and hold there; the load comes
+    down with it within twice its normal figures."""
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["failsafe"] = {"hold_s": 5}
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    plan = make_plan(load_mission(mf))
+    ports = free_ports(5)
+    gcs = GroundStation()
+    opts = FlyOptions(duration_s=75.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
+    ft = FlightThread(plan, opts)
+    ft.start()
+    pid = ft.streamer_pid()
+    gcs.wait_sim_time(4.0)
+    os.kill(pid, signal.SIGKILL)
+    s = finish(ft, gcs)
+    sa = s["failsafe"]["safe_action"]
+    print(f"safe action: {sa}; events {companion_events(s, 1)}")
+    for i in range(1, 6):
+        (t_hold, m1), (t_desc, m2), (t_low, m3) = companion_events(s, i)
+        assert (m1, m2, m3) == ("HOLD", "DESCEND", "LOW")
+        assert abs(t_desc - (t_hold - 0.25 + 5.0)) < 0.05  # the hold counts from the last setpoint
+        assert abs(t_low - t_desc - sa["depth_m"] / 0.5) < 0.05
+    assert abs(sa["depth_m"] - 26.27) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
+    # measured during the descent: 0.213 m, 7.62 deg from the lowered pose
+    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+    assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LOW"] * 5
+
+
+def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline, tmp_path):
+    """20 % random loss and 200 ms outages every 2 s on every carrier's incoming link."""
+    ports = free_ports(5)
+    opts = FlyOptions(duration_s=40.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link=LinkSpec(0.2, 0.2, 0.5, 0.0, 1))
+    s = fly(n5_plan, opts, log=lambda m: None)
+    r_pos = s["load_position_error_m"]["max"] / baseline["load_position_error_m"]["max"]
+    r_att = s["load_attitude_error_deg"]["max"] / baseline["load_attitude_error_deg"]["max"]
+    print(f"lossy links: dropped {s['dropped_by_impairment']}, load {s['load_position_error_m']} m ({r_pos:.3f}x), "
+          f"{s['load_attitude_error_deg']} deg ({r_att:.3f}x); companion takeovers {len(companion_events(s)) // 2}")
+    assert s["dropped_by_impairment"] > 0.2 * sum(s["setpoints_received"])
+    assert r_pos < 1.5 and r_att < 1.5 and s["slack_events"] == 0  # measured 1.19x, 1.30x
+    assert s["status"] in ("ok", "degraded") and s["final_companion_modes"] == ["LINK"] * 5
+
+
+def test_every_carriers_link_state_is_right(n5_plan, tmp_path):
+    """All five radios dead from 4 s to 11 s (real time x2): five losses, five regained."""
+    ft, gcs, _ = wall_flight(n5_plan, tmp_path, 16.0, speedup=2.0, link_down={i: (4.0, 11.0) for i in range(5)})
+    ft.start()
+    s = finish(ft, gcs)
+    print(f"link losses {s['link_losses']}")
+    losses = s["link_losses"]
+    assert sorted(x["carrier"] for x in losses) == [0, 1, 2, 3, 4]
+    assert all(9.0 <= x["lost_at_s"] <= 10.5 and x["regained_at_s"] is not None and 11.0 <= x["regained_at_s"] <= 12.5 for x in losses)
+    assert s["final_companion_modes"] == ["LINK"] * 5 and "5 link losses" in s["status_reasons"]
+
+
+def children(pid: int) -> list[int]:
+    out = []
+    for st in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = st.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(st.parent.name))
+    return out
+
+
+def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path):
+    d = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--duration", "600", "--gcs", "off", "--json",
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        t0 = time.time()
+        while not (out / ".flight.tlog.part").exists() and time.time() - t0 < 60:
+            time.sleep(0.2)
+        time.sleep(3.0)
+        kids = children(p.pid)
+        assert kids  # the streamer
+        p.send_signal(signal.SIGTERM)  # to fly alone, as a service manager would
+        o, e = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 143 and "Traceback" not in e
+    s = json.loads(o)
+    assert s["status"] == "terminated" and s["sim_time_s"] > 1.0
+    for f in ("flight.tlog", "flight.csv", "flight.png", "plan.json"):
+        assert (out / f).stat().st_size > 0
+    assert not (out / ".flight.tlog.part").exists()
+    time.sleep(0.5)
+    for k in kids:  # gone, or a zombie waiting for a reaper
+        stat = Path(f"/proc/{k}/stat")
+        assert not stat.exists() or stat.read_text().split(")")[-1].split()[0] == "Z", f"process {k} outlived fly"
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--out", "/proc/nonstop-mav"], "--out /proc/nonstop-mav: cannot create directory"),
+    (["--out", "EXISTING"], "exists and is not a directory"),
+    (["--out", "/dev/null"], "--out /dev/null: exists and is not a directory"),
+    (["--duration", "nan"], "--duration: must be a number"),
+    (["--duration", "inf"], "--duration: must be a number"),
+    (["--duration", "0"], "--duration: must be a number"),
+    (["--speedup", "nan"], "--speedup: must be a number"),
+    (["--speedup", "-2"], "--speedup: must be a number"),
+    (["--link-loss", "1"], "--link-loss: must be a number in [0, 1)"),
+    (["--signing", "NOKEY"], "no such key file"),
+])
+def test_bad_command_lines_get_one_line_and_exit_2(tmp_path, args, says):
+    (tmp_path / "existing").write_text("x")
+    args = [a.replace("EXISTING", str(tmp_path / "existing")).replace("NOKEY", str(tmp_path / "nokey")) for a in args]
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(ROOT / "missions" / "n5.yaml"), *args], capture_output=True,
+                       text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["existing"]  # nothing written
+
+
+def bridge(key=None):
+    sock = UdpSocket(bind=("127.0.0.1", 0))
+    c = KinematicCarrier(1 / 120)
+    c.reset(np.zeros(3), np.array([18.0, 0, 0]), np.zeros(3), np.zeros(3))
+    return VehicleBridge(1, c, sock, GeodeticOrigin(47.0, 8.0, 400.0), Outlet(None, None), key=key), sock
+
+
+def take_control(b, mav, send):
+    main, sub = px4_main_sub(MODE_OFFBOARD)
+    send(command_long(mav, 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub).pack(mav))
+    send(command_long(mav, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1).pack(mav))
+    assert b.controller == (mav.srcSystem, mav.srcComponent) and b.armed and b.mode == MODE_OFFBOARD
+
+
+def test_peers_and_queues_are_bounded():
+    """Signing off (the ideal mode): ground stations from 200 ever-new ports keep at most
+    MAX_PEERS replies going besides the controller's; the controller's setpoints stamped 1 h ahead are refused, and 2000
+    within the window fill the queue only to MAX_QUEUE."""
+    b, sock = bridge()
+    ctl = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+    b.handle(command_long(ctl, 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *px4_main_sub(MODE_OFFBOARD)).pack(ctl), 0.0,
+             addr=("127.0.0.1", 9))
+    b.handle(command_long(ctl, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1).pack(ctl), 0.0, addr=("127.0.0.1", 9))
+    gcs = new_parser(255, 190)
+    for port in range(20000, 20200):
+        b.handle(gcs.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(gcs), 0.0, addr=("127.0.0.1", port))
+    assert len(sock.peers) == sock.MAX_PEERS + 1 and sock.peers[0] == ("127.0.0.1", 9)  # the controller, and four others
+    sp = (1, 1, M.MAV_FRAME_LOCAL_NED, 0, 0, 0, -50, 18, 0, 0, 0, 0, 0, 0, 0)
+    b.handle(ctl.set_position_target_local_ned_encode(3_600_000, *sp).pack(ctl), 0.0, addr=("127.0.0.1", 9))
+    assert b.queue == [] and b.stats.refused == {"setpoint stamped too far ahead": 1}
+    for ms in range(2000):
+        b.handle(ctl.set_position_target_local_ned_encode(ms, *sp).pack(ctl), 0.0, addr=("127.0.0.1", 9))
+    assert len(b.queue) == MAX_QUEUE and b.stats.refused["setpoint queue full"] == 2000 - MAX_QUEUE
+    sock.close()
+
+
+def mutations(rng: random.Random, packets: list[bytes], count: int):
+    """Random datagrams and mutated valid packets: bit flips, truncations, extensions,
+    splices, length fields and header bytes changed."""
+    for k in range(count):
+        kind = k % 6
+        p = bytearray(rng.choice(packets))
+        if kind == 0:
+            yield bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 300)))
+        elif kind == 1:
+            for _ in range(rng.randrange(1, 4)):
+                p[rng.randrange(len(p))] ^= 1 << rng.randrange(8)
+            yield bytes(p)
+        elif kind == 2:
+            yield bytes(p[: rng.randrange(len(p))])
+        elif kind == 3:
+            yield bytes(p) + bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 40)))
+        elif kind == 4:
+            q = rng.choice(packets)
+            yield bytes(p[: rng.randrange(len(p))]) + q[rng.randrange(len(q)):]
+        else:
+            p[rng.randrange(min(10, len(p)))] = rng.getrandbits(8)
+            yield bytes(p)
+
+
+def test_fuzzed_datagrams_change_nothing():
+    """10^4 random and mutated datagrams (of genuine signed packets) at a signed carrier under
+    control: no exception, nothing obeyed, and it still flies its controller's setpoints."""
+    _, key = new_key()
+    b, sock = bridge(key)
+    ctl = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+    sign_outgoing(ctl, key, 3)
+    sent = []
+
+    def send(raw):
+        sent.append(raw)
+        b.handle(raw, 0.0, addr=("127.0.0.1", 9))
+
+    take_control(b, ctl, send)
+    sp = (1, 1, M.MAV_FRAME_LOCAL_NED, 0, 0, 0, -50, 18, 0, 0, 0, 0, 0, 0, 0)
+    send(ctl.set_position_target_local_ned_encode(20, *sp).pack(ctl))
+    send(ctl.param_set_encode(1, 1, b"NAV_FS_HOLD", 1.0, M.MAV_PARAM_TYPE_REAL32).pack(ctl))  # refused: read-only
+    genuine = list(sent)  # what a listener recorded: every copy now is a replay
+    state = (b.mode, b.armed, b.controller, len(b.queue), b.latest_ms)
+    accepted = b.verifier.counts["accepted"]
+    for raw in mutations(random.Random(7), genuine, 10_000):
+        b.handle(raw, 0.0, addr=("127.0.0.1", 9))
+    assert (b.mode, b.armed, b.controller, len(b.queue), b.latest_ms) == state
+    assert b.verifier.counts["accepted"] == accepted
+    print(f"fuzz: {b.stats.malformed} malformed, signatures {b.verifier.counts}, refused {b.stats.refused}")
+    send(ctl.set_position_target_local_ned_encode(40, *sp).pack(ctl))
+    assert b.latest_ms == 40 and len(b.queue) == 2
+    sock.close()
+
+
+class MavProxy:
+    """MAVProxy 1.8.75 (the test extra) driven through its console, its output collected."""
+
+    def __init__(self, master: str, cwd: Path, init: str = ""):
+        exe = Path(sys.executable).with_name("mavproxy.py")
+        self.p = subprocess.Popen([sys.executable, str(exe), f"--master={master}", "--no-state", f"--cmd={init}"], cwd=cwd,
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    def type(self, line: str) -> None:
+        self.p.stdin.write(line + "\n")
+        self.p.stdin.flush()
+
+    def close(self) -> str:
+        self.p.terminate()
+        try:
+            out, _ = self.p.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.p.kill()
+            out, _ = self.p.communicate()
+        return out
+
+
+def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan, tmp_path):
+    """Real MAVProxy with the team's passphrase on the GCS link: the carriers' PX4 modes by name,
+    their parameters, MANUAL answered DENIED, and its LOITER (the team abort) accepted. A second
+    MAVProxy without the key on carrier 3's own port hears nothing and its `mode` changes
+    nothing. (MAVProxy 1.8.75's own `mode NAME` cannot send to a PX4 vehicle: pymavlink's
+    set_mode packs PX4's mode tuple as one float; `long DO_SET_MODE base main sub` is what works.)"""
+    key_path, passphrase, _ = team_key_file(tmp_path)
+    ports = free_ports(6)
+    opts = FlyOptions(duration_s=30.0, gcs=f"udpout:127.0.0.1:{ports[5]}", out=tmp_path / "out", progress=False, signing=str(key_path),
+                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports[:5]])
+    ft = FlightThread(n5_plan, opts)
+    ft.start()
+    ft.streamer_pid()
+    gcs = MavProxy(f"udpin:127.0.0.1:{ports[5]}", tmp_path, f"signing key {passphrase}; set param_ftp 0")
+    stranger = MavProxy(f"udpout:127.0.0.1:{ports[2]}", tmp_path)
+    time.sleep(8.0)
+    for line in ("vehicle 2", "param fetch"):
+        gcs.type(line)
+        time.sleep(1.0)
+    time.sleep(2.0)
+    gcs.type("param show SYSID_THISMAV")
+    gcs.type("long DO_SET_MODE 1 1 0")  # MANUAL
+    stranger.type("long DO_SET_MODE 1 1 0")
+    time.sleep(2.0)
+    gcs.type("long DO_SET_MODE 1 4 3")  # AUTO.LOITER: the team abort
+    s = ft.result()
+    g, x = gcs.close(), stranger.close()
+    print(f"MAVProxy: {s['status']} {s['status_reasons']}; refused {s['refused']}; safe action {s['failsafe']['safe_action']}")
+    assert "Mode OFFBOARD" in g and all(f"Detected vehicle {i}:1" in g for i in range(1, 6))
+    assert "SYSID_THISMAV    2" in g
+    assert "DO_SET_MODE: DENIED" in g and "DO_SET_MODE: ACCEPTED" in g and "team safe action: lowering the load" in g
+    assert "Detected vehicle" not in x and s["refused"]["unsigned"] > 0
+    assert s["refused"]["mode change from another than the controller"] == 1
+    starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
+    assert len(starts) == 1 and s["final_companion_modes"] == ["DESCEND"] * 5 and s["slack_events"] == 0
+    sa = s["failsafe"]["safe_action"]
+    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
