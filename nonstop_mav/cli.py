@@ -20,10 +20,11 @@ from pathlib import Path
 from . import __version__
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
-from .flight.fly import FlyOptions, LinkSpec, fly
+from .flight.fly import FlyOptions, LinkSpec, failsafe_config, fly
+from .flight.streamer_process import team_streamer
 from .mavlink.conventions import default_endpoints
 from .mavlink.signing import new_key, read_key, write_key
-from .mavlink.streamer import Streamer, StreamerConfig
+from .mavlink.streamer import StreamerConfig
 from .mission import load_mission, planning_source
 from .planner.plan import make_plan
 from .planner.plan_file import load_plan, save_plan
@@ -147,11 +148,13 @@ def cmd_stream(args: argparse.Namespace) -> int:
         raise InputError("--signing: a streamer joins a team: give the team's key file (or 'off')")
     key = None if choice == "off" else read_key(choice)
     endpoints = list(m.flight.carriers or default_endpoints(m.n))
+    failsafe = failsafe_config(plan)
     cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
-                         speedup=args.speedup, duration_s=float(args.duration or m.flight.duration_s), key=key)
+                         speedup=args.speedup, duration_s=float(args.duration or m.flight.duration_s), key=key,
+                         hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        rep = Streamer(plan.orbit, m.origin, cfg).run()
+        rep = team_streamer(plan, cfg, failsafe).run()
     except ValueError as e:
         raise InputError(f"flight.carriers: {e}") from None
     print(json.dumps(json_safe(rep.__dict__)))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import random
 import socket
 import threading
 import time
@@ -220,3 +221,79 @@ class RecordingRelay(threading.Thread):
 def command_long(mav, target: int, command: int, *params: float):
     p = list(params) + [0.0] * (7 - len(params))
     return mav.command_long_encode(target, 1, command, 0, *p)
+
+
+def mutations(rng: random.Random, packets: list[bytes], count: int):
+    """Random datagrams and mutated valid packets: bit flips, truncations, extensions,
+    splices, length fields and header bytes changed."""
+    for k in range(count):
+        kind = k % 6
+        p = bytearray(rng.choice(packets))
+        if kind == 0:
+            yield bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 300)))
+        elif kind == 1:
+            for _ in range(rng.randrange(1, 4)):
+                p[rng.randrange(len(p))] ^= 1 << rng.randrange(8)
+            yield bytes(p)
+        elif kind == 2:
+            yield bytes(p[: rng.randrange(len(p))])
+        elif kind == 3:
+            yield bytes(p) + bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 40)))
+        elif kind == 4:
+            q = rng.choice(packets)
+            yield bytes(p[: rng.randrange(len(p))]) + q[rng.randrange(len(q)):]
+        else:
+            p[rng.randrange(min(10, len(p)))] = rng.getrandbits(8)
+            yield bytes(p)
+
+
+def every_attack(gcs: GroundStation, ports: list[int], streamer_ports: list[int], relay: RecordingRelay | None) -> dict:
+    """The issue's hijack attempts on a flying team, from this host; returns how many packets of
+    each kind the carriers should refuse (what comes over the GCS link reaches every carrier):
+    - MAVProxy-style MANUAL (DO_SET_MODE and SET_MODE, unsigned) on every carrier's own port,
+      and DO_SET_MODE MANUAL over the GCS link;
+    - 400 rounds of setpoints 700 m away as a stranger (unsigned) and as the streamer signed
+      with a wrong key, and every 40th round a wrongly signed MANUAL;
+    - SYSTEM_TIME at 3000 s claiming systems 1..n, to every port the streamer holds;
+    - the first 200 datagrams the streamer sent through the relay, replayed from its address."""
+    from nonstop_mav.mavlink.conventions import MODE_MANUAL, STREAMER_COMPID, STREAMER_SYSID, px4_main_sub
+    from nonstop_mav.mavlink.signing import new_key
+
+    n = len(ports)
+    st, wrong = Stranger(255, 190), Stranger(255, 190, key=new_key()[1])
+    impostor = Stranger(STREAMER_SYSID, STREAMER_COMPID, key=new_key()[1])
+    main, sub = px4_main_sub(MODE_MANUAL)
+    manual = (M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+    sent = {"unsigned": 0, "bad signature": 0, "replayed": 0, "forged clock": 0}
+    for i, p in enumerate(ports):
+        st.send(command_long(st.mav, i + 1, *manual), p)
+        st.send(st.mav.set_mode_encode(i + 1, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_MANUAL), p)
+        gcs.send(command_long(gcs.mav, i + 1, *manual))
+        sent["unsigned"] += 2 + n
+    for k in range(400):
+        ms = int(gcs.sim_time_s() * 1000) + 20
+        for i, p in enumerate(ports):
+            far = (ms, i + 1, 1, M.MAV_FRAME_LOCAL_NED, 0, 500, 500, -100, 0, 18, 0, 0, 0, 0, 0, 0)
+            st.send(st.mav.set_position_target_local_ned_encode(*far), p)
+            impostor.send(impostor.mav.set_position_target_local_ned_encode(*far), p)
+            sent["unsigned"] += 1
+            sent["bad signature"] += 1
+            if k % 40 == 0:
+                wrong.send(command_long(wrong.mav, i + 1, *manual), p)
+                sent["bad signature"] += 1
+        if k % 20 == 0:
+            gcs.pump(0)
+    for sid in range(1, n + 1):
+        forger = Stranger(sid, 1)
+        for _ in range(20):
+            for sp in streamer_ports:
+                forger.send(forger.mav.system_time_encode(0, 3_000_000), sp)
+                sent["forged clock"] += 1
+        forger.close()
+    if relay is not None:
+        replayed = relay.recorded[:200]
+        relay.replay(replayed)
+        sent["replayed"] = len(replayed)
+    for x in (st, wrong, impostor):
+        x.close()
+    return sent

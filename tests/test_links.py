@@ -14,7 +14,6 @@ import json
 import os
 import random
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -23,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from attacks import FlightThread, GroundStation, RecordingRelay, Stranger, command_long, udp_ports
+from attacks import FlightThread, GroundStation, RecordingRelay, command_long, every_attack, mutations, udp_ports
 from harness import free_ports
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
@@ -117,50 +116,17 @@ def test_every_hijack_attempt_is_refused_and_changes_nothing(n5_plan, baseline, 
     gcs.wait_sim_time(3.0)
     sports = udp_ports(spid)
     assert len(sports) == 5
-    st, wrong = Stranger(255, 190), Stranger(255, 190, key=new_key()[1])
-    impostor = Stranger(STREAMER_SYSID, STREAMER_COMPID, key=new_key()[1])
-    main, sub = px4_main_sub(MODE_MANUAL)
-    sent = {"unsigned": 0, "bad signature": 0}
-    for i, p in enumerate(ports):
-        st.send(command_long(st.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub), p)
-        st.send(st.mav.set_mode_encode(i + 1, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_MANUAL), p)
-        gcs.send(command_long(gcs.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub))
-        sent["unsigned"] += 2 + 5  # what comes over the GCS link reaches all five carriers
-    for k in range(400):
-        ms = int(gcs.sim_time_s() * 1000) + 20
-        for i, p in enumerate(ports):
-            far = (ms, i + 1, 1, M.MAV_FRAME_LOCAL_NED, 0, 500, 500, -100, 0, 18, 0, 0, 0, 0, 0, 0)
-            st.send(st.mav.set_position_target_local_ned_encode(*far), p)
-            impostor.send(impostor.mav.set_position_target_local_ned_encode(*far), p)
-            sent["unsigned"] += 1
-            sent["bad signature"] += 1
-            if k % 40 == 0:
-                wrong.send(command_long(wrong.mav, i + 1, M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub), p)
-                sent["bad signature"] += 1
-        if k % 20 == 0:
-            gcs.pump(0)
-    forged = 0
-    for sid in range(1, 6):
-        forger = Stranger(sid, 1)
-        for _ in range(20):
-            for sp in sports:
-                forger.send(forger.mav.system_time_encode(0, 3_000_000), sp)
-                forged += 1
-        forger.close()
-    replayed = relay.recorded[:200]
-    relay.replay(replayed)
+    sent = every_attack(gcs, ports, sports, relay)
     t_attacks_end = gcs.sim_time_s()
     while ft.is_alive():
         gcs.pump(0.1)
     s = ft.result()
     relay.close()
     gcs.close()
-    for x in (st, wrong, impostor):
-        x.close()
     print(f"attacks until t = {t_attacks_end:.1f} s; refused {s['refused']}, streamer refused {s['streamer']['refused']}")
     assert t_attacks_end < 39.0  # the attacks hit the flight, not its end
-    assert s["refused"] == {"unsigned": sent["unsigned"], "bad signature": sent["bad signature"], "replayed": len(replayed)}
-    assert s["streamer"]["refused"] == {"datagram from a stranger's address": forged}
+    assert s["refused"] == {"unsigned": sent["unsigned"], "bad signature": sent["bad signature"], "replayed": sent["replayed"]}
+    assert s["streamer"]["refused"] == {"datagram from a stranger's address": sent["forged clock"]}
     # 0 obeyed: the same flight as without the attacks, to the last bit
     for k in ("load_position_error_m", "load_attitude_error_deg", "carrier_tracking_error_m", "tension_n", "airspeed_mps"):
         assert s[k] == baseline[k], k
@@ -375,7 +341,7 @@ def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline
     print(f"lossy links: dropped {s['dropped_by_impairment']}, load {s['load_position_error_m']} m ({r_pos:.3f}x), "
           f"{s['load_attitude_error_deg']} deg ({r_att:.3f}x); companion takeovers {len(companion_events(s)) // 2}")
     assert s["dropped_by_impairment"] > 0.2 * sum(s["setpoints_received"])
-    assert r_pos < 1.5 and r_att < 1.5 and s["slack_events"] == 0  # measured 1.19x, 1.30x
+    assert r_pos < 1.5 and r_att < 1.5 and s["slack_events"] == 0  # measured 1.09x, 0.92x (1.19x, 1.30x with another loss draw)
     assert s["status"] in ("ok", "degraded") and s["final_companion_modes"] == ["LINK"] * 5
 
 
@@ -490,30 +456,6 @@ def test_peers_and_queues_are_bounded():
         b.handle(ctl.set_position_target_local_ned_encode(ms, *sp).pack(ctl), 0.0, addr=("127.0.0.1", 9))
     assert len(b.queue) == MAX_QUEUE and b.stats.refused["setpoint queue full"] == 2000 - MAX_QUEUE
     sock.close()
-
-
-def mutations(rng: random.Random, packets: list[bytes], count: int):
-    """Random datagrams and mutated valid packets: bit flips, truncations, extensions,
-    splices, length fields and header bytes changed."""
-    for k in range(count):
-        kind = k % 6
-        p = bytearray(rng.choice(packets))
-        if kind == 0:
-            yield bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 300)))
-        elif kind == 1:
-            for _ in range(rng.randrange(1, 4)):
-                p[rng.randrange(len(p))] ^= 1 << rng.randrange(8)
-            yield bytes(p)
-        elif kind == 2:
-            yield bytes(p[: rng.randrange(len(p))])
-        elif kind == 3:
-            yield bytes(p) + bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 40)))
-        elif kind == 4:
-            q = rng.choice(packets)
-            yield bytes(p[: rng.randrange(len(p))]) + q[rng.randrange(len(q)):]
-        else:
-            p[rng.randrange(min(10, len(p)))] = rng.getrandbits(8)
-            yield bytes(p)
 
 
 def test_fuzzed_datagrams_change_nothing():

@@ -304,7 +304,8 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
         reasons.append(f"{len(srep['link_losses'])} link losses")
     if watch_events:
         reasons.append("; ".join(e["event"] for e in watch_events))
-    if srep.get("status") not in ("ok", None):
+    died = any(e["event"] == "streamer died" for e in watch_events)
+    if srep.get("status") not in ("ok", None) and not died:  # a dead streamer reports nothing
         reasons.append(f"streamer: {srep['status']}")
     return ("degraded" if reasons else "ok"), reasons
 

@@ -39,6 +39,16 @@ class _Stop:
         return self.event.is_set() or os.getppid() != self.parent_pid
 
 
+def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, log=None) -> Streamer:
+    """A streamer of the plan's orbit that follows a carrier it loses into the team's safe action
+    (failsafe None: no companions, no safe action)."""
+    safe = None
+    if failsafe is not None:
+        def safe(t0, orbit=plan.orbit, fs=failsafe):
+            return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
+    return Streamer(plan.orbit, plan.mission.origin, cfg, log=log, safe_action=safe)
+
+
 def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
                          ready_event=None, parent_pid: int | None = None) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
@@ -52,12 +62,7 @@ def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop
     _die_with_parent()
     stop = _Stop(stop_event, parent_pid if parent_pid is not None else os.getppid())
     try:
-        plan = load_plan(plan_path)
-        safe = None
-        if failsafe is not None:
-            def safe(t0, orbit=plan.orbit, fs=failsafe):
-                return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
-        s = Streamer(plan.orbit, plan.mission.origin, cfg, safe_action=safe)
+        s = team_streamer(load_plan(plan_path), cfg, failsafe)
         if ready_event is not None:
             ready_event.set()
         rep = s.run(stop)

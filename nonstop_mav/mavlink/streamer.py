@@ -3,8 +3,8 @@
 The streamer knows no plans: it is handed a TargetSource (carriers.base; the plan's orbit is
 one) and faces any MAVLink vehicles reachable by udpout connection strings, simulated or not.
 It announces itself (1 Hz HEARTBEAT), waits for each carrier's heartbeat, takes control
-(MAV_CMD_DO_SET_MODE to OFFBOARD, arm; each retried until acknowledged, with the first setpoint
-already streaming, as PX4 requires), then streams position, velocity and acceleration at the
+(MAV_CMD_DO_SET_MODE to OFFBOARD, then arm; each retried until acknowledged, with the first
+setpoint already streaming, as PX4 requires), then streams position, velocity and acceleration at the
 setpoint rate, all carriers on one shared phase clock (the tick grid of conventions), and
 reports a carrier whose heartbeats stop for LINK_LOST_AFTER_S.
 
@@ -248,23 +248,27 @@ class Streamer:
     def take_control(self) -> bool:
         t_end = time.perf_counter() + self.cfg.connect_timeout_s
         next_try = 0.0
+        last_tick = -1
         while not all(all(a.values()) for a in self.acked):
             w = time.perf_counter()
             if w > t_end:
                 bad = [i for i in range(self.n) if not all(self.acked[i].values())]
                 self.report.status = f"carriers {bad} did not accept OFFBOARD mode and arming"
                 return False
+            j0 = self._start_tick()
+            if j0 != last_tick or w >= next_try:  # a setpoint stream must exist before OFFBOARD; mid-
+                last_tick = j0  # flight it runs at the setpoint rate, so a carrier's companion hands over once
+                for i in range(self.n):
+                    self._send_tick(i, j0)
             if w >= next_try:
                 next_try = w + 0.3
                 self._heartbeat_all()
-                j0 = self._start_tick()
                 for i in range(self.n):
-                    self._send_tick(i, j0)  # a setpoint stream must exist before OFFBOARD
                     if not self.acked[i][M.MAV_CMD_DO_SET_MODE]:
                         main, sub = px4_main_sub(MODE_OFFBOARD)
                         self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_DO_SET_MODE, 0,
                                                                    M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, 0, 0, 0, 0))
-                    if not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM]:
+                    elif not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM]:  # arm once OFFBOARD made us the controller
                         self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
             self._receive(0.02)
         j0 = self._start_tick()
@@ -281,6 +285,7 @@ class Streamer:
         next_wall = 0.0  # before the vehicles' clock runs, heartbeats and setpoints go by the wall
         next_keepalive = 0.0
         self.last_heard = [self.now()] * self.n
+        w_prev = time.perf_counter()
         while True:
             if stop_event is not None and stop_event.is_set():
                 break
@@ -288,6 +293,12 @@ class Streamer:
             if t >= cfg.duration_s + 2 * period:
                 break
             w = time.perf_counter()
+            if w - w_prev > 0.5 and not cfg.lockstep:
+                # This process did not run (stopped, or starved of CPU): a carrier's silence it
+                # could not listen to is not counted against the carrier's link.
+                self.last_heard = [h + (w - w_prev) * cfg.speedup for h in self.last_heard]
+                self.log(f"streamer: did not run for {w - w_prev:.1f} s")
+            w_prev = w
             if (t > 0.0 and t >= next_hb) or (t == 0.0 and w >= next_wall):
                 self._heartbeat_all()
                 next_hb, next_wall = t + 1.0, w + 0.2
