@@ -110,7 +110,8 @@ def main() -> None:
         r = s["setpoint_rate_hz"]
         print(f"\nn5 at real time, 20 s: setpoint rate measured at the carriers {r['min']:.2f} to {r['max']:.2f} Hz "
               f"(requested {r['requested']:g}); phase skew between carriers max {s['phase_skew_ms']['max']:.2f} ms, "
-              f"99th percentile {s['phase_skew_ms']['p99']:.2f} ms; real-time factor {s['real_time_factor']:.3f}")
+              f"99th percentile {s['phase_skew_ms']['p99']:.2f} ms; longest gap between setpoint stamps "
+              f"{max(s['setpoint_gap_ms_max'])} ms; real-time factor {s['real_time_factor']:.3f}")
 
 
 if __name__ == "__main__":

@@ -189,6 +189,14 @@ def format_flight(s: dict) -> str:
     return "\n".join(lines)
 
 
+def _clock_args(p: argparse.ArgumentParser, verb: str, duration: str, speedup: str, lockstep: str) -> None:
+    """--plan, --duration, --speedup, --lockstep, shared by fly and stream."""
+    p.add_argument("--plan", metavar="FILE", help=f"{verb} this plan file instead of planning")
+    p.add_argument("--duration", type=float, metavar="S", help=duration)
+    p.add_argument("--speedup", type=float, default=1.0, metavar="X", help=speedup)
+    p.add_argument("--lockstep", action="store_true", help=lockstep)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="nonstop-mav", description="Cooperative fixed-wing carriers holding a cable-suspended load still.")
     ap.add_argument("--version", action="version", version=f"nonstop-mav {__version__}")
@@ -200,10 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plan)
     f = sub.add_parser("fly", help="plan (or load a plan) and fly it in simulation over MAVLink")
     f.add_argument("mission", help="mission file (YAML)")
-    f.add_argument("--plan", metavar="FILE", help="fly this plan file instead of planning")
-    f.add_argument("--duration", type=float, metavar="S", help="simulated seconds (default: flight.duration_s)")
-    f.add_argument("--speedup", type=float, default=1.0, metavar="X", help="wall-clock speed (1 = real time, the default)")
-    f.add_argument("--lockstep", action="store_true", help="as fast as possible, deterministic")
+    _clock_args(f, "fly", "simulated seconds (default: flight.duration_s)", "wall-clock speed (1 = real time, the default)",
+                "as fast as possible, deterministic")
     f.add_argument("--carriers", choices=CARRIER_KINDS, default="jsbsim",
                    help="JSBSim aircraft (default), the paper's ideal point masses, or kinematic perfect trackers")
     f.add_argument("--frame", choices=("local", "global"), default="local", help="SET_POSITION_TARGET_LOCAL_NED (default) or _GLOBAL_INT")
@@ -220,10 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.set_defaults(func=cmd_fly)
     st = sub.add_parser("stream", help="stream a plan to running vehicles (flight.carriers) over MAVLink")
     st.add_argument("mission", help="mission file (YAML)")
-    st.add_argument("--plan", metavar="FILE", help="stream this plan file instead of planning")
-    st.add_argument("--duration", type=float, metavar="S", help="phase-clock seconds to stream (default: flight.duration_s)")
-    st.add_argument("--speedup", type=float, default=1.0, metavar="X", help="the vehicles' clock speed (wall-clock mode)")
-    st.add_argument("--lockstep", action="store_true", help="the vehicles run in lockstep")
+    _clock_args(st, "stream", "phase-clock seconds to stream (default: flight.duration_s)", "the vehicles' clock speed (wall-clock mode)",
+                "the vehicles run in lockstep")
     st.add_argument("--frame", choices=("local", "global"), default="local")
     st.add_argument("--signing", metavar="KEY", help="the team's key file or 'off' (default: flight.signing)")
     st.set_defaults(func=cmd_stream)

@@ -1,4 +1,5 @@
-"""Writing output files so that nothing half-written is ever left behind."""
+"""Reading input files with one clear line for what is wrong, and writing output files so that
+nothing half-written is ever left behind."""
 
 from __future__ import annotations
 
@@ -6,6 +7,24 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+
+from .errors import InputError
+
+
+def read_text(path: str | Path, what: str, encoding: str = "utf-8") -> str:
+    """The text of an input file, or InputError naming the file and why it cannot be read
+    (what: "mission file", "key file", ...)."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding=encoding)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a {what}") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not a {what} (byte {e.start} is not {encoding.upper()})") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read the {what} ({e.strerror})") from None
 
 
 @contextmanager

@@ -20,6 +20,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .carriers.models import AircraftModelError, available_models, model_figures, search_path
 from .errors import InputError
+from .files import read_text
 from .mavlink.conventions import GCS_DEFAULT, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
 from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
 from .physics.geodesy import GeodeticOrigin
@@ -296,16 +297,7 @@ def planning_source(source: dict) -> dict:
 def load_mission(path: str | Path) -> Mission:
     """Read and validate a mission file; raises InputError listing every problem."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such mission file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a mission file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read ({e.strerror})") from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"{path}: not a text file (byte {e.start} is not UTF-8)") from None
+    text = read_text(path, "mission file")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:

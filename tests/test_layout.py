@@ -14,12 +14,12 @@ PKG = Path(__file__).resolve().parents[1] / "nonstop_mav"
 # What each part may import from the rest of the package (itself always allowed).
 ALLOWED = {
     "errors": set(),
-    "files": set(),
+    "files": {"errors"},
     "physics": set(),
     "paper": {"physics"},
     "carriers": {"physics", "errors"},
-    "mavlink": {"physics", "carriers.base", "errors"},
-    "mission": {"physics", "paper", "carriers.models", "mavlink.conventions", "errors"},
+    "mavlink": {"physics", "carriers.base", "errors", "files"},
+    "mission": {"physics", "paper", "carriers.models", "mavlink.conventions", "errors", "files"},
     "planner": {"physics", "paper", "mission", "errors", "files"},
     "sim": {"physics", "paper", "carriers", "planner", "files"},
     "plots": {"mission", "planner", "sim"},

@@ -342,7 +342,14 @@ def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline
           f"{s['load_attitude_error_deg']} deg ({r_att:.3f}x); companion takeovers {len(companion_events(s)) // 2}")
     assert s["dropped_by_impairment"] > 0.2 * sum(s["setpoints_received"])
     assert r_pos < 1.5 and r_att < 1.5 and s["slack_events"] == 0  # measured 1.09x, 0.92x (1.19x, 1.30x with another loss draw)
-    assert s["status"] in ("ok", "degraded") and s["final_companion_modes"] == ["LINK"] * 5
+    # Each outage is bridged by that carrier's companion and handed back when setpoints resume
+    # (measured 0.02 to 0.27 s each); one may still be open when the flight ends. No safe action.
+    assert s["status"] in ("ok", "degraded")
+    for sysid in range(1, 6):
+        ev = companion_events(s, sysid)
+        assert all(m == ("HOLD", "LINK")[k % 2] for k, (_, m) in enumerate(ev)), ev
+        assert all(t1 - t0 < 0.6 for (t0, _), (t1, _) in zip(ev[::2], ev[1::2])), ev
+        assert len(ev) % 2 == 0 or ev[-1][0] > 40.0 - 0.6, ev
 
 
 def test_every_carriers_link_state_is_right(n5_plan, tmp_path):

@@ -150,7 +150,7 @@ def test_a_binary_mission_file_is_one_line_exit_2(tmp_path):
     f.write_bytes(b"name: n5\n\xff\xfe\x00binary\x89PNG")
     r = subprocess.run([sys.executable, "-m", "nonstop_mav", "plan", str(f)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.strip() == f"nonstop-mav: error: {f}: not a text file (byte 9 is not UTF-8)"
+    assert r.stderr.strip() == f"nonstop-mav: error: {f}: not a mission file (byte 9 is not UTF-8)"
 
 
 def test_reading_a_mission_needs_no_jsbsim_runtime():

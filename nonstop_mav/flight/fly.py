@@ -335,6 +335,9 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
     arrivals = [h["arrival_wall_s"] for h in host_stats]
     common = set.intersection(*(set(a) for a in arrivals)) if arrivals else set()
     spreads = np.array([max(a[k] for a in arrivals) - min(a[k] for a in arrivals) for k in sorted(common)])
+    # The longest a carrier flew on one setpoint (its stamps' spacing): past SETPOINT_STALE_S its
+    # autopilot would have stopped extrapolating it.
+    gaps_ms = [int(np.diff(sorted(a)).max()) if len(a) > 1 else None for a in arrivals]
     refused: dict[str, int] = {}
     for h in host_stats:
         for k, v in h["refused"].items():
@@ -360,6 +363,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "slack_events": met["slack_events"],
         "setpoints_received": [h["received"] for h in host_stats],
         "setpoint_rate_hz": {"requested": rate, "min": float(min(rates)) if rates else 0.0, "max": float(max(rates)) if rates else 0.0},
+        "setpoint_gap_ms_max": gaps_ms,
         "phase_skew_ms": {"max": float(spreads.max() * 1000) if spreads.size else None,
                           "p99": float(np.percentile(spreads, 99) * 1000) if spreads.size else None},
         "link_losses": srep.get("link_losses", []),

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import read_text
 
 PASSPHRASE_MIN_CHARS = 16
 EPOCH_2015_S = 1420070400.0
@@ -69,16 +70,9 @@ def write_key(path: str | Path, passphrase: str) -> None:
 def read_key(path: str | Path) -> bytes:
     """The signing key of a key file; InputError naming the problem."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="ascii").strip()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such key file (create one with `nonstop-mav keygen {path}`)") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a key file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a key file (a passphrase of printable ASCII characters)") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read the key file ({e.strerror})") from None
+    if not path.exists():
+        raise InputError(f"{path}: no such key file (create one with `nonstop-mav keygen {path}`)")
+    text = read_text(path, "key file", encoding="ascii").strip()
     if "\n" in text or not text.isprintable() or " " in text or len(text) < PASSPHRASE_MIN_CHARS:
         raise InputError(f"{path}: not a key file (one line: a passphrase of at least {PASSPHRASE_MIN_CHARS} "
                          "printable ASCII characters, no spaces)")
