@@ -21,13 +21,18 @@ from scipy.interpolate import PchipInterpolator
 from .carriers.models import AircraftModelError, available_models, model_figures, search_path
 from .errors import InputError
 from .files import read_text
-from .mavlink.conventions import GCS_DEFAULT, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
+from .mavlink.conventions import GCS_DEFAULT, LOAD_SYSID, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
 from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
 from .physics.geodesy import GeodeticOrigin
 from .physics.rotations import euler_to_R
 
 METHODS = ("fixed-wing", "paper")
 REST_LENGTHS = ("given", "pretensioned")
+
+
+MAX_TEAM = LOAD_SYSID - 1
+"""The largest team: carrier i is MAVLink system i + 1, below the load node's system id (the
+streamer is 245 and ground stations 255, so ids, not ports, set the limit)."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +125,24 @@ class AircraftConfig:
 
 
 @dataclass(frozen=True)
+class TrackingBudget:
+    """How far from its plan each carrier may fly while every limit must still hold: its hook
+    along_cable_m along its cable and across_cable_m across it (m), its airspeed airspeed_mps off
+    the planned one (m/s), its bank bank_deg beyond the planned one (deg). The defaults are what
+    the X8 carriers measurably do in the simulated world (benchmarks/tracking_budget.py, n5 and
+    n10 in lockstep, worst carrier, with about 1.3x headroom); zero is the nominal plan."""
+
+    along_cable_m: float = 0.15
+    across_cable_m: float = 0.35
+    airspeed_mps: float = 1.0
+    bank_deg: float = 8.0
+
+    @staticmethod
+    def nominal() -> "TrackingBudget":
+        return TrackingBudget(0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
 class DesignConfig:
     """method: "fixed-wing" (the designer) or "paper" (the paper's linear solution);
     period_s (method paper only): the orbit period in s, or "airspeed" for the uniform time
@@ -130,6 +153,7 @@ class DesignConfig:
     time_law_harmonics: int = 2
     tilt_sensitivity_max_deg_per_m: float = 60.0  # load tilt per metre of carrier error along a cable
     period_s: float | str | None = None
+    tracking_budget: TrackingBudget = TrackingBudget()
 
 
 @dataclass(frozen=True)
@@ -346,7 +370,8 @@ def parse_mission(data: Any) -> Mission:
 
     design = DesignConfig()
     if "design" in top:
-        dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m", "period_s"))
+        dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m", "period_s",
+                                                         "tracking_budget"))
         if dd is not None:
             method = r.string(dd, "method", "design", default="fixed-wing")
             if method is not None and method not in METHODS:
@@ -365,9 +390,20 @@ def parse_mission(data: Any) -> Mission:
                     r.err("design.period_s", f"must be a number of seconds or 'airspeed', got {_kind(v)}")
                 else:
                     period = r.number(dd, "period_s", "design", gt=0, le=3600)
+            budget = TrackingBudget()
+            if "tracking_budget" in dd:
+                if dd["tracking_budget"] == "nominal":
+                    budget = TrackingBudget.nominal()
+                else:
+                    fields = ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg")
+                    bd = r.section(dd["tracking_budget"], "design.tracking_budget", (), fields)
+                    if bd is not None:
+                        vals = [r.number(bd, f, "design.tracking_budget", default=getattr(budget, f), ge=0, le=100) for f in fields]
+                        if all(v is not None for v in vals):
+                            budget = TrackingBudget(*map(float, vals))
             design = DesignConfig(method=method or "fixed-wing", harmonics=h, time_law_harmonics=th if th is not None else 2,
                                   tilt_sensitivity_max_deg_per_m=float(tilt or DesignConfig.tilt_sensitivity_max_deg_per_m),
-                                  period_s=period)
+                                  period_s=period, tracking_budget=budget)
 
     flight = FlightConfig()
     if "flight" in top:
@@ -471,6 +507,9 @@ def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
             if all(x is not None for x in rows):
                 if len(rows) < 3:
                     r.err("load.attachments_frd_m", f"at least 3 attachments are needed to hold a rigid load still, got {len(rows)}")
+                elif len(rows) > MAX_TEAM:
+                    r.err("load.attachments_frd_m", f"at most {MAX_TEAM} carriers: MAVLink system ids 1 to {MAX_TEAM} are the "
+                                                    f"carriers', {LOAD_SYSID} the load's; got {len(rows)}")
                 else:
                     b = np.array(rows)
                     try:

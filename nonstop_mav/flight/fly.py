@@ -57,6 +57,7 @@ from ..sim.loop import Progress, planned_start, simulate
 from ..sim.metrics import flight_metrics, load_errors
 from ..sim.rigid import LoadParams
 from .host import FlightAborted, MavlinkFleet, bind_ports
+from .promise import plan_check
 from .streamer_process import run_streamer_process
 
 STREAMER_SILENT_S = 1.5
@@ -275,7 +276,7 @@ def load_reference(plan: Plan, flog: FlightLog, failsafe: FailsafeConfig, host_s
 
 
 def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], watch_events: list[dict],
-             srep: dict, load_ref_ned_m=None) -> tuple[str, list[str]]:
+             srep: dict, load_ref_ned_m=None, check: dict | None = None) -> tuple[str, list[str]]:
     """ok, degraded or lost, with the reasons (see the module docstring)."""
     m = plan.mission
     safe = m.flight.safety
@@ -289,12 +290,16 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
     ex = plan.report.extremes
     if met["slack_events"] > 0:
         reasons.append(f"{met['slack_events']} slack events")
-    # A limit the plan itself breaks (the paper's missions crawl at under 1 m/s) was reported by
-    # the planner; the flight is judged against the limits its plan keeps.
-    if flog.tension_n.max() > ac.tension_max_n and ex["tension_max_n"].max() <= ac.tension_max_n:
-        reasons.append(f"tension {flog.tension_n.max():.1f} N above the {ac.tension_max_n:g} N limit")
-    if flog.airspeed_mps.min() < ac.airspeed_min_mps and ex["airspeed_min_mps"].min() >= ac.airspeed_min_mps:
-        reasons.append(f"airspeed {flog.airspeed_mps.min():.1f} m/s below the {ac.airspeed_min_mps:g} m/s floor")
+    if plan.feasible and check is not None:
+        # A flyable plan promised its limits inside the tracking budget: every broken one is named.
+        reasons += [f"the plan's promise broken: {x}" for x in check["broken"]]
+    else:
+        # A limit the plan itself breaks (the paper's missions crawl at under 1 m/s) was reported
+        # by the planner; the flight is judged against the limits its plan keeps.
+        if flog.tension_n.max() > ac.tension_max_n and ex["tension_max_n"].max() <= ac.tension_max_n:
+            reasons.append(f"tension {flog.tension_n.max():.1f} N above the {ac.tension_max_n:g} N limit")
+        if flog.airspeed_mps.min() < ac.airspeed_min_mps and ex["airspeed_min_mps"].min() >= ac.airspeed_min_mps:
+            reasons.append(f"airspeed {flog.airspeed_mps.min():.1f} m/s below the {ac.airspeed_min_mps:g} m/s floor")
     modes = {mo for row in flog.modes for mo in row}
     if "LOITER" in modes:
         reasons.append("a carrier's autopilot fell back to loitering")
@@ -315,7 +320,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
     ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
     met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
     whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
-    verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref)
+    check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf)
+    verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref, check)
     safe_action = None
     if ref is not None:
         pe, ae = load_errors(flog, ref, orbit.R_ned_from_frd)
@@ -370,6 +376,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "streamer": {"status": srep.get("status"), "events": watch_events, "refused": srep.get("refused", {}),
                      "safe_action_s": srep.get("safe_action_s")},
         "refused": refused,
+        "plan_check": check,
         "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
                      "safe_action": safe_action,
                      "events": [[h["sysid"], e] for h in host_stats if h["companion"] for e in h["companion"]["events"]],

@@ -17,10 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mission import AircraftConfig, LoadConfig
+from dataclasses import replace
+
+from ..mission import AircraftConfig, LoadConfig, Mission, SafetySpec, TrackingBudget
 from ..paper.periodic import certified_min
 from .kinematics import Orbit, TeamKinematics, pairwise_distance
-from .stiffness import load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
+from .robust import budget_response
+from .stiffness import cable_stiffness_terms, load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
 
 CONSTRAINTS = (
     "airspeed_min",
@@ -35,12 +38,15 @@ CONSTRAINTS = (
     "altitude",
     "load_stability",
     "load_tilt_sensitivity",
+    "load_tilt",
+    "load_shift",
 )
 UNITS = {
     "airspeed_min": "m/s", "airspeed_max": "m/s", "bank": "deg", "flight_path_angle": "deg",
     "excess_thrust": "m/s^2", "braking": "m/s^2", "tension_min": "N", "tension_max": "N", "separation": "m", "altitude": "m",
     "load_stability": "rad^2/s^2",
     "load_tilt_sensitivity": "deg/m",
+    "load_tilt": "deg", "load_shift": "m",
 }
 
 STABILITY_FACTOR = 3.0
@@ -61,16 +67,31 @@ class LoadModel:
     inertia_ned_kgm2: np.ndarray
     orbit_rate_rad_s: float
     tilt_max_deg_per_m: float
+    budget: TrackingBudget = TrackingBudget.nominal()
+    envelope: SafetySpec = SafetySpec()
 
     @property
     def mode_limit_sq(self) -> float:
         return (STABILITY_FACTOR * self.orbit_rate_rad_s) ** 2
 
     @staticmethod
-    def of(orbit: Orbit, load: LoadConfig, tilt_max_deg_per_m: float) -> "LoadModel":
+    def of(orbit: Orbit, load: LoadConfig, tilt_max_deg_per_m: float, budget: TrackingBudget = TrackingBudget.nominal(),
+           envelope: SafetySpec = SafetySpec()) -> "LoadModel":
         R = orbit.R_ned_from_frd
         return LoadModel(orbit.b_frd_m, R, orbit.cables.stiffness_n_per_m, load.mass_kg, R @ load.inertia_kgm2 @ R.T,
-                         2 * np.pi / orbit.period_s, tilt_max_deg_per_m)
+                         2 * np.pi / orbit.period_s, tilt_max_deg_per_m, budget, envelope)
+
+
+def budgeted(ac: AircraftConfig, budget: TrackingBudget, stiffness_n_per_m: float = 0.0) -> AircraftConfig:
+    """The limits left once the tracking budget is set aside: airspeed band narrowed by its
+    airspeed, bank limit lowered by its bank and, given the cable stiffness, the tension range
+    narrowed by k times its along-cable error at each end (the designer's estimate; check_orbit
+    uses the exact worst-case tension change of robust.py instead)."""
+    dT = stiffness_n_per_m * budget.along_cable_m
+    return replace(ac, airspeed_min_mps=ac.airspeed_min_mps + budget.airspeed_mps,
+                   airspeed_max_mps=ac.airspeed_max_mps - budget.airspeed_mps,
+                   bank_max_deg=ac.bank_max_deg - budget.bank_deg,
+                   tension_min_n=ac.tension_min_n + dT, tension_max_n=ac.tension_max_n - dT)
 
 
 def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:
@@ -90,6 +111,8 @@ def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float
         "altitude": max(ac.altitude_min_agl_m, 10.0),
         "load_stability": load.mode_limit_sq if load is not None else 1.0,
         "load_tilt_sensitivity": load.tilt_max_deg_per_m if load is not None else 1.0,
+        "load_tilt": load.envelope.load_attitude_error_max_deg if load is not None else 1.0,
+        "load_shift": load.envelope.load_position_error_max_m if load is not None else 1.0,
     }
 
 
@@ -119,17 +142,30 @@ def carrier_margins(kin: TeamKinematics, ac: AircraftConfig) -> dict[str, np.nda
 
 
 def margin_channels(kin: TeamKinematics, ac: AircraftConfig, load: LoadModel) -> dict[str, np.ndarray]:
-    """Physical margins at each sampled phase: name -> (..., n), (..., 2n) two-sided,
-    (..., P) for separation pairs, (..., 1) for the load's stability."""
+    """Physical margins at each sampled phase, robust to the load model's tracking budget:
+    name -> (..., n), (..., 2n) two-sided, (..., P) for separation pairs, (..., 1) for the
+    load's stability (with the tensions lowered by the budget), tilt and shift (the worst the
+    budget can do, against the flight's safety envelope)."""
     d, _, _ = pairwise_distance(kin.pos_ned_m)
-    K = load_stiffness(kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
-    w2 = mode_frequencies_sq(K, load.mass_kg, load.inertia_ned_kgm2)[..., :1]
-    tilt = tilt_sensitivity_deg_per_m(K, kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
+    k = load.stiffness_n_per_m
+    K = load_stiffness(kin, load.b_frd_m, load.R_ned_from_frd, k)
+    tilt = tilt_sensitivity_deg_per_m(K, kin, load.b_frd_m, load.R_ned_from_frd, k)
+    b = load.budget
+    resp = budget_response(kin, load.b_frd_m, load.R_ned_from_frd, k, b.along_cable_m, b.across_cable_m)
+    K_low = cable_stiffness_terms(kin.q_frd @ load.R_ned_from_frd.T, resp.tension_low_n, kin.cable_length_m,
+                                  load.b_frd_m @ load.R_ned_from_frd.T, k).sum(-3)
+    w2 = mode_frequencies_sq(K_low, load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    cm = carrier_margins(kin, budgeted(ac, b))
+    cm["tension_min"] = kin.tension_n - resp.tension_change_n - ac.tension_min_n
+    cm["tension_max"] = ac.tension_max_n - kin.tension_n - resp.tension_change_n
+    env = load.envelope
     return {
-        **carrier_margins(kin, ac),
+        **cm,
         "separation": d - ac.separation_min_m,
         "load_stability": w2 - load.mode_limit_sq,
         "load_tilt_sensitivity": load.tilt_max_deg_per_m - tilt,
+        "load_tilt": (env.load_attitude_error_max_deg - resp.tilt_deg)[..., None],
+        "load_shift": (env.load_position_error_max_m - resp.shift_m)[..., None],
     }
 
 
@@ -181,13 +217,21 @@ class ConstraintReport:
         return [s for _, s in sorted(out)]
 
 
-def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg_per_m: float) -> ConstraintReport:
-    """Every constraint's certified minimum over the whole orbit, per carrier.
+def check_mission_orbit(orbit: Orbit, m: Mission) -> "ConstraintReport":
+    """check_orbit with the mission's limits, tracking budget and safety envelope."""
+    return check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m, m.design.tracking_budget, m.flight.safety)
 
-    load_stability is one channel for the whole team; it is reported on every carrier.
+
+def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg_per_m: float,
+                budget: TrackingBudget = TrackingBudget.nominal(), envelope: SafetySpec = SafetySpec()) -> ConstraintReport:
+    """Every constraint's certified minimum over the whole orbit, per carrier, for carriers
+    anywhere inside `budget` of their plan (nominal: exactly on it).
+
+    load_stability, load_tilt and load_shift are one channel each for the whole team; they are
+    reported on every carrier.
     """
     n = orbit.n
-    lm = LoadModel.of(orbit, load, tilt_max_deg_per_m)
+    lm = LoadModel.of(orbit, load, tilt_max_deg_per_m, budget, envelope)
     layout: list[tuple[str, int]] = []
 
     def fn(s):
@@ -208,7 +252,7 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         # Channel c belongs to carrier owner[c] (a pair channel to both of its carriers).
         if name == "separation":
             owners = [(int(a), int(b)) for a, b in zip(pi, pj)]
-        elif name == "load_stability":
+        elif name in ("load_stability", "load_tilt", "load_shift"):
             owners = [tuple(range(n))]
         else:
             owners = [(int(c),) for c in _owner(name, n)]
@@ -229,18 +273,27 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         cand = [(float(dmin[p]), int(pj[p] if pi[p] == c else pi[p])) for p in range(len(pi)) if c in (pi[p], pj[p])]
         dist, other = min(cand)
         neighbour.append((other, dist))
+    # The planned extremes (on the orbit itself) and what the budget can make of them.
+    bank = np.abs(np.degrees(kin.bank_rad))
+    resp = budget_response(kin, lm.b_frd_m, lm.R_ned_from_frd, lm.stiffness_n_per_m, budget.along_cable_m, budget.across_cable_m)
     extremes = {
-        "airspeed_min_mps": ac.airspeed_min_mps + margin["airspeed_min"],
-        "airspeed_max_mps": ac.airspeed_max_mps - margin["airspeed_max"],
-        "bank_max_deg": ac.bank_max_deg - margin["bank"],
-        "flight_path_angle_max_deg": ac.flight_path_angle_max_deg - margin["flight_path_angle"],
+        "airspeed_min_mps": kin.airspeed_mps.min(axis=0),
+        "airspeed_max_mps": kin.airspeed_mps.max(axis=0),
+        "bank_max_deg": bank.max(axis=0),
+        "flight_path_angle_max_deg": np.abs(np.degrees(kin.flight_path_rad)).max(axis=0),
         "thrust_accel_max_mps2": kin.thrust_accel_mps2.max(axis=0),
         "thrust_accel_min_mps2": kin.thrust_accel_mps2.min(axis=0),
-        "tension_min_n": ac.tension_min_n + margin["tension_min"],
-        "tension_max_n": ac.tension_max_n - margin["tension_max"],
+        "tension_min_n": kin.tension_n.min(axis=0),
+        "tension_max_n": kin.tension_n.max(axis=0),
         "altitude_agl_min_m": ac.altitude_min_agl_m + margin["altitude"],
         "load_mode_freq_sq_min": lm.mode_limit_sq + margin["load_stability"],
         "cable_length_min_m": kin.cable_length_m.min(axis=0),
         "cable_length_max_m": kin.cable_length_m.max(axis=0),
+        # inside the budget (bounds over the budget's worst case)
+        "budget_tension_min_n": (kin.tension_n - resp.tension_change_n).min(axis=0),
+        "budget_tension_max_n": (kin.tension_n + resp.tension_change_n).max(axis=0),
+        "budget_tension_change_max_n": resp.tension_change_n.max(axis=0),
+        "budget_load_tilt_deg": np.full(n, resp.tilt_deg.max()),
+        "budget_load_shift_m": np.full(n, resp.shift_m.max()),
     }
     return ConstraintReport(margin=margin, lower_bound=lower, phase_rad=phase, normalized=norm, neighbour=neighbour, extremes=extremes)

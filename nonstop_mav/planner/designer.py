@@ -33,7 +33,7 @@ from ..paper.periodic import TWO_PI, TrigSeries
 from ..paper.verify import force_series
 from ..physics.cable import CableSpec
 from ..physics.constants import GRAVITY_MPS2
-from .constraints import ConstraintReport, check_orbit
+from .constraints import ConstraintReport, check_mission_orbit
 from .kinematics import Orbit, TimeLaw
 from .problem import DesignProblem
 
@@ -113,7 +113,7 @@ def design_paper(m: Mission) -> Design:
         orbit = dataclasses.replace(orbit, time_law=_centred_time_law(orbit, v_mid))
     else:
         orbit = dataclasses.replace(orbit, time_law=TimeLaw.uniform(float(period)))
-    report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+    report = check_mission_orbit(orbit, m)
     return Design("paper", orbit, report, time.perf_counter() - t0, {"A": A})
 
 
@@ -242,7 +242,7 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
             best = (_rank(score, ratio), cands[i][1], x)
     lam, lens, tau0, tau_h = p.unpack(best[2])
     orbit = make_orbit(m, force_series(grasp, w, TrigSeries(lam[0])), lens[0], p.time_law(tau0[0], tau_h[0]), stretch_planned=True)
-    report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+    report = check_mission_orbit(orbit, m)
     info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples}
     return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from ..mission import Mission
 from ..paper.geometry import Lemma1Warning, gravity_wrench, make_grasp
 from ..paper.verify import Problem1Report, verify_forces
-from .constraints import ConstraintReport, check_orbit
+from .constraints import ConstraintReport, check_mission_orbit
 from .designer import Design, design
 from .kinematics import Orbit
 from .stiffness import Sensitivity, pose_sensitivity
@@ -41,7 +41,7 @@ def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport
         grasp = make_grasp(m.load.attachments_frd_m)
     w = gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
     if report is None:
-        report = check_orbit(orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m)
+        report = check_mission_orbit(orbit, m)
     p1 = verify_forces(grasp, w, orbit.force)
     sens = pose_sensitivity(orbit, m.load.mass_kg, m.load.inertia_kgm2)
     return Plan(m, method, orbit, report, p1, sens, plan_time_s, info)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .constraints import CONSTRAINTS, UNITS
@@ -51,9 +53,17 @@ def summary(plan: Plan) -> dict:
             "shift_m_per_m": plan.sensitivity.shift_max,
             "stiffness_n_per_m": plan.sensitivity.stiffness_n_per_m,
         },
+        "tracking_budget": dataclasses.asdict(plan.mission.design.tracking_budget),
+        "inside_budget": {
+            "tension_n": {"min": float(ex["budget_tension_min_n"].min()), "max": float(ex["budget_tension_max_n"].max())},
+            "tension_change_n_max": float(ex["budget_tension_change_max_n"].max()),
+            "load_tilt_deg_max": float(ex["budget_load_tilt_deg"][0]),
+            "load_shift_m_max": float(ex["budget_load_shift_m"][0]),
+        },
         "binding": {"constraint": name, "carrier": carrier, "margin": margin, "unit": UNITS[name], "normalized": norm,
                     "phase_deg": float(np.degrees(phase))},
         "violations": r.violations(),
+        "advice": advice(plan),
         "plan_time_s": plan.plan_time_s,
         "carriers": carriers,
     }
@@ -73,12 +83,17 @@ def format_table(plan: Plan) -> str:
             f"{c['flight_path_angle_deg_max']:5.1f} {c['tension_n']['min']:5.2f} - {c['tension_n']['max']:5.2f} "
             f"{c['cable_length_m']['rest']:10.1f} {nb['carrier']:>6}: {nb['distance_m']:6.1f} {c['tilt_deg_per_m']:8.1f}")
     b = sm["binding"]
+    tb, ib = sm["tracking_budget"], sm["inside_budget"]
     f_hz = sm["load_mode_freq_hz_min"]
     lines += [
         f"speed ratio {sm['speed_ratio']:.3f}; wrench residual {sm['wrench_residual']:.1e}; bearing rate min {sm['bearing_rate_min']:.4f}; "
         f"slowest load mode {'unstable' if f_hz is None else f'{f_hz:.2f} Hz'}",
         f"sensitivity at k = {sm['sensitivity']['stiffness_n_per_m']:g} N/m: load tilt {sm['sensitivity']['tilt_deg_per_m']:.1f} deg "
         f"and shift {sm['sensitivity']['shift_m_per_m']:.2f} m per metre of carrier error along a cable",
+        f"tracking budget {tb['along_cable_m']:g} m along / {tb['across_cable_m']:g} m across each cable, "
+        f"{tb['airspeed_mps']:g} m/s, {tb['bank_deg']:g} deg: tension {ib['tension_n']['min']:.2f} to {ib['tension_n']['max']:.2f} N "
+        f"(changes up to {ib['tension_change_n_max']:.2f} N), load tilt up to {ib['load_tilt_deg_max']:.1f} deg and shift "
+        f"up to {ib['load_shift_m_max']:.2f} m",
         f"binding constraint: {b['constraint']} on carrier {b['carrier']}, margin {b['margin']:.3g} {b['unit']} "
         f"({100 * b['normalized']:.1f} % of its limit) at phase {b['phase_deg']:.0f} deg",
     ]
@@ -87,4 +102,36 @@ def format_table(plan: Plan) -> str:
     else:
         lines.append("NOT FLYABLE:")
         lines += [f"  {v}" for v in sm["violations"]] or ["  the paper's conditions fail (see wrench residual, bearing rate)"]
+        lines += [f"  advice: {a}" for a in sm["advice"]]
     return "\n".join(lines)
+
+
+def advice(plan: Plan) -> list[str]:
+    """What would make a refused plan fly, one line per kind of violation (empty if flyable)."""
+    if plan.feasible:
+        return []
+    r, m = plan.report, plan.mission
+    ex, k, b = r.extremes, plan.orbit.cables.stiffness_n_per_m, m.design.tracking_budget
+    out = []
+    bad = {name for name in r.lower_bound if np.any(r.lower_bound[name] <= 0)}
+    if bad & {"tension_min", "tension_max"}:
+        # The budget's tension change scales with the line stiffness: the stiffness at which the
+        # planned range plus twice the change fits the limits.
+        dT = float(ex["budget_tension_change_max_n"].max())
+        room = m.aircraft.tension_max_n - m.aircraft.tension_min_n - float(ex["tension_max_n"].max() - ex["tension_min_n"].min())
+        if room > 0 and dT > 0:
+            out.append(f"carrier errors of {b.along_cable_m:g} m along a {k:g} N/m line move its tension by up to {dT:.2f} N: "
+                       f"an in-line elastic element of at most {k * room / (2 * dT):.3g} N/m would leave room for it")
+        else:
+            out.append(f"the planned tensions alone span {float(ex['tension_max_n'].max() - ex['tension_min_n'].min()):.2f} N of the "
+                       f"{m.aircraft.tension_max_n - m.aircraft.tension_min_n:.2f} N range: a lighter load, more carriers, or a wider tension range")
+    if bad & {"load_tilt", "load_shift", "load_tilt_sensitivity", "load_stability"}:
+        out.append("the load answers carrier errors too strongly: softer lines, a wider attachment ring or longer lines "
+                   "(load tilt up to {:.1f} deg, shift up to {:.2f} m inside the budget)".format(
+                       float(ex["budget_load_tilt_deg"][0]), float(ex["budget_load_shift_m"][0])))
+    if bad & {"airspeed_min", "airspeed_max", "bank", "excess_thrust", "braking", "flight_path_angle"}:
+        out.append("the orbits ask more of the aircraft than its limits less the budget: longer lines (a wider, slower orbit), "
+                   "a lighter load or more carriers")
+    if bad & {"separation", "altitude"}:
+        out.append("the carriers come too close to each other or the ground: longer lines or fewer carriers")
+    return out

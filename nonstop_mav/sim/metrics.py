@@ -45,3 +45,24 @@ def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None, lo
         "slack_events": int(log.slack_events),
         "retension_events": int(log.retension_events),
     }
+
+
+def tracking_figures(log: FlightLog, orbit: Orbit, t_from_s: float, t_to_s: float = np.inf) -> dict:
+    """How far the carriers flew from their plan over [t_from_s, t_to_s), worst carrier and
+    instant: the hook along its planned cable (|.|, m) and across it (m), the airspeed off the
+    planned one (m/s), the bank beyond the planned bank (deg); with RMS of the first two. The
+    quantities of the mission's tracking budget (mission.TrackingBudget)."""
+    sel = (log.time_s >= t_from_s - 1e-9) & (log.time_s < t_to_s)
+    if not np.any(sel):
+        sel = np.ones_like(log.time_s, bool)
+    t = log.time_s[sel]
+    kin = orbit.at_time(t)
+    d = kin.q_frd @ orbit.R_ned_from_frd.T  # planned cable directions (load to hook), NED
+    err = log.hook_pos_ned_m[sel] - kin.pos_ned_m
+    along = np.einsum("tij,tij->ti", err, d)
+    across = np.linalg.norm(err - along[..., None] * d, axis=-1)
+    dv = np.abs(log.airspeed_mps[sel] - kin.airspeed_mps)
+    dbank = np.degrees(np.abs(log.roll_rad[sel]) - np.abs(kin.bank_rad))
+    return {"along_cable_m": float(np.abs(along).max()), "across_cable_m": float(across.max()),
+            "airspeed_mps": float(dv.max()), "bank_deg": float(max(dbank.max(), 0.0)),
+            "along_rms_m": float(np.sqrt(np.mean(along**2))), "across_rms_m": float(np.sqrt(np.mean(across**2)))}

@@ -1,0 +1,36 @@
+# Seven carriers on a random set of attachments, 2.5 kg, soft lines, calm air.
+# Part of the mission set of benchmarks/mission_set.py (issue "Flyable must be true in flight"):
+# a random set (seed 7).
+name: rand7-soft
+seed: 7
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 2.5
+  inertia_kgm2: [0.2, 0.2, 0.35]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [1.174, 0.059, -0.465]
+    - [0.728, 0.731, -0.524]
+    - [-0.031, 1.157, -0.478]
+    - [-0.925, 0.46, -0.167]
+    - [-1.002, -0.367, -0.303]
+    - [-0.242, -1.174, -0.476]
+    - [0.791, -0.899, -0.129]
+cables:
+  length_m: {min: 60, max: 120}
+  stiffness_n_per_m: 5
+  damping_ns_per_m: 1.5
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  tension_min_n: 2
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [0, 0, 0]}
+design: {method: fixed-wing}
+flight: {duration_s: 120, setpoint_rate_hz: 50}

@@ -1,0 +1,45 @@
+# Sixteen carriers on a 2 m ring, 6 kg, soft lines, calm air.
+# Part of the mission set of benchmarks/mission_set.py (issue "Flyable must be true in flight"):
+# the issue's 16-carrier ring, which used to hang.
+name: ring16-soft
+seed: 16
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 6.0
+  inertia_kgm2: [6.0, 6.0, 12.0]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [2.0, 0.0, 0.0]
+    - [1.847759, 0.765367, 0.0]
+    - [1.414214, 1.414214, 0.0]
+    - [0.765367, 1.847759, 0.0]
+    - [0.0, 2.0, 0.0]
+    - [-0.765367, 1.847759, 0.0]
+    - [-1.414214, 1.414214, 0.0]
+    - [-1.847759, 0.765367, 0.0]
+    - [-2.0, 0.0, 0.0]
+    - [-1.847759, -0.765367, 0.0]
+    - [-1.414214, -1.414214, 0.0]
+    - [-0.765367, -1.847759, 0.0]
+    - [-0.0, -2.0, 0.0]
+    - [0.765367, -1.847759, 0.0]
+    - [1.414214, -1.414214, 0.0]
+    - [1.847759, -0.765367, 0.0]
+cables:
+  length_m: {min: 60, max: 120}
+  stiffness_n_per_m: 5
+  damping_ns_per_m: 1.5
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  tension_min_n: 2
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [0, 0, 0]}
+design: {method: fixed-wing}
+flight: {duration_s: 120, setpoint_rate_hz: 50}

@@ -1,0 +1,61 @@
+# Thirty-two carriers on a 4 m ring, 13 kg, soft lines, calm air.
+# Part of the mission set of benchmarks/mission_set.py (issue "Flyable must be true in flight"):
+# the largest team of the set.
+name: ring32-soft
+seed: 32
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 13.0
+  inertia_kgm2: [52.0, 52.0, 104.0]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [4.0, 0.0, 0.0]
+    - [3.923141, 0.780361, 0.0]
+    - [3.695518, 1.530734, 0.0]
+    - [3.325878, 2.222281, 0.0]
+    - [2.828427, 2.828427, 0.0]
+    - [2.222281, 3.325878, 0.0]
+    - [1.530734, 3.695518, 0.0]
+    - [0.780361, 3.923141, 0.0]
+    - [0.0, 4.0, 0.0]
+    - [-0.780361, 3.923141, 0.0]
+    - [-1.530734, 3.695518, 0.0]
+    - [-2.222281, 3.325878, 0.0]
+    - [-2.828427, 2.828427, 0.0]
+    - [-3.325878, 2.222281, 0.0]
+    - [-3.695518, 1.530734, 0.0]
+    - [-3.923141, 0.780361, 0.0]
+    - [-4.0, 0.0, 0.0]
+    - [-3.923141, -0.780361, 0.0]
+    - [-3.695518, -1.530734, 0.0]
+    - [-3.325878, -2.222281, 0.0]
+    - [-2.828427, -2.828427, 0.0]
+    - [-2.222281, -3.325878, 0.0]
+    - [-1.530734, -3.695518, 0.0]
+    - [-0.780361, -3.923141, 0.0]
+    - [-0.0, -4.0, 0.0]
+    - [0.780361, -3.923141, 0.0]
+    - [1.530734, -3.695518, 0.0]
+    - [2.222281, -3.325878, 0.0]
+    - [2.828427, -2.828427, 0.0]
+    - [3.325878, -2.222281, 0.0]
+    - [3.695518, -1.530734, 0.0]
+    - [3.923141, -0.780361, 0.0]
+cables:
+  length_m: {min: 60, max: 120}
+  stiffness_n_per_m: 5
+  damping_ns_per_m: 1.5
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  tension_min_n: 2
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [0, 0, 0]}
+design: {method: fixed-wing}
+flight: {duration_s: 120, setpoint_rate_hz: 50}

@@ -1,0 +1,34 @@
+# Five carriers on a 1.2 m ring, 2 kg, 20 N/m lines, 4 m/s wind from the south-west.
+# Part of the mission set of benchmarks/mission_set.py (issue "Flyable must be true in flight"):
+# medium lines in wind.
+name: ring5-medium-wind
+seed: 5
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 2.0
+  inertia_kgm2: [0.06, 0.06, 0.1]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [1.2, 0.0, 0.0]
+    - [0.37082, 1.141268, 0.0]
+    - [-0.97082, 0.705342, 0.0]
+    - [-0.97082, -0.705342, 0.0]
+    - [0.37082, -1.141268, 0.0]
+cables:
+  length_m: {min: 60, max: 120}
+  stiffness_n_per_m: 20
+  damping_ns_per_m: 6.0
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  tension_min_n: 2
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [2.8, 2.8, 0]}
+design: {method: fixed-wing}
+flight: {duration_s: 120, setpoint_rate_hz: 50}
