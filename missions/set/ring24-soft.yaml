@@ -6,7 +6,7 @@ seed: 24
 origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
 load:
   mass_kg: 10.0
-  inertia_kgm2: [22.0, 22.0, 45.0]
+  inertia_kgm2: [23.0, 23.0, 45.0]
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
   attachments_frd_m:
