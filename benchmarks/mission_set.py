@@ -16,6 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fly_speed import timed_flight  # noqa: E402
+
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission
 from nonstop_mav.planner.plan import make_plan
@@ -32,6 +35,7 @@ def main() -> None:
     paths = [Path(p) for p in a.missions] or [ROOT / "missions" / "n5.yaml", ROOT / "missions" / "n10.yaml",
                                               *sorted((ROOT / "missions" / "set").glob("*.yaml"), key=lambda p: (len(p.stem), p.stem))]
     scale = []
+    largest = None
     with tempfile.TemporaryDirectory() as tmp:
         for path in paths:
             m = load_mission(path)
@@ -68,6 +72,16 @@ def main() -> None:
             if s["status_reasons"]:
                 print(f"    reasons: {'; '.join(s['status_reasons'])}")
             scale.append((m.n, m.name, plan.plan_time_s, s["real_time_factor"], wall))
+            if largest is None or m.n > largest.orbit.n:
+                largest = plan
+        if largest is not None:
+            # Where the per-carrier cost goes in the largest team: 20 s with timers on each part.
+            s, acc = timed_flight(largest, 20.0, Path(tmp) / "timed")
+            steps = s["sim_time_s"] * 60.0 * largest.orbit.n  # carrier-steps at 60 Hz control
+            wall = s["wall_time_s"]
+            print(f"\nwhere the time goes at n = {largest.orbit.n} ({largest.mission.name}, 20 s, instrumented):")
+            for k, v in list(acc.items()) + [("the rest (loop, logging, waits)", wall - sum(acc.values()))]:
+                print(f"  {k:34s} {1e6 * v / steps:7.1f} us per carrier-step  {100 * v / wall:5.1f} %")
     base = next((x for x in scale if x[0] == 5), scale[0] if scale else None)
     if base:
         print("\nscale (ratios to the n = 5 flight of this run):")

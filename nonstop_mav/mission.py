@@ -130,12 +130,13 @@ class TrackingBudget:
     along_cable_m along its cable and across_cable_m across it (m), its airspeed airspeed_mps off
     the planned one (m/s), its bank bank_deg beyond the planned one (deg). The defaults are what
     the X8 carriers measurably do in the simulated world (benchmarks/tracking_budget.py, n5 and
-    n10 in process, worst carrier and instant after the first period: 0.154 m along, 0.170 m
-    across, 0.05 m/s, 2.5 deg), with about 1.3x headroom (airspeed: 2x); "nominal" (all zero)
-    is the plan on its own orbit, for comparison."""
+    n10 in process over 5 periods, worst carrier and instant after the first: 0.204 m along,
+    0.220 m across, 0.07 m/s, 2.4 deg) with about 1.3x headroom; "nominal" (all zero) is the
+    orbit itself, for comparison. check_orbit holds the plan to it; the designer does not yet
+    plan for it (a plan it cannot keep inside the budget is refused, with advice)."""
 
-    along_cable_m: float = 0.20
-    across_cable_m: float = 0.22
+    along_cable_m: float = 0.26
+    across_cable_m: float = 0.30
     airspeed_mps: float = 0.1
     bank_deg: float = 3.5
 

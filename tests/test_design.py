@@ -96,7 +96,9 @@ def test_even_ring_closed_form_and_the_designer_is_at_least_as_good():
     assert d.report.feasible
     assert ex["airspeed_max_mps"].max() / ex["airspeed_min_mps"].min() <= 1.01  # constant speed found
     aircraft = ["airspeed_min", "airspeed_max", "bank", "flight_path_angle", "tension_min", "tension_max"]
-    worst_cf = min(cf_report.normalized[c].min() for c in aircraft)
+    # the designer's margins are inside the mission's tracking budget: compare like with like
+    cf_budget = check_orbit(cf, m.aircraft, m.load, 60.0, m.design.tracking_budget, m.flight.safety)
+    worst_cf = min(cf_budget.normalized[c].min() for c in aircraft)
     worst_d = min(d.report.normalized[c].min() for c in aircraft)
     assert worst_d >= worst_cf - 1e-3
 

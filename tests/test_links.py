@@ -386,9 +386,12 @@ def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         t0 = time.time()
-        while not (out / ".flight.tlog.part").exists() and time.time() - t0 < 60:
+        part = out / ".flight.tlog.part"
+        # flying: the tlog grows with the carriers' telemetry (heartbeats alone while arming are
+        # a few hundred bytes a second)
+        while not (part.exists() and part.stat().st_size > 50_000) and time.time() - t0 < 60:
             time.sleep(0.2)
-        time.sleep(3.0)
+        time.sleep(1.5)
         kids = children(p.pid)
         assert kids  # the streamer
         p.send_signal(signal.SIGTERM)  # to fly alone, as a service manager would

@@ -11,7 +11,7 @@ import yaml
 
 from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
-from nonstop_mav.mission import load_mission, parse_mission
+from nonstop_mav.mission import TrackingBudget, load_mission, parse_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
@@ -82,6 +82,11 @@ CASES = [
     (mutate("flight.carriers", ["udp:127.0.0.1:1"]), "flight.carriers: has 1 entries but the load has 5 attachments"),
     (mutate("origin.lat_deg", 123.0), "origin.lat_deg: must be <= 90, got 123.0"),
     (mutate("name", delete=True), "name: missing"),
+    (mutate("design.tracking_budget", {"along_cable_m": -0.1}), "design.tracking_budget.along_cable_m: must be >= 0, got -0.1"),
+    (mutate("design.tracking_budget", {"along_m": 0.1}), "design.tracking_budget.along_m: unknown key"),
+    (mutate("design.tracking_budget", "loose"), "design.tracking_budget: must be a mapping, got the string 'loose'"),
+    (mutate("load.attachments_frd_m", [[2 * np.cos(a), 2 * np.sin(a), 0.0] for a in np.linspace(0, 6.2, 100)]),
+     "load.attachments_frd_m: at most 99 carriers: MAVLink system ids 1 to 99 are the carriers', 100 the load's; got 100"),
 ]
 
 
@@ -129,6 +134,13 @@ def test_thrust_limits_come_from_the_model_over_airspeed():
     ac = parse_mission(d).aircraft
     assert ac.excess_thrust_max_mps2.at(14.0) == ac.excess_thrust_max_mps2.at(25.0) == 2.5
     assert ac.braking_max_mps2.at(20.0) == pytest.approx(1.5)
+
+
+def test_the_tracking_budget_key():
+    assert parse_mission(BASE).design.tracking_budget == TrackingBudget()
+    m = parse_mission(mutate("design.tracking_budget", {"along_cable_m": 0.1, "bank_deg": 0}))
+    assert m.design.tracking_budget == TrackingBudget(along_cable_m=0.1, bank_deg=0.0)
+    assert parse_mission(mutate("design.tracking_budget", "nominal")).design.tracking_budget == TrackingBudget.nominal()
 
 
 def test_paper_mission_period_keys():

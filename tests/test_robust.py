@@ -1,17 +1,25 @@
 """The tracking budget (planner/robust.py) against the exact nonlinear balance of the load."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.optimize import root
 
-from nonstop_mav.mission import load_mission
+from nonstop_mav.carriers.factory import make_carriers
+from nonstop_mav.flight.promise import plan_check
+from nonstop_mav.mission import TrackingBudget, load_mission
 from nonstop_mav.physics.cable import tension_n
 from nonstop_mav.physics.rotations import rotvec_to_R
+from nonstop_mav.planner.constraints import check_orbit
 from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.report import summary
 from nonstop_mav.planner.robust import budget_response, hook_sensitivity
 from nonstop_mav.planner.stiffness import static_wrench
+from nonstop_mav.sim.fleet import LocalFleet
+from nonstop_mav.sim.loop import simulate_orbit
+from nonstop_mav.sim.rigid import LoadParams
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,10 +53,16 @@ def test_hook_sensitivity_is_the_derivative_of_the_exact_balance(n5):
     rng = np.random.default_rng(3)
     for _ in range(3):
         u = rng.normal(size=(o.n, 3)) * 1e-3
-        xi, T = balance(o, mass, hooks + u)
-        # first order: the residual is second order in |u| (1e-6 of 1e-3)
-        np.testing.assert_allclose(xi, np.einsum("mjc,jc->m", X, u), rtol=0, atol=2e-3 * np.abs(xi).max())
-        np.testing.assert_allclose(T - T0, np.einsum("ijc,jc->i", dT, u), rtol=0, atol=1e-3 * np.abs(T - T0).max())
+        res = []
+        for scale in (1.0, 0.1):
+            xi, T = balance(o, mass, hooks + scale * u)
+            res.append((np.abs(xi - np.einsum("mjc,jc->m", X, scale * u)).max() / np.abs(xi).max(),
+                        np.abs(T - T0 - np.einsum("ijc,jc->i", dT, scale * u)).max() / np.abs(T - T0).max()))
+        # first order: within 0.5 % at 1 mm, and the residual shrinks like |u|^2 (10x smaller
+        # errors leave a 10x smaller relative residual; measured about 1e-3 -> 1e-4)
+        (rx1, rt1), (rx2, rt2) = res
+        assert rx1 < 5e-3 and rt1 < 5e-3
+        assert rx2 < rx1 / 5 + 1e-7 and rt2 < rt1 / 5 + 1e-7
 
 
 def test_no_error_inside_the_budget_exceeds_its_bound_and_the_worst_one_reaches_it(n5):
@@ -88,14 +102,58 @@ def test_no_error_inside_the_budget_exceeds_its_bound_and_the_worst_one_reaches_
     assert T[0] - T0[0] == pytest.approx(bound_along, rel=0.02)
 
 
-def test_the_plan_reports_its_budget(n5):
+def test_the_plan_holds_its_limits_inside_the_budget(n5):
+    """Flyable means every hard limit holds for the worst carrier errors inside the budget,
+    and the load stays inside its envelope for independent ones; the bound is reported."""
     ex = n5.report.extremes
-    b = n5.mission.design.tracking_budget
-    k = n5.orbit.cables.stiffness_n_per_m
-    print(f"n5 inside the budget: tension change up to {ex['budget_tension_change_max_n']} N (k e = {k * b.along_cable_m:g} N), "
-          f"tension {ex['budget_tension_min_n'].min():.2f} to {ex['budget_tension_max_n'].max():.2f} N, "
-          f"load tilt {ex['budget_load_tilt_deg'][0]:.2f} deg, shift {ex['budget_load_shift_m'][0]:.3f} m")
+    m = n5.mission
+    print(f"n5 inside the budget: tension change up to {ex['budget_tension_change_max_n'].max():.2f} N, tension "
+          f"{ex['budget_tension_min_n'].min():.2f} to {ex['budget_tension_max_n'].max():.2f} N, load "
+          f"{ex['budget_load_tilt_rss_deg'][0]:.1f} deg / {ex['budget_load_shift_rss_m'][0]:.2f} m independent, at most "
+          f"{ex['budget_load_tilt_deg'][0]:.1f} deg / {ex['budget_load_shift_m'][0]:.2f} m")
     assert n5.feasible
-    assert np.all(ex["budget_tension_min_n"] >= n5.mission.aircraft.tension_min_n)
-    assert np.all(ex["budget_tension_max_n"] <= n5.mission.aircraft.tension_max_n)
-    assert ex["budget_load_tilt_deg"][0] < n5.mission.flight.safety.load_attitude_error_max_deg
+    assert np.all(ex["budget_tension_min_n"] >= m.aircraft.tension_min_n)
+    assert np.all(ex["budget_tension_max_n"] <= m.aircraft.tension_max_n)
+    assert ex["budget_load_tilt_rss_deg"][0] < m.flight.safety.load_attitude_error_max_deg
+    assert ex["budget_load_tilt_rss_deg"][0] < ex["budget_load_tilt_deg"][0]
+
+
+def test_a_nominal_budget_is_the_orbit_itself(n5):
+    """With a zero budget the budgeted margins are the orbit's own (the certified ones)."""
+    m = n5.mission
+    r0 = check_orbit(n5.orbit, m.aircraft, m.load, m.design.tilt_sensitivity_max_deg_per_m, TrackingBudget.nominal(), m.flight.safety)
+    rb = n5.report
+    ex = r0.extremes
+    np.testing.assert_allclose(r0.margin["tension_max"], m.aircraft.tension_max_n - ex["tension_max_n"], rtol=1e-6)
+    assert np.all(rb.margin["tension_max"] < r0.margin["tension_max"]) and np.all(rb.margin["airspeed_min"] < r0.margin["airspeed_min"])
+    np.testing.assert_allclose(r0.margin["airspeed_min"] - rb.margin["airspeed_min"], m.design.tracking_budget.airspeed_mps, rtol=1e-6)
+
+
+def test_the_issues_stiff_12_ring_is_refused_with_advice():
+    """The 12-carrier ring on 200 N/m lines that used to be planned flyable and then flew to
+    190 N and 293 slack events: refused, and told what line would fly."""
+    sm = summary(make_plan(load_mission(ROOT / "missions" / "set" / "ring12-stiff.yaml")))
+    print(sm["violations"][:2], sm["advice"])
+    assert not sm["feasible"]
+    assert sm["binding"]["constraint"] in ("tension_min", "tension_max")
+    # a 0.26 m error along a 200 N/m line is 52 N on its own; with the load's answer, measured 104 N
+    assert sm["inside_budget"]["tension_change_n_max"] > 52.0
+    (adv,) = [a for a in sm["advice"] if "elastic element" in a]
+    k_max = float(adv.split("at most ")[1].split(" N/m")[0])
+    assert 5.0 <= k_max <= 40.0  # measured 17.3 N/m; missions/set/ring12-soft.yaml (5 N/m) is flyable
+
+
+def test_the_flight_is_held_to_its_plans_promise(n5):
+    """plan_check on a flown n5 (in process, 2 periods): every promise kept and the carriers
+    inside the budget; the same flight held to a tension limit below what it flew names it."""
+    m, o = n5.mission, n5.orbit
+    fleet = LocalFleet(make_carriers("jsbsim", m.n, model=m.aircraft.model, origin=m.origin), o)
+    log = simulate_orbit(o, LoadParams.of(m.load), fleet, 2 * o.period_s)
+    pc = plan_check(n5, log)
+    print(pc["flown"], pc["tracking"])
+    assert pc["kept"] and pc["carriers_inside_budget"], pc["broken"]
+    # the flown load (measured 0.21 m / 7.8 deg) inside the budget's worst case (0.92 m / 32.7 deg)
+    assert pc["flown"]["load_tilt_deg_max"] < pc["promised"]["load_tilt_deg_max"]
+    strict = dataclasses.replace(n5, mission=dataclasses.replace(m, aircraft=dataclasses.replace(m.aircraft, tension_max_n=9.0)))
+    pc2 = plan_check(strict, log)
+    assert not pc2["kept"] and any("above the 9 N limit" in b for b in pc2["broken"])

@@ -233,6 +233,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
     write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
     summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe)
+    summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
     plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
                 (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n),

@@ -118,6 +118,7 @@ class MavlinkFleet:
         self.dt_s = carriers[0].dt_s
         self.tol = 1e-6 if lockstep else 1.0 / rate_hz
         self.stalled = [False] * len(self.bridges)
+        self.stall_events: list[dict] = []  # lockstep waits that gave up: which carrier, when
         self.wall_start: float | None = None  # wall clock at the flight's t = 0 (after control was taken)
 
     @property
@@ -229,6 +230,10 @@ class MavlinkFleet:
             if w - t0 > LOCKSTEP_GIVE_UP_S:
                 for i in waiting:
                     self.stalled[i] = True
+                    why = "its radio link is down" if bs[i].link_down else f"last setpoint {bs[i].latest_ms / 1000:.2f} s"
+                    self.say(f"fly: lockstep waited {LOCKSTEP_GIVE_UP_S:g} s for carrier {i} (system {bs[i].sysid}) at "
+                             f"t = {t:.2f} s: no setpoint arrived ({why}); flying it on without")
+                    self.stall_events.append({"carrier": i, "sysid": bs[i].sysid, "time_s": round(t, 3)})
                 return
             waiting = [i for i in waiting if not bs[i].has_setpoint_for(need_ms)]
 

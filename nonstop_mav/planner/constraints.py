@@ -22,7 +22,7 @@ from dataclasses import replace
 from ..mission import AircraftConfig, LoadConfig, Mission, SafetySpec, TrackingBudget
 from ..paper.periodic import certified_min
 from .kinematics import Orbit, TeamKinematics, pairwise_distance
-from .robust import budget_response
+from .robust import BudgetResponse, budget_response
 from .stiffness import cable_stiffness_terms, load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
 
 CONSTRAINTS = (
@@ -84,9 +84,9 @@ class LoadModel:
 
 def budgeted(ac: AircraftConfig, budget: TrackingBudget, stiffness_n_per_m: float = 0.0) -> AircraftConfig:
     """The limits left once the tracking budget is set aside: airspeed band narrowed by its
-    airspeed, bank limit lowered by its bank and, given the cable stiffness, the tension range
-    narrowed by k times its along-cable error at each end (the designer's estimate; check_orbit
-    uses the exact worst-case tension change of robust.py instead)."""
+    airspeed, bank limit lowered by its bank and, given a cable stiffness, the tension range
+    narrowed by k times its along-cable error at each end (an estimate for a designer;
+    check_orbit uses the exact worst-case tension change of robust.py instead)."""
     dT = stiffness_n_per_m * budget.along_cable_m
     return replace(ac, airspeed_min_mps=ac.airspeed_min_mps + budget.airspeed_mps,
                    airspeed_max_mps=ac.airspeed_max_mps - budget.airspeed_mps,
@@ -142,31 +142,46 @@ def carrier_margins(kin: TeamKinematics, ac: AircraftConfig) -> dict[str, np.nda
 
 
 def margin_channels(kin: TeamKinematics, ac: AircraftConfig, load: LoadModel) -> dict[str, np.ndarray]:
-    """Physical margins at each sampled phase, robust to the load model's tracking budget:
-    name -> (..., n), (..., 2n) two-sided, (..., P) for separation pairs, (..., 1) for the
-    load's stability (with the tensions lowered by the budget), tilt and shift (the worst the
-    budget can do, against the flight's safety envelope)."""
+    """Physical margins at each sampled phase, on the orbit itself (the budget's airspeed and
+    bank set aside: those are constant shifts): name -> (..., n), (..., 2n) two-sided, (..., P)
+    for separation pairs, (..., 1) for the load's stability, tilt and shift (the last two the
+    load's envelope, from which budget_decrements takes what the budget can cause). Smooth in
+    the phase, so certified_min bounds them."""
     d, _, _ = pairwise_distance(kin.pos_ned_m)
-    k = load.stiffness_n_per_m
-    K = load_stiffness(kin, load.b_frd_m, load.R_ned_from_frd, k)
-    tilt = tilt_sensitivity_deg_per_m(K, kin, load.b_frd_m, load.R_ned_from_frd, k)
-    b = load.budget
-    resp = budget_response(kin, load.b_frd_m, load.R_ned_from_frd, k, b.along_cable_m, b.across_cable_m)
-    K_low = cable_stiffness_terms(kin.q_frd @ load.R_ned_from_frd.T, resp.tension_low_n, kin.cable_length_m,
-                                  load.b_frd_m @ load.R_ned_from_frd.T, k).sum(-3)
-    w2 = mode_frequencies_sq(K_low, load.mass_kg, load.inertia_ned_kgm2)[..., :1]
-    cm = carrier_margins(kin, budgeted(ac, b))
-    cm["tension_min"] = kin.tension_n - resp.tension_change_n - ac.tension_min_n
-    cm["tension_max"] = ac.tension_max_n - kin.tension_n - resp.tension_change_n
+    K = load_stiffness(kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
+    w2 = mode_frequencies_sq(K, load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    tilt = tilt_sensitivity_deg_per_m(K, kin, load.b_frd_m, load.R_ned_from_frd, load.stiffness_n_per_m)
     env = load.envelope
+    one = np.ones(kin.tension_n.shape[:-1] + (1,))
     return {
-        **cm,
+        **carrier_margins(kin, budgeted(ac, load.budget)),
         "separation": d - ac.separation_min_m,
         "load_stability": w2 - load.mode_limit_sq,
         "load_tilt_sensitivity": load.tilt_max_deg_per_m - tilt,
-        "load_tilt": (env.load_attitude_error_max_deg - resp.tilt_deg)[..., None],
-        "load_shift": (env.load_position_error_max_m - resp.shift_m)[..., None],
+        "load_tilt": env.load_attitude_error_max_deg * one,
+        "load_shift": env.load_position_error_max_m * one,
     }
+
+
+BUDGETED = ("tension_min", "tension_max", "load_stability", "load_tilt", "load_shift")
+"""The margins the tracking budget takes from beyond a constant shift (budget_decrements)."""
+
+
+def budget_decrements(kin: TeamKinematics, load: LoadModel) -> tuple[dict[str, np.ndarray], BudgetResponse]:
+    """What the tracking budget takes from each BUDGETED margin at each phase (same shapes as
+    margin_channels): the worst tension change at both ends, the loss of the slowest load mode
+    with the tensions lowered by it, and the load's tilt and shift for carriers erring
+    independently (robust.py). Not smooth (worst cases have kinks): evaluated on a dense grid."""
+    b, k, R = load.budget, load.stiffness_n_per_m, load.R_ned_from_frd
+    resp = budget_response(kin, load.b_frd_m, R, k, b.along_cable_m, b.across_cable_m)
+    d, r = kin.q_frd @ R.T, load.b_frd_m @ R.T
+    w2 = mode_frequencies_sq(cable_stiffness_terms(d, kin.tension_n, kin.cable_length_m, r, k).sum(-3),
+                             load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    w2_low = mode_frequencies_sq(cable_stiffness_terms(d, resp.tension_low_n, kin.cable_length_m, r, k).sum(-3),
+                                 load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    return {"tension_min": resp.tension_change_n, "tension_max": resp.tension_change_n,
+            "load_stability": np.maximum(w2 - w2_low, 0.0), "load_tilt": resp.tilt_rss_deg[..., None],
+            "load_shift": resp.shift_rss_m[..., None]}, resp
 
 
 def _owner(name: str, n: int) -> np.ndarray:
@@ -263,9 +278,28 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
                     mv[c], ml[c], mp[c] = v[c_idx], lb[c_idx], ph[c_idx]
         margin[name], lower[name], phase[name], norm[name] = mv, ml, mp, mv / sc[name]
 
-    # Closest neighbour and measured ranges on a dense uniform grid (for the table only).
+    # The budget's share, on a dense uniform grid: the margin is the worst of (orbit margin -
+    # decrement) there. Its bound takes off what the grid can miss: the orbit margin's own gap
+    # between grid and certified minimum, and half the largest step of the decrement between
+    # neighbouring grid points (how far it can rise between them, to first order).
     s = np.linspace(0.0, 2 * np.pi, 1024, endpoint=False)
     kin = orbit.at_phase(s)
+    dec, resp = budget_decrements(kin, lm)
+    ch = margin_channels(kin, ac, lm)
+    for name in BUDGETED:
+        nominal, dn = ch[name], dec[name]  # (S, n) or (S, 1)
+        if nominal.shape[-1] == 1:
+            nominal, dn = np.repeat(nominal, n, axis=-1), np.repeat(dn, n, axis=-1)
+        per = nominal - dn
+        j = np.argmin(per, axis=0)
+        margin[name] = per[j, np.arange(n)]
+        phase[name] = s[j]
+        grid_gap = np.maximum(nominal.min(axis=0) - lower[name], 0.0)
+        step = 0.5 * np.abs(np.diff(dn, axis=0, append=dn[:1])).max(axis=0)
+        lower[name] = margin[name] - grid_gap - step
+        norm[name] = margin[name] / sc[name]
+
+    # Closest neighbour and measured ranges on the same grid (for the table only).
     d, _, _ = pairwise_distance(kin.pos_ned_m)
     dmin = d.min(axis=0)
     neighbour = []
@@ -275,7 +309,6 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         neighbour.append((other, dist))
     # The planned extremes (on the orbit itself) and what the budget can make of them.
     bank = np.abs(np.degrees(kin.bank_rad))
-    resp = budget_response(kin, lm.b_frd_m, lm.R_ned_from_frd, lm.stiffness_n_per_m, budget.along_cable_m, budget.across_cable_m)
     extremes = {
         "airspeed_min_mps": kin.airspeed_mps.min(axis=0),
         "airspeed_max_mps": kin.airspeed_mps.max(axis=0),
@@ -295,5 +328,7 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
         "budget_tension_change_max_n": resp.tension_change_n.max(axis=0),
         "budget_load_tilt_deg": np.full(n, resp.tilt_deg.max()),
         "budget_load_shift_m": np.full(n, resp.shift_m.max()),
+        "budget_load_tilt_rss_deg": np.full(n, resp.tilt_rss_deg.max()),
+        "budget_load_shift_rss_m": np.full(n, resp.shift_rss_m.max()),
     }
     return ConstraintReport(margin=margin, lower_bound=lower, phase_rad=phase, normalized=norm, neighbour=neighbour, extremes=extremes)

@@ -26,7 +26,7 @@ from ..mission import Mission
 from ..paper.geometry import Grasp
 from ..paper.periodic import TWO_PI, TrigSeries
 from ..physics.constants import GRAVITY_MPS2
-from .constraints import CARRIER_CONSTRAINTS, STABILITY_FACTOR, budgeted, carrier_margins, scales
+from .constraints import CARRIER_CONSTRAINTS, STABILITY_FACTOR, carrier_margins, scales
 from .kinematics import TimeLaw, pairwise_distance, team_kinematics
 from .stiffness import error_wrench, load_stiffness_terms, mass_scaling
 
@@ -95,9 +95,6 @@ class DesignProblem:
         self.R = R
         self.Sm = mass_scaling(m.load.mass_kg, R @ m.load.inertia_kgm2 @ R.T)
         self.tilt_max = m.design.tilt_sensitivity_max_deg_per_m
-        # The designer plans against the limits left after the tracking budget (check_orbit then
-        # certifies the result with the exact worst-case tension change).
-        self.ac = budgeted(m.aircraft, m.design.tracking_budget, m.cables.stiffness_n_per_m)
         self.sc = scales(m.aircraft)
         _, self.pi, self.pj = pairwise_distance(np.zeros((self.n, 3)))
 
@@ -158,7 +155,7 @@ class DesignProblem:
             kin = team_kinematics(u, du, ddu, self.grasp.b_frd_m, lengths[:, None, :], m.cables.stiffness_n_per_m,
                                   1.0 / tau, -dtau / tau**2, m.load.position_ned_m, self.R, m.wind_ned_mps,
                                   m.aircraft.mass_kg)
-            cm = carrier_margins(kin, self.ac)
+            cm = carrier_margins(kin, m.aircraft)
             cols = []
             for name in CARRIER_CONSTRAINTS:
                 v = cm[name] / self.sc[name]

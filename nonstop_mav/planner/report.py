@@ -59,6 +59,8 @@ def summary(plan: Plan) -> dict:
             "tension_change_n_max": float(ex["budget_tension_change_max_n"].max()),
             "load_tilt_deg_max": float(ex["budget_load_tilt_deg"][0]),
             "load_shift_m_max": float(ex["budget_load_shift_m"][0]),
+            "load_tilt_deg_independent": float(ex["budget_load_tilt_rss_deg"][0]),
+            "load_shift_m_independent": float(ex["budget_load_shift_rss_m"][0]),
         },
         "binding": {"constraint": name, "carrier": carrier, "margin": margin, "unit": UNITS[name], "normalized": norm,
                     "phase_deg": float(np.degrees(phase))},
@@ -92,8 +94,9 @@ def format_table(plan: Plan) -> str:
         f"and shift {sm['sensitivity']['shift_m_per_m']:.2f} m per metre of carrier error along a cable",
         f"tracking budget {tb['along_cable_m']:g} m along / {tb['across_cable_m']:g} m across each cable, "
         f"{tb['airspeed_mps']:g} m/s, {tb['bank_deg']:g} deg: tension {ib['tension_n']['min']:.2f} to {ib['tension_n']['max']:.2f} N "
-        f"(changes up to {ib['tension_change_n_max']:.2f} N), load tilt up to {ib['load_tilt_deg_max']:.1f} deg and shift "
-        f"up to {ib['load_shift_m_max']:.2f} m",
+        f"(changes up to {ib['tension_change_n_max']:.2f} N); load {ib['load_tilt_deg_independent']:.1f} deg and "
+        f"{ib['load_shift_m_independent']:.2f} m for independent carrier errors, at most {ib['load_tilt_deg_max']:.1f} deg and "
+        f"{ib['load_shift_m_max']:.2f} m",
         f"binding constraint: {b['constraint']} on carrier {b['carrier']}, margin {b['margin']:.3g} {b['unit']} "
         f"({100 * b['normalized']:.1f} % of its limit) at phase {b['phase_deg']:.0f} deg",
     ]
