@@ -129,15 +129,18 @@ class TrackingBudget:
     """How far from its plan each carrier may fly while every limit must still hold: its hook
     along_cable_m along its cable and across_cable_m across it (m), its airspeed airspeed_mps off
     the planned one (m/s), its bank bank_deg beyond the planned one (deg). The defaults are what
-    the X8 carriers measurably do in the simulated world (benchmarks/tracking_budget.py, n5 and
-    n10 in process over 5 periods, worst carrier and instant after the first: 0.204 m along,
-    0.220 m across, 0.07 m/s, 2.4 deg) with about 1.3x headroom; "nominal" (all zero) is the
-    orbit itself, for comparison. check_orbit holds the plan to it; the designer does not yet
-    plan for it (a plan it cannot keep inside the budget is refused, with advice)."""
+    the X8 carriers measurably do in the simulated world on soft (5 N/m) lines, calm or windy:
+    the worst carrier and instant after the first period in benchmarks/mission_set.py's flights
+    (0.213 m along and 0.345 m across in ring6-soft-wind, 0.10 m/s, 2.4 deg; n5 and n10 alone,
+    benchmarks/tracking_budget.py: 0.204 m, 0.220 m, 0.07 m/s, 2.4 deg) with about 1.3x
+    headroom. Stiffer lines push the carriers harder (ring5-medium-wind on 20 N/m lines flew
+    0.357 m, 0.376 m and 24 deg beyond its plan): the budget does not yet scale with the line.
+    "nominal" (all zero) is the orbit itself, for comparison. check_orbit holds the plan to it;
+    the designer does not yet plan for it (a plan it cannot keep is refused, with advice)."""
 
     along_cable_m: float = 0.26
-    across_cable_m: float = 0.30
-    airspeed_mps: float = 0.1
+    across_cable_m: float = 0.45
+    airspeed_mps: float = 0.13
     bank_deg: float = 3.5
 
     @staticmethod

@@ -299,3 +299,19 @@ def test_cli_fly_json(tmp_path):
     assert s["status"] == "ok" and s["carriers"] == 5 and {"max", "rms"} <= s["load_position_error_m"].keys()
     for f in ("flight.tlog", "flight.csv", "flight.png", "plan.json"):
         assert (tmp_path / "out" / f).exists()
+
+
+def test_a_team_of_sixteen_plans_and_flies(tmp_path):
+    """The issue's 16-carrier ring (it used to arm and then never advance): planned flyable
+    inside the tracking budget, flown in lockstep over MAVLink, every carrier streamed to,
+    the flight keeping its plan's promise."""
+    plan = make_plan(load_mission(ROOT / "missions" / "set" / "ring16-soft.yaml"))
+    assert plan.feasible
+    ports = free_ports(16)
+    s = fly(plan, FlyOptions(duration_s=plan.orbit.period_s + 6.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+                             endpoints=[f"udpout:127.0.0.1:{p}" for p in ports]), log=lambda x: None)
+    print(f"n16: {s['status']} {s['status_reasons']}, {s['real_time_factor']:.2f}x, load {s['load_position_error_m']} m "
+          f"{s['load_attitude_error_deg']} deg, plan check {s['plan_check']['flown']}")
+    assert s["status"] == "ok" and s["plan_check"]["kept"] and s["lockstep_waits_given_up"] == []
+    assert min(s["setpoints_received"]) >= 50 * (plan.orbit.period_s + 6.0) - 5
+    assert s["final_modes"] == ["OFFBOARD"] * 16

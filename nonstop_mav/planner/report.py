@@ -122,9 +122,12 @@ def advice(plan: Plan) -> list[str]:
         # planned range plus twice the change fits the limits.
         dT = float(ex["budget_tension_change_max_n"].max())
         room = m.aircraft.tension_max_n - m.aircraft.tension_min_n - float(ex["tension_max_n"].max() - ex["tension_min_n"].min())
-        if room > 0 and dT > 0:
+        if room > 0 and dT > 0 and room / (2 * dT) < 1.0:
             out.append(f"carrier errors of {b.along_cable_m:g} m along a {k:g} N/m line move its tension by up to {dT:.2f} N: "
                        f"an in-line elastic element of at most {k * room / (2 * dT):.3g} N/m would leave room for it")
+        elif room > 0:
+            out.append(f"the planned tensions themselves ({float(ex['tension_min_n'].min()):.2f} to {float(ex['tension_max_n'].max()):.2f} N) "
+                       f"come within the budget's {dT:.2f} N of the limits: a lighter load, more carriers, or a wider tension range")
         else:
             out.append(f"the planned tensions alone span {float(ex['tension_max_n'].max() - ex['tension_min_n'].min()):.2f} N of the "
                        f"{m.aircraft.tension_max_n - m.aircraft.tension_min_n:.2f} N range: a lighter load, more carriers, or a wider tension range")
