@@ -400,6 +400,8 @@ def parse_mission(data: Any) -> Mission:
             if "tracking_budget" in dd:
                 if dd["tracking_budget"] == "nominal":
                     budget = TrackingBudget.nominal()
+                elif isinstance(dd["tracking_budget"], str):
+                    r.err("design.tracking_budget", f"must be a mapping or 'nominal', got {_kind(dd['tracking_budget'])}")
                 else:
                     fields = ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg")
                     bd = r.section(dd["tracking_budget"], "design.tracking_budget", (), fields)

@@ -84,7 +84,7 @@ CASES = [
     (mutate("name", delete=True), "name: missing"),
     (mutate("design.tracking_budget", {"along_cable_m": -0.1}), "design.tracking_budget.along_cable_m: must be >= 0, got -0.1"),
     (mutate("design.tracking_budget", {"along_m": 0.1}), "design.tracking_budget.along_m: unknown key"),
-    (mutate("design.tracking_budget", "loose"), "design.tracking_budget: must be a mapping, got the string 'loose'"),
+    (mutate("design.tracking_budget", "loose"), "design.tracking_budget: must be a mapping or 'nominal', got the string 'loose'"),
     (mutate("load.attachments_frd_m", [[2 * np.cos(a), 2 * np.sin(a), 0.0] for a in np.linspace(0, 6.2, 100)]),
      "load.attachments_frd_m: at most 99 carriers: MAVLink system ids 1 to 99 are the carriers', 100 the load's; got 100"),
 ]
