@@ -188,9 +188,11 @@ def test_wall_clock_stream_keeps_phase(n5_plan, tmp_path):
     # Setpoints applied per second of simulation: measured 48.6 to 49.9 Hz in nine runs (two ticks
     # arriving within one 60 Hz control step, the later one wins); fewer on a loaded machine.
     assert min(s["setpoint_rate_hz"]["min"], s["setpoint_rate_hz"]["max"]) > 45.0
-    # measured 20 ms in every run (no tick missed); a starved streamer may skip a few, and the
-    # rate bound above catches one that skips every other tick
-    assert max(s["setpoint_gap_ms_max"]) < 100
+    # Measured 20 ms in every quiet run (no tick missed) and 100 ms once on a loaded machine (a
+    # streamer descheduled for 33 ms skips 4 ticks at 3x). What matters is the autopilot's 0.5 s
+    # stale limit, so the bound keeps clear of it; the rate bound above catches a streamer that
+    # skips every other tick.
+    assert max(s["setpoint_gap_ms_max"]) < 400
     # the same ticks reached every carrier, within one tick of each other (measured max 1.8 to 4.4 ms)
     assert s["phase_skew_ms"]["max"] < 20.0
     # the load as in lockstep: measured 0.221 to 0.223 m, 7.91 to 7.95 deg in three runs
