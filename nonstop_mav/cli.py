@@ -184,9 +184,21 @@ def format_flight(s: dict) -> str:
         f"  setpoints received {s['setpoints_received']}, rate {s['setpoint_rate_hz']['min']:.2f} - {s['setpoint_rate_hz']['max']:.2f} Hz"
         f" (requested {s['setpoint_rate_hz']['requested']:g})",
         f"  link losses {len(s['link_losses'])}; refused {sum(s['refused'].values())} packets; final modes {', '.join(s['final_modes'])}",
+        *_promise_lines(s.get("plan_check")),
         f"  wrote {', '.join(s['files'].values())}",
     ]
     return "\n".join(lines)
+
+
+def _promise_lines(pc: dict | None) -> list[str]:
+    """The flight against its plan's promise, in one line: kept or broken, and the carriers'
+    tracking beside the budget."""
+    if pc is None:
+        return []
+    t, b = pc["tracking"], pc["budget"]
+    track = (f"tracking {t['along_cable_m']:.3f}/{b['along_cable_m']:g} m along, {t['across_cable_m']:.3f}/{b['across_cable_m']:g} m "
+             f"across, {t['airspeed_mps']:.2f}/{b['airspeed_mps']:g} m/s, +{t['bank_deg']:.1f}/{b['bank_deg']:g} deg bank")
+    return [f"  plan's promise {'kept' if pc['kept'] else 'BROKEN'}; {track} (flown/budget)"]
 
 
 def _clock_args(p: argparse.ArgumentParser, verb: str, duration: str, speedup: str, lockstep: str) -> None:
