@@ -12,6 +12,7 @@ carrier of each mission and the worst over all, beside the defaults.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -47,10 +48,10 @@ def main() -> None:
               f"worst carrier after the first period: along the cable {f['along_cable_m']:.3f} m (RMS {f['along_rms_m']:.3f}), "
               f"across {f['across_cable_m']:.3f} m (RMS {f['across_rms_m']:.3f}), airspeed {f['airspeed_mps']:.2f} m/s, "
               f"bank beyond the plan {f['bank_deg']:.1f} deg", flush=True)
-        for k in ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg"):
+        for k in dataclasses.asdict(TrackingBudget()):
             worst[k] = max(worst.get(k, 0.0), f[k])
-    b = TrackingBudget()
-    print("worst over the missions / default budget: " + ", ".join(f"{k} {worst[k]:.3f} / {getattr(b, k):g}" for k in worst))
+    b = dataclasses.asdict(TrackingBudget())
+    print("worst over the missions / default budget: " + ", ".join(f"{k} {worst[k]:.3f} / {b[k]:g}" for k in worst))
     sys.exit(0)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -403,10 +403,10 @@ def parse_mission(data: Any) -> Mission:
                 elif isinstance(dd["tracking_budget"], str):
                     r.err("design.tracking_budget", f"must be a mapping or 'nominal', got {_kind(dd['tracking_budget'])}")
                 else:
-                    fields = ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg")
-                    bd = r.section(dd["tracking_budget"], "design.tracking_budget", (), fields)
+                    names = tuple(f.name for f in fields(TrackingBudget))
+                    bd = r.section(dd["tracking_budget"], "design.tracking_budget", (), names)
                     if bd is not None:
-                        vals = [r.number(bd, f, "design.tracking_budget", default=getattr(budget, f), ge=0, le=100) for f in fields]
+                        vals = [r.number(bd, f, "design.tracking_budget", default=getattr(budget, f), ge=0, le=100) for f in names]
                         if all(v is not None for v in vals):
                             budget = TrackingBudget(*map(float, vals))
             design = DesignConfig(method=method or "fixed-wing", harmonics=h, time_law_harmonics=th if th is not None else 2,

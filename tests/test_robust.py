@@ -136,11 +136,12 @@ def test_the_issues_stiff_12_ring_is_refused_with_advice():
     print(sm["violations"][:2], sm["advice"])
     assert not sm["feasible"]
     assert sm["binding"]["constraint"] in ("tension_min", "tension_max")
-    # a 0.26 m error along a 200 N/m line is 52 N on its own; with the load's answer, measured 104 N
-    assert sm["inside_budget"]["tension_change_n_max"] > 52.0
+    # a 0.26 m error along a 200 N/m line is 52 N on its own; with the other carriers' errors
+    # through the load, measured 104.07 N
+    assert sm["inside_budget"]["tension_change_n_max"] > 80.0
     (adv,) = [a for a in sm["advice"] if "elastic element" in a]
     k_max = float(adv.split("at most ")[1].split(" N/m")[0])
-    assert 5.0 <= k_max <= 40.0  # measured 17.3 N/m; missions/set/ring12-soft.yaml (5 N/m) is flyable
+    assert 12.0 <= k_max <= 25.0  # measured 17.3 N/m; missions/set/ring12-soft.yaml (5 N/m) is flyable
 
 
 def test_the_flight_is_held_to_its_plans_promise(n5):

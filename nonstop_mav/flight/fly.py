@@ -232,12 +232,13 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     if flog is None:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
     write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
-    summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe)
+    ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
+    summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe,
+                       ref, t_safe)
     summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
     plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
-                (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n),
-                load_ref_ned_m=load_reference(plan, flog, failsafe, host_stats, srep)[0])
+                (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n), load_ref_ned_m=ref)
     return summary
 
 
@@ -316,9 +317,10 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
     return ("degraded" if reasons else "ok"), reasons
 
 
-def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rate, opts, out, key_source, failsafe) -> dict:
+def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rate, opts, out, key_source, failsafe,
+             ref, t_safe) -> dict:
+    """The `fly --json` object; ref, t_safe: load_reference's (where the load is meant to be)."""
     orbit = plan.orbit
-    ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
     met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
     whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
     check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf)

@@ -11,23 +11,23 @@ carriers inside it).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..planner.plan import Plan
 from ..sim.log import FlightLog
-from ..sim.metrics import load_errors, tracking_figures
+from ..sim.metrics import load_errors, tracking_figures, window
 
 
 def plan_check(plan: Plan, log: FlightLog, t_to_s: float = np.inf) -> dict:
     """{"kept": bool, "broken": [lines], "tracking": measured budget figures, "budget": the
     mission's, "flown"/"promised": the figures compared}; judged over [one period, t_to_s)."""
     m, o = plan.mission, plan.orbit
-    ac, b, ex = m.aircraft, m.design.tracking_budget, plan.report.extremes
-    t0 = o.period_s
-    sel = (log.time_s >= t0 - 1e-9) & (log.time_s < t_to_s)
-    if not np.any(sel):
-        sel = np.ones_like(log.time_s, bool)
-    track = tracking_figures(log, o, t0, t_to_s)
+    ac, ex = m.aircraft, plan.report.extremes
+    budget = dataclasses.asdict(m.design.tracking_budget)
+    sel = window(log, o.period_s, t_to_s)
+    track = tracking_figures(log, o, o.period_s, t_to_s)
     pe, ae = load_errors(log, o.load_pos_ned_m, o.R_ned_from_frd)
     flown = {"tension_n": {"min": float(log.tension_n[sel].min()), "max": float(log.tension_n[sel].max())},
              "airspeed_mps": {"min": float(log.airspeed_mps[sel].min()), "max": float(log.airspeed_mps[sel].max())},
@@ -51,10 +51,8 @@ def plan_check(plan: Plan, log: FlightLog, t_to_s: float = np.inf) -> dict:
     if f["load_tilt_deg_max"] > p["load_tilt_deg_max"] or f["load_shift_m_max"] > p["load_shift_m_max"]:
         broken.append(f"load {f['load_shift_m_max']:.3f} m / {f['load_tilt_deg_max']:.2f} deg beyond the "
                       f"{p['load_shift_m_max']:.3f} m / {p['load_tilt_deg_max']:.2f} deg the budget allows")
-    outside = [f"{k} {track[k]:.3g} > {getattr(b, k):g}" for k in ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg")
-               if track[k] > getattr(b, k)]
+    outside = [f"{k} {track[k]:.3g} > {v:g}" for k, v in budget.items() if track[k] > v]
     if broken and outside:
         broken.append("the carriers flew outside the tracking budget: " + ", ".join(outside))
     return {"kept": not broken, "broken": broken, "carriers_inside_budget": not outside, "tracking": track,
-            "budget": {k: getattr(b, k) for k in ("along_cable_m", "across_cable_m", "airspeed_mps", "bank_deg")},
-            "flown": flown, "promised": promised}
+            "budget": budget, "flown": flown, "promised": promised}

@@ -13,11 +13,9 @@ maximises the worst normalised margin.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-
-from dataclasses import replace
 
 from ..mission import AircraftConfig, LoadConfig, Mission, SafetySpec, TrackingBudget
 from ..paper.periodic import certified_min
@@ -82,16 +80,13 @@ class LoadModel:
                          2 * np.pi / orbit.period_s, tilt_max_deg_per_m, budget, envelope)
 
 
-def budgeted(ac: AircraftConfig, budget: TrackingBudget, stiffness_n_per_m: float = 0.0) -> AircraftConfig:
-    """The limits left once the tracking budget is set aside: airspeed band narrowed by its
-    airspeed, bank limit lowered by its bank and, given a cable stiffness, the tension range
-    narrowed by k times its along-cable error at each end (an estimate for a designer;
-    check_orbit uses the exact worst-case tension change of robust.py instead)."""
-    dT = stiffness_n_per_m * budget.along_cable_m
+def budgeted(ac: AircraftConfig, budget: TrackingBudget) -> AircraftConfig:
+    """The limits left once the tracking budget's constant shifts are set aside: the airspeed
+    band narrowed by its airspeed, the bank limit lowered by its bank (the tension and load
+    margins it takes phase by phase: budget_decrements)."""
     return replace(ac, airspeed_min_mps=ac.airspeed_min_mps + budget.airspeed_mps,
                    airspeed_max_mps=ac.airspeed_max_mps - budget.airspeed_mps,
-                   bank_max_deg=ac.bank_max_deg - budget.bank_deg,
-                   tension_min_n=ac.tension_min_n + dT, tension_max_n=ac.tension_max_n - dT)
+                   bank_max_deg=ac.bank_max_deg - budget.bank_deg)
 
 
 def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:
@@ -167,20 +162,18 @@ BUDGETED = ("tension_min", "tension_max", "load_stability", "load_tilt", "load_s
 """The margins the tracking budget takes from beyond a constant shift (budget_decrements)."""
 
 
-def budget_decrements(kin: TeamKinematics, load: LoadModel) -> tuple[dict[str, np.ndarray], BudgetResponse]:
+def budget_decrements(kin: TeamKinematics, load: LoadModel, nominal: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], BudgetResponse]:
     """What the tracking budget takes from each BUDGETED margin at each phase (same shapes as
-    margin_channels): the worst tension change at both ends, the loss of the slowest load mode
-    with the tensions lowered by it, and the load's tilt and shift for carriers erring
-    independently (robust.py). Not smooth (worst cases have kinks): evaluated on a dense grid."""
+    the margin_channels `nominal` of the same phases): the worst tension change at both ends,
+    the loss of the slowest load mode with the tensions lowered by it, and the load's tilt and
+    shift for carriers erring independently (robust.py). Not smooth (worst cases have kinks):
+    evaluated on a dense grid."""
     b, k, R = load.budget, load.stiffness_n_per_m, load.R_ned_from_frd
     resp = budget_response(kin, load.b_frd_m, R, k, b.along_cable_m, b.across_cable_m)
-    d, r = kin.q_frd @ R.T, load.b_frd_m @ R.T
-    w2 = mode_frequencies_sq(cable_stiffness_terms(d, kin.tension_n, kin.cable_length_m, r, k).sum(-3),
-                             load.mass_kg, load.inertia_ned_kgm2)[..., :1]
-    w2_low = mode_frequencies_sq(cable_stiffness_terms(d, resp.tension_low_n, kin.cable_length_m, r, k).sum(-3),
-                                 load.mass_kg, load.inertia_ned_kgm2)[..., :1]
+    K_low = cable_stiffness_terms(kin.q_frd @ R.T, resp.tension_low_n, kin.cable_length_m, load.b_frd_m @ R.T, k).sum(-3)
+    stability_low = mode_frequencies_sq(K_low, load.mass_kg, load.inertia_ned_kgm2)[..., :1] - load.mode_limit_sq
     return {"tension_min": resp.tension_change_n, "tension_max": resp.tension_change_n,
-            "load_stability": np.maximum(w2 - w2_low, 0.0), "load_tilt": resp.tilt_rss_deg[..., None],
+            "load_stability": np.maximum(nominal["load_stability"] - stability_low, 0.0), "load_tilt": resp.tilt_rss_deg[..., None],
             "load_shift": resp.shift_rss_m[..., None]}, resp
 
 
@@ -284,8 +277,8 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
     # neighbouring grid points (how far it can rise between them, to first order).
     s = np.linspace(0.0, 2 * np.pi, 1024, endpoint=False)
     kin = orbit.at_phase(s)
-    dec, resp = budget_decrements(kin, lm)
     ch = margin_channels(kin, ac, lm)
+    dec, resp = budget_decrements(kin, lm, ch)
     for name in BUDGETED:
         nominal, dn = ch[name], dec[name]  # (S, n) or (S, 1)
         if nominal.shape[-1] == 1:

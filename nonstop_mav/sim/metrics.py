@@ -4,26 +4,32 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..physics.rotations import quat_to_R, rotation_angle_deg
+from ..physics.rotations import quat_to_R
 from ..planner.kinematics import Orbit
 from .log import FlightLog
+
+
+def window(log: FlightLog, t_from_s: float, t_to_s: float = np.inf) -> np.ndarray:
+    """The logged steps in [t_from_s, t_to_s) as a mask; every step if none is (a flight
+    shorter than the window's start)."""
+    sel = (log.time_s >= t_from_s - 1e-9) & (log.time_s < t_to_s)
+    return sel if np.any(sel) else np.ones_like(log.time_s, bool)
 
 
 def load_errors(log: FlightLog, held_pos_ned_m: np.ndarray, held_R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step, from
     the held pose: held_pos_ned_m (3,), or (steps, 3) when the held position moves (a descent)."""
     pos_err = np.linalg.norm(log.load_pos_ned_m - held_pos_ned_m, axis=1)
-    att_err = np.array([rotation_angle_deg(quat_to_R(q), held_R) for q in log.load_quat_wxyz])
-    return pos_err, att_err
+    R = np.moveaxis(quat_to_R(log.load_quat_wxyz.T), -1, 0)  # (steps, 3, 3), all at once
+    # rotation_angle_deg for every step: trace(R^T held_R) = sum of the elementwise product
+    c = (np.einsum("nij,ij->n", R, held_R) - 1.0) / 2.0
+    return pos_err, np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
 def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None, load_ref_ned_m: np.ndarray | None = None) -> dict:
     """The flight's figures; load errors after the first orbit period (or skip_s), from the
     orbit's held position or, given, load_ref_ned_m (steps, 3): where the load is meant to be."""
-    skip = orbit.period_s if skip_s is None else skip_s
-    after = log.time_s >= skip - 1e-9
-    if not np.any(after):
-        after = np.ones_like(log.time_s, bool)
+    after = window(log, orbit.period_s if skip_s is None else skip_s)
     ref = orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m
     pe, ae = load_errors(log, ref, orbit.R_ned_from_frd)
     dz = log.load_pos_ned_m[:, 2] - np.broadcast_to(ref, log.load_pos_ned_m.shape)[:, 2]
@@ -52,9 +58,7 @@ def tracking_figures(log: FlightLog, orbit: Orbit, t_from_s: float, t_to_s: floa
     instant: the hook along its planned cable (|.|, m) and across it (m), the airspeed off the
     planned one (m/s), the bank beyond the planned bank (deg); with RMS of the first two. The
     quantities of the mission's tracking budget (mission.TrackingBudget)."""
-    sel = (log.time_s >= t_from_s - 1e-9) & (log.time_s < t_to_s)
-    if not np.any(sel):
-        sel = np.ones_like(log.time_s, bool)
+    sel = window(log, t_from_s, t_to_s)
     t = log.time_s[sel]
     kin = orbit.at_time(t)
     d = kin.q_frd @ orbit.R_ned_from_frd.T  # planned cable directions (load to hook), NED
