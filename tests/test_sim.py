@@ -14,10 +14,10 @@ from nonstop_mav.mission import load_mission, parse_mission
 from nonstop_mav.physics.cable import CableSpec
 from nonstop_mav.physics.rotations import R_to_quat, quat_to_R
 from nonstop_mav.planner.plan import make_plan
-from nonstop_mav.planner.stiffness import quasi_static_offset
+from nonstop_mav.planner.stiffness import cable_damping_matrix, cable_stiffness_terms, fastest_rate, quasi_static_offset
 from nonstop_mav.sim.cables import cable_tensions
 from nonstop_mav.sim.fleet import LocalFleet
-from nonstop_mav.sim.load import LoadSim
+from nonstop_mav.sim.load import LoadSim, auto_substeps
 from nonstop_mav.sim.log import write_csv
 from nonstop_mav.sim.loop import Start, simulate, simulate_orbit
 from nonstop_mav.sim.metrics import flight_metrics
@@ -108,6 +108,49 @@ def test_slack_cable_transmits_no_force():
     np.testing.assert_allclose(accel[1:-1], 9.80665, rtol=1e-9)  # nothing but gravity
 
 
+def light_wide_ring(lean_m=40.0):
+    """A 2 kg, 0.06 kg m^2 load on a 1.2 m ring of five 20 N/m, 6 N s/m lines, 60 m below hooks
+    leaning out by lean_m (the mission set's ring5-medium-wind, whose roll damping rate
+    c sum (r x d)_x^2 / J is a few hundred per second)."""
+    ang = np.radians(72.0 * np.arange(5))
+    b = 1.2 * np.c_[np.cos(ang), np.sin(ang), np.zeros(5)]
+    hooks = b + np.c_[lean_m * np.cos(ang), lean_m * np.sin(ang), np.full(5, -60.0)]
+    L0 = np.linalg.norm(hooks - b, axis=1) - 0.3
+    return b, hooks, LoadParams(2.0, np.diag([0.06, 0.06, 0.1])), CableSpec(L0, 20.0, 6.0)
+
+
+def test_the_step_rule_sees_the_loads_rotational_damping():
+    # Vertical lines: roll decouples from every other motion by the ring's symmetry, so its
+    # eigenvalues are the roots of J th'' + c sum y^2 th' + K_roll th = 0.
+    b, hooks, load, cables = light_wide_ring(lean_m=0.0)
+    d = np.tile([0.0, 0.0, -1.0], (5, 1))
+    K = cable_stiffness_terms(d, np.full(5, 6.0), np.full(5, 60.0), b, 20.0).sum(0)
+    C = cable_damping_matrix(d, b, cables.damping_ns_per_m)
+    J = 0.06
+    c_roll = 6.0 * np.sum(b[:, 1] ** 2)
+    assert C[3, 3] == pytest.approx(c_roll) and np.abs(C[3, [0, 1, 2, 4, 5]]).max() < 1e-12
+    fast = 0.5 * (c_roll / J + np.sqrt((c_roll / J) ** 2 - 4 * K[3, 3] / J))
+    assert fastest_rate(K, C, load.mass_kg, load.inertia_frd_kgm2) == pytest.approx(fast, rel=1e-9)  # 357 1/s
+    st = LoadState(np.zeros(3), np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3))
+    assert auto_substeps(load, b, cables, st, hooks, 1 / 60) == int(np.ceil(fast / 60))
+
+
+def test_a_light_wide_load_stays_stable_at_the_auto_step():
+    """The step rule once counted only the translational damping c n / m (15 1/s): RK4 stepped
+    this load's roll damping (247 1/s here) at one substep, and in flight at 1/120 s the lines
+    chattered between 0 and 20 N while the plan promised 5.5-7 N."""
+    b, hooks, load, cables = light_wide_ring()
+    tilted = LoadState(np.array([0.0, 0.0, 0.05]), np.zeros(3), np.array([0.9998, 0.02, 0.0, 0.0]), np.zeros(3))
+    late = {}
+    for substeps in (None, 1, 8):
+        log, sim = anchored(b, hooks, load, cables, 300, dt=1 / 60, substeps=substeps, state=tilted)
+        late[substeps] = log.tension_n[-120:]
+    settled = late[None]
+    assert np.abs(settled - late[8]).max() < 1e-6  # converged: measured 1.5e-10 N from 8 substeps
+    assert 4.6 < settled.min() and settled.max() < 4.8  # measured 4.687 - 4.746 N, the load still swinging slowly
+    assert late[1].min() == 0.0  # one substep: the same load goes unstable and its lines slacken
+
+
 def fly_mission(m, kind, periods, substeps=2):
     """Plan a mission and fly it in process (carriers of `kind`, setpoints straight from the plan)."""
     plan = make_plan(m)
@@ -174,6 +217,22 @@ def test_the_paper_ring_holds_the_load_though_its_lines_go_slack(paper_runs):
     assert plan.problem1.tension_min_n == pytest.approx(0.300, abs=0.001)
     assert m["load_position_error_m"]["max"] < 0.017 and m["load_attitude_error_deg"]["max"] < 0.55  # measured 8.43 mm, 0.273 deg
     assert 20 <= m["slack_events"] <= 82  # measured 41
+
+
+def test_medium_lines_in_wind_keep_the_plans_promise():
+    """ring5-medium-wind (20 N/m, 6 N s/m lines on a light wide load, 4 m/s wind) on JSBSim
+    carriers at the automatic load step: the flight keeps what the plan promised. At one load
+    substep the same flight chattered: tension 0.00-19.80 N, bank 43.8 deg, promise broken."""
+    from nonstop_mav.flight.promise import plan_check
+    m = load_mission(ROOT / "missions" / "set" / "ring5-medium-wind.yaml")
+    plan, log, _ = fly_mission(m, "jsbsim", 2, substeps=None)
+    check = plan_check(plan, log)
+    assert check["kept"], check["broken"]
+    ex = plan.report.extremes
+    T = log.tension_n[log.time_s > plan.orbit.period_s]
+    # the budget's predicted range is 4.78-7.59 N; measured 5.28-7.08 N
+    assert ex["budget_tension_min_n"].min() < T.min() and T.max() < ex["budget_tension_max_n"].max()
+    assert check["tracking"]["bank_deg"] < 3.5  # the budget; measured 2.73 deg
 
 
 def test_fixed_wing_load_step_converges():

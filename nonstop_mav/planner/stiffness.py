@@ -81,6 +81,28 @@ def mass_scaling(mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
     return S
 
 
+def cable_damping_matrix(d_ned: np.ndarray, r_ned_m: np.ndarray, damping_ns_per_m: float) -> np.ndarray:
+    """C (6, 6): the load's damping with every hook held still, from the cables' axial damping c
+    (N s/m). A load velocity (v, omega) stretches cable i at w_i . (v, omega) with
+    w_i = (d_i, r_i x d_i), so C = c sum_i w_i w_i^T (N s/m, N s, N m s/rad blocks, NED)."""
+    w = np.concatenate([d_ned, cross(r_ned_m, d_ned)], axis=-1)
+    return damping_ns_per_m * np.einsum("ni,nj->ij", w, w)
+
+
+def fastest_rate(K: np.ndarray, C: np.ndarray, mass_kg: float, inertia_ned_kgm2: np.ndarray) -> float:
+    """The largest |eigenvalue| (1/s) of the linearised load, M xi'' + C xi' + K xi = 0.
+
+    Overdamped modes matter as much as oscillating ones: a light load with wide attachments
+    has a rotational damping rate c r^2 / J of hundreds per second, far above its translational
+    c n / m, and an explicit integrator stepping past it goes unstable."""
+    S = mass_scaling(mass_kg, inertia_ned_kgm2)
+    A = np.zeros((12, 12))
+    A[:6, 6:] = np.eye(6)
+    A[6:, :6] = -(S @ K @ S)
+    A[6:, 6:] = -(S @ C @ S)
+    return float(np.abs(np.linalg.eigvals(A)).max())
+
+
 def mode_frequencies_sq(K: np.ndarray, mass_kg: float, inertia_ned_kgm2: np.ndarray) -> np.ndarray:
     """Squared load mode frequencies (..., 6), rad^2/s^2, ascending (negative: unstable)."""
     S = mass_scaling(mass_kg, inertia_ned_kgm2)

@@ -20,7 +20,7 @@ import numpy as np
 from ..carriers.base import CarrierState
 from ..physics.cable import CableSpec, tension_n
 from ..physics.rotations import quat_to_R, skew
-from ..planner.stiffness import cable_stiffness_terms, mode_frequencies_sq
+from ..planner.stiffness import cable_damping_matrix, cable_stiffness_terms, fastest_rate
 from .cables import cable_tensions
 from .rigid import LoadParams, LoadState, load_derivative
 
@@ -44,19 +44,20 @@ class EventCounts:
 
 
 def auto_substeps(load: LoadParams, b_frd_m: np.ndarray, cables: CableSpec, state: LoadState,
-                  hook_pos_ned_m: np.ndarray, dt_s: float, h_omega: float = 1.0) -> int:
-    """Load substeps per carrier step so that RK4 sees h * omega_max <= h_omega, with omega_max
-    the fastest load mode (hooks held where they are) plus the cables' damping rate."""
+                  hook_pos_ned_m: np.ndarray, dt_s: float, h_rate: float = 1.0) -> int:
+    """Load substeps per carrier step so that RK4 sees h * lambda_max <= h_rate, lambda_max the
+    fastest eigenvalue of the linearised load (stiffness and damping, hooks held where they are).
+    RK4 is stable to h |lambda| of about 2.8 on the real and imaginary axes; 1.0 keeps it accurate."""
     R = state.R_ned_from_frd
     r = b_frd_m @ R.T
     d = hook_pos_ned_m - (state.pos_ned_m + r)
     L = np.linalg.norm(d, axis=-1)
+    u = d / L[:, None]
     T = tension_n(L, np.zeros_like(L), cables)
-    K = cable_stiffness_terms(d / L[:, None], T, L, r, cables.stiffness_n_per_m).sum(axis=0)
-    w2 = mode_frequencies_sq(K, load.mass_kg, R @ load.inertia_frd_kgm2 @ R.T)
-    damp = cables.damping_ns_per_m * len(b_frd_m) / load.mass_kg
-    omega = math.sqrt(max(float(w2.max()), 0.0)) + damp
-    return max(1, int(math.ceil(dt_s * omega / h_omega)))
+    K = cable_stiffness_terms(u, T, L, r, cables.stiffness_n_per_m).sum(axis=0)
+    C = cable_damping_matrix(u, r, cables.damping_ns_per_m)
+    rate = fastest_rate(K, C, load.mass_kg, R @ load.inertia_frd_kgm2 @ R.T)
+    return max(1, int(math.ceil(dt_s * rate / h_rate)))
 
 
 class LoadSim:
