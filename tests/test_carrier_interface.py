@@ -10,6 +10,7 @@ import pytest
 
 from nonstop_mav.carriers.autopilot.base import Commands, Controller, Measurement
 from nonstop_mav.carriers.base import Carrier, CarrierState, Setpoint
+from nonstop_mav.carriers.companion import CompanionCarrier, FailsafeConfig
 from nonstop_mav.carriers.ideal import FixedCarrier, IdealCarrier, KinematicCarrier
 from nonstop_mav.carriers.jsbsim_carrier import JSBSimCarrier
 
@@ -30,12 +31,26 @@ def all_carrier_classes():
 
 
 def test_the_known_carriers_are_all_found():
-    assert {FixedCarrier, IdealCarrier, KinematicCarrier, JSBSimCarrier} <= set(all_carrier_classes())
+    assert {FixedCarrier, IdealCarrier, KinematicCarrier, JSBSimCarrier, CompanionCarrier} <= set(all_carrier_classes())
+
+
+class StraightLine:
+    """A TargetSource of one carrier flying straight through POS at VEL at t = 5 s."""
+
+    n = 1
+
+    def targets(self, t_s):
+        t = np.asarray(t_s, float)[:, None, None]
+        return POS + VEL * (t - 5.0), np.broadcast_to(VEL, t.shape[:1] + (1, 3)), np.zeros(t.shape[:1] + (1, 3))
+
+
+# Carriers that wrap another one, and how to build each around an ideal carrier.
+WRAPPERS = {CompanionCarrier: lambda: CompanionCarrier(IdealCarrier(), 0, StraightLine(), FailsafeConfig(), 50.0)}
 
 
 @pytest.mark.parametrize("cls", all_carrier_classes(), ids=lambda c: c.__name__)
 def test_every_carrier_keeps_the_interface(cls):
-    car = cls()
+    car = WRAPPERS[cls]() if cls in WRAPPERS else cls()
     assert car.dt_s > 0
     st = car.reset(POS, VEL, ACC, np.array([0.0, -2.0, 3.0]), 5.0)
     assert isinstance(st, CarrierState) and st.time_s == 5.0 and car.state is st
