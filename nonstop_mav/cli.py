@@ -1,4 +1,4 @@
-"""The `nonstop-mav` command line: plan, fly, stream, keygen.
+"""The `nonstop-mav` command line: plan, fly, sweep, stream, keygen.
 
 Exit codes: 0 success (a flyable plan; a flight whose status is ok), 1 the job ran but the
 result is not acceptable (a plan not flyable; a flight degraded, or one that could not start),
@@ -18,6 +18,7 @@ import warnings
 from pathlib import Path
 
 from . import __version__
+from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
 from .flight.fly import FlyOptions, LinkSpec, failsafe_config, fly
@@ -139,6 +140,63 @@ def cmd_fly(args: argparse.Namespace) -> int:
     return EXIT.get(summary["status"], 1)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """A campaign of lockstep flights (or one run of it again, --replay K)."""
+    m = load_mission(args.mission)
+    out = _out_dir(args.out or str(Path("out") / f"sweep-{m.name}"))
+    try:
+        if args.replay is not None:
+            r = replay(args.mission, args.spec, out, args.replay)
+            if args.json:
+                print(json.dumps(json_safe(r)))
+            else:
+                print(format_replay(r))
+            return 1 if r["identical"] is False else EXIT.get(r["row"]["status"], 1)
+        opts = SweepOptions(runs=args.runs, out=out, scheduler=args.scheduler, workers=args.workers,
+                            keep_files=args.keep_files, progress=not args.quiet)
+        s = sweep(args.mission, args.spec, opts)
+    except NotFlyable as e:
+        print(f"nonstop-mav: error: {e}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(json_safe(s)))
+    else:
+        print(format_sweep(s))
+    if s["status"] == "interrupted":
+        return 130
+    return 3 if s["counts"]["lost"] else (1 if s["counts"]["failed"] else 0)
+
+
+def format_sweep(s: dict) -> str:
+    c = s["counts"]
+    rate = f", {s['runs_per_hour']:.0f} runs/h" if s["runs_per_hour"] else ""
+    lines = [f"sweep {s['mission']}: {s['status']}; {s['stored']} of {s['runs']} runs stored "
+             f"({', '.join(f'{v} {k}' for k, v in c.items() if v)}); {s['wall_time_s']:.0f} s{rate}"]
+    if s["retried"]:
+        lines.append(f"  retried after a worker died: runs {', '.join(map(str, s['retried']))}")
+    if s["failed"]:
+        lines.append(f"  failed twice: runs {', '.join(map(str, s['failed']))}")
+    if s["status"] == "interrupted":
+        lines.append("  interrupted: the same command resumes from what is stored")
+    lines.append("  worst runs:")
+    for w in s["worst"]:
+        pe, ae = w["load_position_error_max_m"], w["load_attitude_error_max_deg"]
+        fig = f"{pe:.3f} m / {ae:.2f} deg" if pe is not None and ae is not None else "no figures"
+        lines.append(f"    run {w['run']}: {w['status']}, load {fig}; replay: {w['replay']}")
+    lines.append(f"  wrote {s['files']['table']}, {s['files']['plot']}")
+    return "\n".join(lines)
+
+
+def format_replay(r: dict) -> str:
+    row = r["row"]
+    pe, ae = row.get("load_position_error_max_m"), row.get("load_attitude_error_max_deg")
+    fig = f"load {pe:.3f} m / {ae:.2f} deg" if pe is not None and ae is not None else "no figures"
+    same = ("no stored row to compare" if r["identical"] is None else
+            "figures identical to the stored row" if r["identical"] else
+            "DIFFERS from the stored row: " + "; ".join(f"{k} {a} -> {b}" for k, (a, b) in r["differences"].items()))
+    return f"replay of run {r['run']}: {row['status']}, {fig}; {same}\n  wrote {r['files']}"
+
+
 def cmd_stream(args: argparse.Namespace) -> int:
     """Stream a plan to running vehicles (a real team, or a flight's simulated carriers)."""
     _check_clock_args(args)
@@ -243,6 +301,18 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--frame", choices=("local", "global"), default="local")
     st.add_argument("--signing", metavar="KEY", help="the team's key file or 'off' (default: flight.signing)")
     st.set_defaults(func=cmd_stream)
+    sw = sub.add_parser("sweep", help="a campaign: one plan flown in many drawn worlds, on Dask (resumable)")
+    sw.add_argument("mission", help="mission file (YAML)")
+    sw.add_argument("--spec", metavar="FILE", help="sweep file: seed, periods, factors (default: the built-in campaign)")
+    sw.add_argument("--runs", type=int, default=40, metavar="N", help="how many runs (default 40)")
+    sw.add_argument("--out", metavar="DIR", help="the campaign's store (default out/sweep-MISSION); rerun to resume")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a local cluster)")
+    sw.add_argument("--workers", type=int, metavar="N", help="local cluster: worker processes (default: one per core)")
+    sw.add_argument("--keep-files", action="store_true", help="keep every run's CSV, .tlog and plot")
+    sw.add_argument("--replay", type=int, metavar="K", help="fly run K of the stored campaign again, alone, and compare")
+    sw.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    sw.add_argument("--quiet", action="store_true", help="no progress lines")
+    sw.set_defaults(func=cmd_sweep)
     k = sub.add_parser("keygen", help="create a team's MAVLink 2 signing key file")
     k.add_argument("path", help="where to write the key (refuses to overwrite)")
     k.set_defaults(func=cmd_keygen)

@@ -113,3 +113,47 @@ def plot_flight(log: FlightLog, orbit: Orbit, path: Path, title: str = "", airsp
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_sweep(rows: list[dict], factors: list[str], path: Path, title: str = "") -> None:
+    """A campaign at a glance: the distributions of the load's worst position and attitude
+    errors over the runs, and the share of runs whose status is ok against each varied factor
+    (five equal bins of the factor's drawn range)."""
+    flown = [r for r in rows if r.get("status") not in ("failed", None) and r.get("load_position_error_max_m") is not None]
+    ncol = 2 + max(len(factors), 0)
+    cols = min(ncol, 4)
+    nrow = int(np.ceil(ncol / cols))
+    fig, axes = plt.subplots(nrow, cols, figsize=(4.2 * cols, 3.4 * nrow), squeeze=False)
+    axs = axes.ravel()
+    pe = np.array([r["load_position_error_max_m"] for r in flown], float)
+    ae = np.array([r["load_attitude_error_max_deg"] for r in flown], float)
+    for ax, x, lab in ((axs[0], pe, "load position error, max [m]"), (axs[1], ae, "load attitude error, max [deg]")):
+        if x.size:
+            ax.hist(x, bins=min(30, max(5, x.size // 4)), color="tab:blue", edgecolor="k", lw=0.5)
+            ax.axvline(np.median(x), color="k", ls="--", lw=1, label=f"median {np.median(x):.3g}")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(lab)
+        ax.set_ylabel("runs")
+    ok = np.array([r["status"] == "ok" for r in flown])
+    for ax, name in zip(axs[2:], factors):
+        v = np.array([r.get(f"factor_{name}", np.nan) for r in flown], float)
+        good = np.isfinite(v)
+        if good.sum() >= 2 and v[good].max() > v[good].min():
+            edges = np.linspace(v[good].min(), v[good].max(), 6)
+            idx = np.clip(np.digitize(v[good], edges) - 1, 0, 4)
+            share = [ok[good][idx == j].mean() if np.any(idx == j) else np.nan for j in range(5)]
+            counts = [int(np.sum(idx == j)) for j in range(5)]
+            mid = 0.5 * (edges[1:] + edges[:-1])
+            ax.bar(mid, share, width=0.9 * (edges[1] - edges[0]), color="tab:green", edgecolor="k", lw=0.5)
+            for x, s, c in zip(mid, share, counts):
+                if np.isfinite(s):
+                    ax.text(x, s + 0.02, f"{c}", ha="center", fontsize=7)
+        ax.set_ylim(0, 1.1)
+        ax.set_xlabel(name)
+        ax.set_ylabel("share of runs ok (n per bar)")
+    for ax in axs[ncol:]:
+        ax.axis("off")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -28,6 +28,7 @@ formation once the team's safe action has begun (load_reference).
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import os
 import queue
@@ -76,6 +77,18 @@ class LinkSpec:
     seed: int = 0
 
 
+@dataclass(frozen=True)
+class World:
+    """The truth where it differs from what the plan assumed (None: as planned), for campaigns
+    that fly one plan in many worlds: the wind (NED, m/s) on the carriers and the load, the
+    load's mass (kg) and attachment points (load FRD, m), the lines' axial stiffness (N/m)."""
+
+    wind_ned_mps: tuple[float, float, float] | None = None
+    load_mass_kg: float | None = None
+    attachments_frd_m: tuple[tuple[float, float, float], ...] | None = None
+    stiffness_n_per_m: float | None = None
+
+
 @dataclass
 class FlyOptions:
     duration_s: float | None = None  # None: the mission's flight.duration_s
@@ -93,6 +106,9 @@ class FlyOptions:
     link_down: dict[int, float | tuple[float, float]] = field(default_factory=dict)  # fault injection: carrier -> sim time (or (down, up))
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection in the streamer
     connect_timeout_s: float = 30.0
+    world: World = field(default_factory=World)
+    free_ports: bool = False  # the simulated carriers take any free ports (many flights on one host)
+    streamer_log: bool = True  # the streamer's lines on stderr (a campaign's runs keep quiet)
 
 
 def load_observer(pub: LoadPublisher, orbit):
@@ -173,13 +189,18 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     n = orbit.n
     duration = float(opts.duration_s if opts.duration_s is not None else m.flight.duration_s)
     rate = m.flight.setpoint_rate_hz
-    endpoints = list(opts.endpoints or m.flight.carriers or default_endpoints(n))
-    if len(endpoints) != n:
-        raise InputError(f"flight.carriers: {len(endpoints)} endpoints for {n} carriers")
-    ports = bind_ports(endpoints)
+    if opts.free_ports:
+        ports = [0] * n  # bound by the fleet below; the streamer is told the ports it got
+    else:
+        endpoints = list(opts.endpoints or m.flight.carriers or default_endpoints(n))
+        if len(endpoints) != n:
+            raise InputError(f"flight.carriers: {len(endpoints)} endpoints for {n} carriers")
+        ports = bind_ports(endpoints)
     gcs_spec = m.flight.gcs if opts.gcs == "mission" else opts.gcs
+    w = opts.world
+    wind = np.asarray(w.wind_ned_mps if w.wind_ned_mps is not None else m.wind_ned_mps, float)
     # the carriers first: a model JSBSim cannot load stops the flight before anything is written
-    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)
+    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=wind)
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
     key, key_source = team_key(m, opts, out)
@@ -187,14 +208,6 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     save_plan(plan, plan_path)
     failsafe = failsafe_config(plan)
 
-    ctx = mp.get_context("spawn")
-    results = ctx.Queue()
-    stop = ctx.Event()
-    scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
-                          duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
-                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
-    proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
-                       kwargs={"parent_pid": os.getpid()}, daemon=True)
     ln = opts.link
     impair = None
     if ln.loss > 0 or ln.burst_s > 0 or ln.latency_s > 0:
@@ -206,8 +219,25 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                          speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
                          plan=orbit, failsafe=failsafe, key=key, impairment=impair, params=params,
                          link_down=dict(opts.link_down),
-                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, controller_alive=proc.is_alive, say=say)
-    load_sim = LoadSim(LoadParams.of(m.load), orbit.b_frd_m, orbit.cables, fleet.dt_s, orbit.wind_ned_mps)
+                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say)
+    if opts.free_ports:
+        endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
+
+    ctx = mp.get_context("spawn")
+    results = ctx.Queue()
+    stop = ctx.Event()
+    scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
+                          duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
+                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
+    proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
+                       kwargs={"parent_pid": os.getpid(), "quiet": not opts.streamer_log}, daemon=True)
+    fleet.controller_alive = proc.is_alive
+    b_true = orbit.b_frd_m if w.attachments_frd_m is None else np.asarray(w.attachments_frd_m, float)
+    cables = orbit.cables if w.stiffness_n_per_m is None else dataclasses.replace(orbit.cables, stiffness_n_per_m=float(w.stiffness_n_per_m))
+    load = LoadParams.of(m.load)
+    if w.load_mass_kg is not None:
+        load = dataclasses.replace(load, mass_kg=float(w.load_mass_kg))
+    load_sim = LoadSim(load, b_true, cables, fleet.dt_s, wind)
     watch = StreamerWatch(proc, fleet, say)
     observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), orbit), watch]
     if opts.progress:
@@ -359,6 +389,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "carrier_model": opts.carriers,
         "clock": "lockstep" if opts.lockstep else f"wall x{opts.speedup:g}",
         "signing": key_source,
+        "world": {k: v for k, v in dataclasses.asdict(opts.world).items() if v is not None},  # where the truth differed from the plan
         "sim_time_s": met["sim_time_s"],
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),

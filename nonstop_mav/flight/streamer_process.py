@@ -50,19 +50,20 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
 
 
 def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
-                         ready_event=None, parent_pid: int | None = None) -> None:
+                         ready_event=None, parent_pid: int | None = None, quiet: bool = False) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
 
     Ctrl-C reaches the whole process group; the flight decides, and stops this process through
     stop_event, so the report still comes back. failsafe: the companions' rule, which the
-    streamer follows when it loses a carrier (None: no companions).
+    streamer follows when it loses a carrier (None: no companions). quiet: no lines on stderr
+    (what it saw is in its report all the same).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, lambda *_: os._exit(143))
     _die_with_parent()
     stop = _Stop(stop_event, parent_pid if parent_pid is not None else os.getppid())
     try:
-        s = team_streamer(load_plan(plan_path), cfg, failsafe)
+        s = team_streamer(load_plan(plan_path), cfg, failsafe, log=(lambda line: None) if quiet else None)
         if ready_event is not None:
             ready_event.set()
         rep = s.run(stop)

@@ -1,0 +1,95 @@
+"""One run of a campaign: the stored plan flown by `fly` (lockstep, over MAVLink, on its own
+free ports) in the world the run drew, and the row of figures that comes out of it.
+
+A run's row is written to the store by the run itself (atomically), so a campaign interrupted
+at any moment keeps every run that finished. Each attempt is counted in a file beside the row
+before the flight starts: a retried run (its worker died) says so in its row.
+
+Fault injection for tests: NONSTOP_MAV_SWEEP_KILL_RUNS="3,7" makes the worker process flying the
+first attempt of runs 3 and 7 die abruptly 1 s into the flight, as a killed machine would.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import threading
+from pathlib import Path
+
+from ..files import atomic_writer
+from ..flight.fly import FlyOptions, LinkSpec, fly
+from ..planner.plan_file import load_plan
+from .spec import SweepSpec, draw_run
+
+KILL_ENV = "NONSTOP_MAV_SWEEP_KILL_RUNS"
+
+FIGURES = ("status", "promise_kept", "load_position_error_max_m", "load_position_error_rms_m",
+           "load_attitude_error_max_deg", "load_attitude_error_rms_deg", "tension_min_n", "tension_max_n",
+           "slack_events", "airspeed_min_mps", "airspeed_max_mps", "bank_max_deg", "tracking_along_m",
+           "tracking_across_m", "link_losses", "sim_time_s")
+"""A row's flight figures (after the first orbit period, as fly reports them): what a replay of
+the run must reproduce exactly."""
+
+
+def row_path(store: Path, k: int) -> Path:
+    return store / "runs" / f"{k:06d}.json"
+
+
+def _attempt(store: Path, k: int) -> int:
+    """Count this attempt of run k (1 for the first) in the store."""
+    path = store / "runs" / f"{k:06d}.attempts"
+    n = int(path.read_text()) + 1 if path.exists() else 1
+    with atomic_writer(path) as f:
+        f.write(str(n))
+    return n
+
+
+def _maybe_die(k: int, attempt: int) -> None:
+    kill = {int(x) for x in os.environ.get(KILL_ENV, "").split(",") if x.strip()}
+    if attempt == 1 and k in kill:
+        threading.Timer(1.0, lambda: os._exit(137)).start()
+
+
+def row_of(k: int, attempt: int, values: dict, s: dict) -> dict:
+    """The campaign's row for run k from fly's summary s."""
+    pc = s.get("plan_check") or {}
+    tr = pc.get("tracking") or {}
+    pe, ae = s.get("load_position_error_m") or {}, s.get("load_attitude_error_deg") or {}
+    row = {"run": k, "attempt": attempt, **{f"factor_{n}": v for n, v in sorted(values.items())},
+           "status": s["status"], "promise_kept": pc.get("kept"),
+           "load_position_error_max_m": pe.get("max"), "load_position_error_rms_m": pe.get("rms"),
+           "load_attitude_error_max_deg": ae.get("max"), "load_attitude_error_rms_deg": ae.get("rms"),
+           "tension_min_n": (s.get("tension_n") or {}).get("min"), "tension_max_n": (s.get("tension_n") or {}).get("max"),
+           "slack_events": s.get("slack_events"),
+           "airspeed_min_mps": (s.get("airspeed_mps") or {}).get("min"), "airspeed_max_mps": (s.get("airspeed_mps") or {}).get("max"),
+           "bank_max_deg": s.get("bank_deg_max"),
+           "tracking_along_m": tr.get("along_cable_m"), "tracking_across_m": tr.get("across_cable_m"),
+           "link_losses": len(s.get("link_losses") or []), "sim_time_s": s.get("sim_time_s"),
+           "wall_time_s": s.get("wall_time_s"), "reasons": "; ".join(s.get("status_reasons") or []),
+           "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    return row
+
+
+def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: str | None = None) -> dict:
+    """Fly run k of the campaign stored at `store` (its plan.json); write and return its row.
+    out: where the flight's files go (default store/runs/K/, removed afterwards unless
+    keep_files: a replay makes them again, bit for bit)."""
+    store_p = Path(store)
+    plan = load_plan(store_p / "plan.json")
+    draw = draw_run(spec, plan.mission, plan.orbit.b_frd_m, k)
+    attempt = _attempt(store_p, k) if out is None else 0
+    _maybe_die(k, attempt)
+    fdir = Path(out) if out is not None else store_p / "runs" / f"{k:06d}"
+    opts = FlyOptions(duration_s=spec.flight_s(plan.orbit.period_s), lockstep=True, gcs=None, out=fdir,
+                      progress=False, world=draw.world, free_ports=True, streamer_log=False,
+                      link=LinkSpec(loss=draw.link_loss, seed=k))
+    s = fly(plan, opts, log=lambda line: None)
+    row = row_of(k, attempt, draw.values, s)
+    if out is None:
+        with atomic_writer(row_path(store_p, k)) as f:
+            json.dump(row, f)
+        if not keep_files:
+            shutil.rmtree(fdir, ignore_errors=True)
+    return row

@@ -1,0 +1,226 @@
+"""What a campaign varies: the sweep file, its distributions, and the world each run draws.
+
+A campaign flies ONE plan (made once from the mission, as the team would before the flight) in
+many worlds: the truth that differs from what the planner assumed. A sweep file:
+
+    seed: 1                 # run k draws from numpy's generator seeded with (seed, k)
+    periods: 5              # flight length of each run, orbit periods (or duration_s: seconds)
+    factors:                # each a number (fixed) or one distribution:
+      wind_speed_mps:     {uniform: [0, 5]}       #   {uniform: [lo, hi]}
+      wind_from_deg:      {uniform: [0, 360]}     #   {normal: [mean, sd]}
+      stiffness_scale:    {normal: [1.0, 0.1]}    #   {choice: [a, b, ...]}
+      load_mass_scale:    {uniform: [0.9, 1.1]}
+      attachment_error_m: {uniform: [0, 0.03]}
+      link_loss:          {uniform: [0, 0.05]}
+
+Factors, all SI: the true mean wind (horizontal, speed and the direction it blows FROM, deg
+from north) in place of the mission's; the lines' true stiffness and the load's true mass as
+multiples of the mission's; each attachment point displaced by this distance in a random
+direction (load FRD); the share of each carrier's incoming packets lost. Without a sweep file
+the campaign is DEFAULT_FACTORS.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..errors import InputError
+from ..files import read_text
+from ..flight.fly import World
+from ..mission import Mission
+
+FACTORS = {
+    "wind_speed_mps": (0.0, 30.0),
+    "wind_from_deg": (-1e9, 1e9),
+    "stiffness_scale": (0.01, 100.0),
+    "load_mass_scale": (0.1, 10.0),
+    "attachment_error_m": (0.0, 10.0),
+    "link_loss": (0.0, 0.95),
+}
+"""Each factor and the range its draws must stay in (a draw outside is refused, not clipped)."""
+
+NOT_YET = {
+    "turbulence": "turbulence", "turbulence_severity": "turbulence", "turbulence_seed": "turbulence",
+    "sensor_noise_scale": "sensor noise", "model_error_scale": "model error",
+}
+"""Factors the issue list names that this world does not simulate yet (the "real world in the
+simulator" issue): refused with that reason rather than silently ignored."""
+
+DEFAULT_FACTORS = {
+    "wind_speed_mps": {"uniform": [0.0, 4.0]},
+    "wind_from_deg": {"uniform": [0.0, 360.0]},
+    "stiffness_scale": {"uniform": [0.8, 1.2]},
+    "load_mass_scale": {"uniform": [0.9, 1.1]},
+    "attachment_error_m": {"uniform": [0.0, 0.03]},
+}
+"""The campaign without a sweep file: calm to a moderate 4 m/s breeze from anywhere, lines
+within 20 % of their rated stiffness, the load's mass within 10 %, attachments within 3 cm."""
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One factor's law: kind "fixed" (args: (value,)), "uniform" (lo, hi), "normal" (mean,
+    sd) or "choice" (the values)."""
+
+    kind: str
+    args: tuple[float, ...]
+
+    def draw(self, rng: np.random.Generator) -> float:
+        if self.kind == "fixed":
+            return self.args[0]
+        if self.kind == "uniform":
+            return float(rng.uniform(self.args[0], self.args[1]))
+        if self.kind == "normal":
+            return float(rng.normal(self.args[0], self.args[1]))
+        return float(self.args[int(rng.integers(len(self.args)))])
+
+    @property
+    def varies(self) -> bool:
+        return self.kind != "fixed" and not (self.kind == "uniform" and self.args[0] == self.args[1])
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """seed; periods or duration_s (one of them: the flight length of every run); factors."""
+
+    seed: int = 1
+    periods: float | None = 5.0
+    duration_s: float | None = None
+    factors: dict[str, Distribution] = field(default_factory=dict)
+
+    def flight_s(self, period_s: float) -> float:
+        return float(self.duration_s) if self.duration_s is not None else float(self.periods) * period_s
+
+    def as_dict(self) -> dict:
+        return {"seed": self.seed, "periods": self.periods, "duration_s": self.duration_s,
+                "factors": {k: {d.kind: list(d.args)} for k, d in sorted(self.factors.items())}}
+
+
+def _number(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InputError(f"{where}: must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _distribution(name: str, v: Any) -> Distribution:
+    where = f"factors.{name}"
+    if not isinstance(v, dict):
+        return Distribution("fixed", (_number(v, where),))
+    if len(v) != 1:
+        raise InputError(f"{where}: one of uniform, normal, choice, or a number; got {sorted(v)}")
+    kind, args = next(iter(v.items()))
+    if kind not in ("uniform", "normal", "choice"):
+        raise InputError(f"{where}: unknown distribution {kind!r} (uniform, normal, choice, or a number)")
+    if not isinstance(args, list) or not args:
+        raise InputError(f"{where}.{kind}: a list of numbers, got {args!r}")
+    vals = tuple(_number(a, f"{where}.{kind}") for a in args)
+    if kind in ("uniform", "normal") and len(vals) != 2:
+        raise InputError(f"{where}.{kind}: two numbers ([lo, hi] or [mean, sd]), got {len(vals)}")
+    if kind == "uniform" and vals[0] > vals[1]:
+        raise InputError(f"{where}.uniform: lo {vals[0]:g} above hi {vals[1]:g}")
+    if kind == "normal" and vals[1] < 0:
+        raise InputError(f"{where}.normal: negative standard deviation {vals[1]:g}")
+    lo, hi = FACTORS[name]
+    if kind == "uniform" or kind == "choice":
+        bad = [x for x in vals if not lo <= x <= hi]
+        if bad:
+            raise InputError(f"{where}: {bad[0]:g} outside the factor's range {lo:g} to {hi:g}")
+    return Distribution(kind, vals)
+
+
+def parse_spec(data: Any) -> SweepSpec:
+    """A SweepSpec from a sweep file's data (None: the defaults); InputError names the field."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"sweep file: a mapping of seed, periods or duration_s, factors; got {type(data).__name__}")
+    unknown = sorted(set(data) - {"seed", "periods", "duration_s", "factors"})
+    if unknown:
+        raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors)")
+    seed = data.get("seed", 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"seed: a non-negative integer, got {seed!r}")
+    if "periods" in data and "duration_s" in data:
+        raise InputError("duration_s: give periods or duration_s, not both")
+    periods, duration = None, None
+    if "duration_s" in data:
+        duration = _number(data["duration_s"], "duration_s")
+        if duration <= 0:
+            raise InputError(f"duration_s: must be positive, got {duration:g}")
+    else:
+        periods = _number(data.get("periods", 5.0), "periods")
+        if periods <= 0:
+            raise InputError(f"periods: must be positive, got {periods:g}")
+    raw = data.get("factors", DEFAULT_FACTORS)
+    if not isinstance(raw, dict):
+        raise InputError(f"factors: a mapping of factor names to distributions, got {type(raw).__name__}")
+    factors = {}
+    for name, v in raw.items():
+        if name in NOT_YET:
+            raise InputError(f"factors.{name}: this world has no {NOT_YET[name]} yet (see the 'real world in the simulator' issue)")
+        if name not in FACTORS:
+            raise InputError(f"factors.{name}: unknown factor ({', '.join(FACTORS)})")
+        factors[name] = _distribution(name, v)
+    return SweepSpec(seed, periods, duration, factors)
+
+
+def load_spec(path: str | Path | None) -> SweepSpec:
+    """The sweep file at `path` (None: the defaults)."""
+    if path is None:
+        return parse_spec(None)
+    try:
+        data = yaml.safe_load(read_text(path, "sweep file"))
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" (line {mark.line + 1})" if mark is not None else ""
+        raise InputError(f"{path}: not valid YAML{at}") from None
+    return parse_spec(data)
+
+
+@dataclass(frozen=True)
+class RunDraw:
+    """What run k of a campaign flies in: its factors' values and the World they make."""
+
+    run: int
+    values: dict[str, float]
+    world: World
+    link_loss: float
+
+
+def draw_run(spec: SweepSpec, m: Mission, b_frd_m: np.ndarray, k: int) -> RunDraw:
+    """Run k's world: every factor drawn in name order from the generator of (seed, k), then the
+    attachment directions. Deterministic: the same spec, mission and k give the same world."""
+    rng = np.random.default_rng([spec.seed, k])
+    values = {name: spec.factors[name].draw(rng) for name in sorted(spec.factors)}
+    for name, v in values.items():
+        lo, hi = FACTORS[name]
+        if not lo <= v <= hi:  # a normal's tail: refuse the campaign rather than fly nonsense
+            raise InputError(f"factors.{name}: run {k} drew {v:g}, outside the factor's range {lo:g} to {hi:g}")
+    wind = None
+    if "wind_speed_mps" in values or "wind_from_deg" in values:
+        base = np.asarray(m.wind_ned_mps, float)
+        speed = values.get("wind_speed_mps", float(np.hypot(base[0], base[1])))
+        frm = math.radians(values.get("wind_from_deg", math.degrees(math.atan2(-base[1], -base[0]))))
+        wind = (-speed * math.cos(frm), -speed * math.sin(frm), float(base[2]))
+    stiffness = values["stiffness_scale"] * m.cables.stiffness_n_per_m if "stiffness_scale" in values else None
+    mass = values["load_mass_scale"] * m.load.mass_kg if "load_mass_scale" in values else None
+    attach = None
+    if "attachment_error_m" in values:
+        u = rng.normal(size=np.shape(b_frd_m))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        attach = tuple(tuple(float(x) for x in row) for row in np.asarray(b_frd_m, float) + values["attachment_error_m"] * u)
+    return RunDraw(k, values, World(wind, mass, attach, stiffness), values.get("link_loss", 0.0))
+
+
+def fingerprint(mission_source: dict, spec: SweepSpec) -> str:
+    """A short hash of the mission and the sweep: a store holds the runs of one campaign only."""
+    blob = json.dumps({"mission": mission_source, "spec": spec.as_dict()}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]

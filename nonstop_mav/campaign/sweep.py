@@ -1,0 +1,240 @@
+"""`nonstop-mav sweep`: a campaign of lockstep flights on Dask, stored so that it can resume.
+
+The store (--out DIR) holds campaign.json (the mission, the sweep and their fingerprint),
+plan.json (the one plan every run flies), runs/K.json (one row per finished run) and, at the
+end, results.csv (one row per run: its factors and figures) and sweep.png. A campaign
+restarted on the same store runs only what is missing; a store of another campaign is refused.
+
+Runs execute on a Dask cluster: a local one by default (one single-threaded worker process per
+core, bound to 127.0.0.1), or any running scheduler (--scheduler ADDRESS). A run whose worker
+dies is retried once (the scheduler's allowed-failures is 1 for the local cluster; set it on a
+scheduler of your own); a run that raises is retried once; a run that fails twice is reported
+and its row says why. Workers must be allowed to start processes (each flight runs its
+streamer in one): the local cluster's are; a cluster of your own needs
+DASK_DISTRIBUTED__WORKER__DAEMON=False in the workers' environment.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import dask
+import numpy as np
+from distributed import Client, LocalCluster, as_completed
+
+from ..errors import InputError
+from ..files import atomic_writer
+from ..mission import load_mission
+from ..planner.plan import make_plan
+from ..planner.plan_file import save_plan
+from ..plots import plot_sweep
+from .runs import FIGURES, row_path, run_one
+from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec
+
+
+class NotFlyable(Exception):
+    """The mission's plan is not flyable: there is no campaign to run (exit 1, not bad input)."""
+
+
+@dataclass
+class SweepOptions:
+    runs: int = 40
+    out: Path = Path("out/sweep")
+    scheduler: str | None = None  # a running Dask scheduler's address; None: a local cluster
+    workers: int | None = None  # local cluster: worker processes (default: one per core)
+    keep_files: bool = False  # keep every run's CSV, .tlog and plot (a replay makes them again)
+    progress: bool = True
+
+
+def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path):
+    """Load, plan and open the store; (mission, spec, plan, fingerprint)."""
+    m = load_mission(mission_path)
+    spec = load_spec(spec_path)
+    fp = fingerprint(m.source, spec)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a directory")
+    meta_path = out / "campaign.json"
+    if meta_path.exists():
+        try:
+            old = json.loads(meta_path.read_text())
+        except (OSError, ValueError):
+            raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
+        if old.get("fingerprint") != fp:
+            raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
+    plan = make_plan(m)
+    if not plan.feasible:
+        raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    if not (out / "plan.json").exists():
+        save_plan(plan, out / "plan.json")
+    if not meta_path.exists():
+        with atomic_writer(meta_path) as f:
+            json.dump({"fingerprint": fp, "mission": str(mission_path), "spec_file": None if spec_path is None else str(spec_path),
+                       "spec": spec.as_dict()}, f, indent=1)
+    return m, spec, plan, fp
+
+
+def stored_rows(out: Path) -> dict[int, dict]:
+    rows = {}
+    for p in sorted((Path(out) / "runs").glob("*.json")):
+        try:
+            r = json.loads(p.read_text())
+            rows[int(r["run"])] = r
+        except (OSError, ValueError, KeyError):
+            continue  # a row being replaced; atomic writes never leave half a file
+    return rows
+
+
+def replay_command(mission_path, spec_path, out, k: int) -> str:
+    spec = f" --spec {spec_path}" if spec_path is not None else ""
+    return f"nonstop-mav sweep {mission_path}{spec} --out {out} --replay {k}"
+
+
+def _cluster(opts: SweepOptions):
+    if opts.scheduler is not None:
+        try:
+            return Client(opts.scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as e:
+            raise InputError(f"--scheduler {opts.scheduler}: no Dask scheduler answers ({e})") from None
+    dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 1,
+                     "distributed.logging.distributed": "error"})
+    workers = opts.workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=50)
+    return Client(cluster), cluster
+
+
+def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOptions, say=None) -> dict:
+    """Run (or resume) a campaign; its summary. Rows and files are in opts.out."""
+    say = say or (lambda s: print(s, file=sys.stderr, flush=True))
+    out = Path(opts.out)
+    if opts.runs < 1:
+        raise InputError(f"--runs: at least 1, got {opts.runs}")
+    m, spec, plan, fp = _prepare(mission_path, spec_path, out)
+    for k in range(opts.runs):  # every draw checked before anything flies
+        draw_run(spec, m, plan.orbit.b_frd_m, k)
+    done = {k: r for k, r in stored_rows(out).items() if k < opts.runs and r["status"] != "failed"}
+    todo = [k for k in range(opts.runs) if k not in done]
+    say(f"sweep {m.name}: {opts.runs} runs of {spec.flight_s(plan.orbit.period_s):.0f} s; "
+        f"{len(done)} stored, {len(todo)} to fly")
+    t0 = time.perf_counter()
+    interrupted = False
+    failed: list[int] = []
+    if todo:
+        client, cluster = _cluster(opts)
+        try:
+            say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
+                f"{len(client.scheduler_info()['workers'])} workers")
+            futs = {client.submit(run_one, str(out.resolve()), spec, k, opts.keep_files, key=f"run-{fp}-{k}", retries=1, pure=False): k
+                    for k in todo}
+            n_done = 0
+            for fut in as_completed(futs):
+                k = futs[fut]
+                try:
+                    row = fut.result()
+                except Exception as e:  # raised twice, or its worker died twice: the run is failed
+                    failed.append(k)
+                    row = {"run": k, "status": "failed", "reasons": f"{type(e).__name__}: {e}"}
+                    with atomic_writer(row_path(out, k)) as f:
+                        json.dump(row, f)
+                done[k] = row
+                n_done += 1
+                if opts.progress:
+                    el = time.perf_counter() - t0
+                    counts = _counts(done.values())
+                    eta = el / n_done * (len(todo) - n_done)
+                    say(f"sweep: {len(done)}/{opts.runs} runs ({', '.join(f'{v} {s}' for s, v in counts.items() if v)}); "
+                        f"{n_done / el * 3600:.0f} runs/h, {eta / 60:.1f} min to go")
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    wall = time.perf_counter() - t0
+    rows = [r for k, r in sorted(stored_rows(out).items()) if k < opts.runs]
+    write_table(rows, out / "results.csv")
+    if rows:
+        plot_sweep(rows, varied_factors(spec), out / "sweep.png", f"{m.name}: {len(rows)} runs")
+    worst = worst_runs(rows)
+    counts = _counts(rows)
+    summary = {
+        "status": "interrupted" if interrupted else "done", "mission": m.name, "runs": opts.runs, "stored": len(rows),
+        "counts": counts, "flown_now": len(todo) if not interrupted else None, "wall_time_s": wall,
+        "runs_per_hour": (len(todo) / wall * 3600) if todo and not interrupted and wall > 0 else None,
+        "retried": [r["run"] for r in rows if r.get("attempt", 1) > 1], "failed": sorted(failed),
+        "worst": [{"run": r["run"], "status": r["status"], "load_position_error_max_m": r.get("load_position_error_max_m"),
+                   "load_attitude_error_max_deg": r.get("load_attitude_error_max_deg"),
+                   "replay": replay_command(mission_path, spec_path, out, r["run"])} for r in worst],
+        "files": {"table": str(out / "results.csv"), "plot": str(out / "sweep.png"), "store": str(out)},
+    }
+    return summary
+
+
+def _counts(rows) -> dict[str, int]:
+    c = {"ok": 0, "degraded": 0, "lost": 0, "failed": 0, "other": 0}
+    for r in rows:
+        c[r["status"] if r["status"] in c else "other"] += 1
+    return c
+
+
+def varied_factors(spec: SweepSpec) -> list[str]:
+    return [n for n in FACTORS if n in spec.factors and spec.factors[n].varies]
+
+
+def worst_runs(rows: list[dict], n: int = 5) -> list[dict]:
+    """The runs to look at first: lost, then failed, then by the load's worst attitude error."""
+    rank = {"lost": 0, "failed": 1}
+
+    def key(r):
+        a = r.get("load_attitude_error_max_deg")
+        return (rank.get(r["status"], 2), -(a if a is not None and math.isfinite(a) else 0.0))
+    return sorted(rows, key=key)[:n]
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    """results.csv: one row per run, the factors first, then the figures."""
+    cols = ["run", "attempt"]
+    for r in rows:
+        cols += [c for c in r if c not in cols]
+    with atomic_writer(path, newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: _cell(r.get(c)) for c in cols})
+
+
+def _cell(v):
+    if isinstance(v, float):
+        return repr(v)  # every digit: a replay is compared exactly
+    return "" if v is None else v
+
+
+def replay(mission_path: str | Path, spec_path: str | Path | None, out: Path, k: int) -> dict:
+    """Fly run k of a stored campaign again, alone, with its files in out/replay-K; the row and
+    how it compares with the stored one (figures equal to the last digit, or what differs)."""
+    if k < 0:
+        raise InputError(f"--replay: a run number (0 or more), got {k}")
+    _, spec, _, _ = _prepare(mission_path, spec_path, Path(out))
+    fdir = Path(out) / f"replay-{k:06d}"
+    row = run_one(str(out), spec, k, out=str(fdir))
+    stored = stored_rows(Path(out)).get(k)
+    diffs = None
+    if stored is not None and stored["status"] != "failed":
+        diffs = {f: [stored.get(f), row.get(f)] for f in FIGURES if _differs(stored.get(f), row.get(f))}
+    return {"run": k, "row": row, "stored": stored is not None, "identical": diffs == {} if diffs is not None else None,
+            "differences": diffs, "files": str(fdir)}
+
+
+def _differs(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return not (a == b or (np.isnan(a) and np.isnan(b)))
+    return a != b

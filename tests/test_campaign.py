@@ -1,0 +1,182 @@
+"""Campaigns (`nonstop-mav sweep`): the sweep file's checks, the drawn worlds, and small sweeps
+on a local Dask cluster through the same `fly` as a single flight: results, resume after an
+interruption, a worker killed mid-run, and the replay of one run reproducing its figures."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nonstop_mav.campaign.runs import FIGURES, KILL_ENV
+from nonstop_mav.campaign.spec import draw_run, parse_spec
+from nonstop_mav.cli import main
+from nonstop_mav.errors import InputError
+from nonstop_mav.mission import load_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+N5 = ROOT / "missions" / "n5.yaml"
+
+SHORT = """seed: 3
+duration_s: 6
+factors:
+  wind_speed_mps: {uniform: [0, 3]}
+  wind_from_deg: {uniform: [0, 360]}
+  load_mass_scale: {uniform: [0.95, 1.05]}
+  attachment_error_m: {uniform: [0, 0.02]}
+"""
+
+
+@pytest.mark.parametrize("text, says", [
+    ("factors: {gusts: 3}", "factors.gusts: unknown factor"),
+    ("factors: {turbulence_severity: {uniform: [0, 1]}}", "this world has no turbulence yet"),
+    ("factors: {wind_speed_mps: {uniform: [4, 2]}}", "factors.wind_speed_mps.uniform: lo 4 above hi 2"),
+    ("factors: {wind_speed_mps: {gauss: [1, 2]}}", "unknown distribution 'gauss'"),
+    ("factors: {link_loss: {uniform: [0, 1.5]}}", "factors.link_loss: 1.5 outside the factor's range"),
+    ("periods: 3\nduration_s: 10", "duration_s: give periods or duration_s, not both"),
+    ("seed: -1", "seed: a non-negative integer"),
+    ("runs: 5", "runs: unknown sweep key"),
+    ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),
+])
+def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, says):
+    spec = tmp_path / "s.yaml"
+    spec.write_text(text)
+    assert main(["sweep", str(N5), "--spec", str(spec), "--runs", "2", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
+    assert not (tmp_path / "o" / "runs").exists()  # nothing half-made
+
+
+def test_a_normal_tail_outside_a_factors_range_is_refused_before_anything_flies():
+    m = load_mission(N5)
+    spec = parse_spec({"factors": {"load_mass_scale": {"normal": [1.0, 5.0]}}})
+    with pytest.raises(InputError, match="drew"):
+        for k in range(50):
+            draw_run(spec, m, np.zeros((5, 3)), k)
+
+
+def test_each_run_draws_its_own_world_and_the_same_one_every_time():
+    m = load_mission(N5)
+    b = np.array(m.load.attachments_frd_m, float)
+    spec = parse_spec({"seed": 7, "factors": {"wind_speed_mps": 4.0, "wind_from_deg": {"uniform": [0, 360]},
+                                               "attachment_error_m": 0.02, "stiffness_scale": {"choice": [0.5, 2.0]}}})
+    a, a2, c = draw_run(spec, m, b, 3), draw_run(spec, m, b, 3), draw_run(spec, m, b, 4)
+    assert a == a2 and a.values != c.values
+    # the wind blows FROM wind_from_deg: its NED vector points the other way, at the drawn speed
+    w = np.array(a.world.wind_ned_mps)
+    frm = math.radians(a.values["wind_from_deg"])
+    np.testing.assert_allclose(w, [-4.0 * math.cos(frm), -4.0 * math.sin(frm), 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(np.array(a.world.attachments_frd_m) - b, axis=1), 0.02, rtol=1e-12)
+    assert a.world.stiffness_n_per_m in (0.5 * m.cables.stiffness_n_per_m, 2.0 * m.cables.stiffness_n_per_m)
+    assert a.world.load_mass_kg is None  # not a factor: the truth is the mission's
+
+
+def _sweep(args, env=None, **kw):
+    return subprocess.run([sys.executable, "-m", "nonstop_mav", "sweep", *map(str, args)], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=600, **kw)
+
+
+def _rows(out: Path) -> dict[int, dict]:
+    return {int(p.stem): json.loads(p.read_text()) for p in (out / "runs").glob("*.json")}
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    """Four 6 s runs of n5 on a local cluster of two workers; the worker flying run 1 is killed
+    1 s into its flight, so run 1 is flown twice."""
+    tmp = tmp_path_factory.mktemp("sweep")
+    spec = tmp / "short.yaml"
+    spec.write_text(SHORT)
+    out = tmp / "store"
+    r = _sweep([N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 2, "--json", "--quiet"], env={KILL_ENV: "1"})
+    return spec, out, r
+
+
+def test_a_small_sweep_on_a_local_dask_cluster(small_sweep):
+    spec, out, r = small_sweep
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    assert s["status"] == "done" and s["stored"] == 4 and s["counts"]["ok"] == 4, s
+    rows = _rows(out)
+    assert sorted(rows) == [0, 1, 2, 3]
+    assert len({r["worker"] for r in rows.values()}) >= 2  # more than one worker process flew
+    for k, row in rows.items():
+        assert row["status"] == "ok" and row["sim_time_s"] == pytest.approx(6.0, abs=0.01)
+        assert 0.0 <= row["factor_wind_speed_mps"] <= 3.0 and row["slack_events"] == 0
+    # different worlds, different flights: the load errors are not one number four times
+    assert len({rows[k]["load_attitude_error_max_deg"] for k in rows}) == 4
+    table = (out / "results.csv").read_text().splitlines()
+    assert len(table) == 5 and table[0].startswith("run,attempt,factor_")
+    assert (out / "sweep.png").stat().st_size > 10_000
+    assert not (out / "runs" / "000000").exists()  # flight files kept only on request
+
+
+def test_a_worker_killed_mid_run_is_retried_once_and_reported(small_sweep):
+    spec, out, r = small_sweep
+    s = json.loads(r.stdout)
+    rows = _rows(out)
+    assert rows[1]["attempt"] == 2 and all(rows[k]["attempt"] == 1 for k in (0, 2, 3))
+    assert s["retried"] == [1] and s["failed"] == []
+
+
+def test_the_replay_of_one_run_reproduces_its_figures_exactly(small_sweep):
+    spec, out, _ = small_sweep
+    r = _sweep([N5, "--spec", spec, "--out", out, "--replay", 2, "--json"])
+    assert r.returncode == 0, r.stderr[-2000:]
+    rep = json.loads(r.stdout)
+    assert rep["identical"] is True, rep["differences"]
+    stored = _rows(out)[2]
+    for f in FIGURES:
+        assert rep["row"][f] == stored[f]
+    assert (Path(rep["files"]) / "flight.tlog").stat().st_size > 0
+
+
+def test_a_store_of_another_campaign_is_refused(small_sweep, tmp_path):
+    spec, out, _ = small_sweep
+    other = tmp_path / "other.yaml"
+    other.write_text(SHORT.replace("seed: 3", "seed: 4"))
+    r = _sweep([N5, "--spec", other, "--runs", 4, "--out", out])
+    assert r.returncode == 2 and "holds another campaign" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path):
+    spec = tmp_path / "short.yaml"
+    spec.write_text(SHORT)
+    out = tmp_path / "store"
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json"]
+    p = subprocess.Popen(list(map(str, args)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(out.glob("runs/*.json"))) < 2:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr[-2000:]
+    first = _rows(out)
+    assert 2 <= len(first) < 6
+    s1 = json.loads(stdout)
+    assert s1["status"] == "interrupted" and s1["stored"] == len(first)
+    r = _sweep([N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json", "--quiet"])
+    assert r.returncode == 0, r.stderr[-2000:]
+    s2 = json.loads(r.stdout)
+    assert s2["stored"] == 6 and s2["flown_now"] == 6 - len(first)
+    again = _rows(out)
+    for k, row in first.items():  # what was stored stays, untouched
+        assert again[k] == row
+
+
+def test_the_shipped_sweep_file_draws_what_it_says():
+    from nonstop_mav.campaign.spec import load_spec
+    spec = load_spec(ROOT / "missions" / "sweeps" / "n5-wind.yaml")
+    assert spec.periods == 3.0 and sorted(spec.factors) == sorted(
+        ["wind_speed_mps", "wind_from_deg", "stiffness_scale", "load_mass_scale", "attachment_error_m", "link_loss"])
+    m = load_mission(N5)
+    speeds = [np.hypot(*draw_run(spec, m, np.array(m.load.attachments_frd_m, float), k).world.wind_ned_mps[:2]) for k in range(200)]
+    assert 0.0 <= min(speeds) < 0.3 and 4.7 < max(speeds) <= 5.0  # uniform on [0, 5] m/s
