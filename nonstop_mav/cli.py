@@ -143,7 +143,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A campaign of lockstep flights (or one run of it again, --replay K)."""
     m = load_mission(args.mission)
-    out = _out_dir(args.out or str(Path("out") / f"sweep-{m.name}"))
+    if args.out == "":
+        raise InputError("--out: an empty path")
+    out = Path(args.out) if args.out is not None else Path("out") / f"sweep-{m.name}"  # made once all is checked
+    signal.signal(signal.SIGTERM, _on_sigterm)  # a batch system's time limit: stop, keep what is stored
     try:
         if args.replay is not None:
             r = replay(args.mission, args.spec, out, args.replay)
@@ -163,8 +166,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     else:
         print(format_sweep(s))
     if s["status"] == "interrupted":
-        return 130
-    return 3 if s["counts"]["lost"] else (1 if s["counts"]["failed"] else 0)
+        return 143 if _TERMINATED else 130
+    return 3 if s["counts"]["lost"] else (1 if s["counts"]["failed"] or s["counts"]["unflyable"] else 0)
 
 
 def format_sweep(s: dict) -> str:
@@ -173,7 +176,7 @@ def format_sweep(s: dict) -> str:
     lines = [f"sweep {s['mission']}: {s['status']}; {s['stored']} of {s['runs']} runs stored "
              f"({', '.join(f'{v} {k}' for k, v in c.items() if v)}); {s['wall_time_s']:.0f} s{rate}"]
     if s["retried"]:
-        lines.append(f"  retried after a worker died: runs {', '.join(map(str, s['retried']))}")
+        lines.append(f"  flown more than once (a worker died, or the sweep was stopped mid-run): runs {', '.join(map(str, s['retried']))}")
     if s["failed"]:
         lines.append(f"  failed twice: runs {', '.join(map(str, s['failed']))}")
     if s["status"] == "interrupted":
@@ -183,7 +186,7 @@ def format_sweep(s: dict) -> str:
         pe, ae = w["load_position_error_max_m"], w["load_attitude_error_max_deg"]
         fig = f"{pe:.3f} m / {ae:.2f} deg" if pe is not None and ae is not None else "no figures"
         lines.append(f"    run {w['run']}: {w['status']}, load {fig}; replay: {w['replay']}")
-    lines.append(f"  wrote {s['files']['table']}, {s['files']['plot']}")
+    lines.append(f"  wrote {', '.join(f for f in (s['files']['table'], s['files']['plot']) if f)}")
     return "\n".join(lines)
 
 

@@ -27,6 +27,10 @@ def read_text(path: str | Path, what: str, encoding: str = "utf-8") -> str:
         raise InputError(f"{path}: cannot read the {what} ({e.strerror})") from None
 
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # read once: the process's umask, as open() would apply it
+
+
 @contextmanager
 def atomic_writer(path: str | Path, mode: str = "w", newline: str | None = None):
     """Open a temporary file beside `path` for writing; on success it replaces `path` in one
@@ -36,6 +40,7 @@ def atomic_writer(path: str | Path, mode: str = "w", newline: str | None = None)
     try:
         with os.fdopen(fd, mode, newline=newline) as f:
             yield f
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp's 0600 would hide results from the user's group
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -32,6 +32,7 @@ factors:
   wind_from_deg: {uniform: [0, 360]}
   load_mass_scale: {uniform: [0.95, 1.05]}
   attachment_error_m: {uniform: [0, 0.02]}
+  link_loss: {uniform: [0.02, 0.08]}
 """
 
 
@@ -180,3 +181,44 @@ def test_the_shipped_sweep_file_draws_what_it_says():
     m = load_mission(N5)
     speeds = [np.hypot(*draw_run(spec, m, np.array(m.load.attachments_frd_m, float), k).world.wind_ned_mps[:2]) for k in range(200)]
     assert 0.0 <= min(speeds) < 0.3 and 4.7 < max(speeds) <= 5.0  # uniform on [0, 5] m/s
+
+
+def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path):
+    """`dask scheduler` and `dask worker` started as README's Campaigns section says (on
+    127.0.0.1), then `sweep --scheduler`: the runs are flown by that cluster's workers."""
+    dask_cli = Path(sys.executable).with_name("dask")
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
+    port = 18786 + os.getpid() % 1000
+    procs = [subprocess.Popen([str(dask_cli), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)]
+    try:
+        procs.append(subprocess.Popen([str(dask_cli), "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "1", "--nthreads", "1",
+                                       "--host", "127.0.0.1", "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, cwd=tmp_path))
+        spec = tmp_path / "short.yaml"
+        spec.write_text(SHORT)
+        out = tmp_path / "store"
+        time.sleep(3.0)  # the worker joins the scheduler
+        r = _sweep([N5, "--spec", spec, "--runs", 2, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}", "--json", "--quiet"])
+        assert r.returncode == 0, r.stderr[-2000:]
+        s = json.loads(r.stdout)
+        assert s["counts"]["ok"] == 2
+        workers = {row["worker"].split(":")[1] for row in _rows(out).values()}
+        assert str(os.getpid()) not in workers and len(workers) == 1  # flown by the one external worker
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+            p.wait(timeout=30)
+
+
+def test_a_world_without_a_trim_for_the_plans_start_is_unflyable_not_failed(tmp_path):
+    """20 m/s of unplanned wind: a carrier's planned ground track asks for an airspeed the X8
+    cannot trim at. The run is a result (unflyable, with the reason, not retried), exit 1."""
+    spec = tmp_path / "gale.yaml"
+    spec.write_text("duration_s: 3\nfactors: {wind_speed_mps: 20, wind_from_deg: 0}\n")
+    out = tmp_path / "store"
+    r = _sweep([N5, "--spec", spec, "--runs", 1, "--out", out, "--workers", 1, "--json", "--quiet"])
+    assert r.returncode == 1, r.stderr[-2000:]
+    row = _rows(out)[0]
+    assert row["status"] == "unflyable" and "cannot trim" in row["reasons"] and row["attempt"] == 1
+    assert json.loads(r.stdout)["counts"]["unflyable"] == 1

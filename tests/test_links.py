@@ -557,3 +557,33 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     assert len(starts) == 1 and s["final_companion_modes"] == ["DESCEND"] * 5 and s["slack_events"] == 0
     sa = s["failsafe"]["safe_action"]
     assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+
+
+def test_a_lossy_link_drops_the_same_packets_however_they_interleave():
+    """The impairment's fate of a packet is fixed by the seed and the packet, not by how many
+    came before it: the same setpoints and heartbeats, in another order and after a different
+    number of pre-flight packets (which are never lost), meet the same fate."""
+    from pymavlink.dialects.v20 import common as M2
+
+    from nonstop_mav.mavlink.udp import LinkImpairment
+
+    mav = M2.MAVLink(None, srcSystem=245, srcComponent=190)
+    mav.robust_parsing = True
+    sp = [mav.set_position_target_local_ned_encode(20 * k, 1, 1, 1, 0, 0.0, 0.0, -100.0, 0, 0, 0, 0, 0, 0, 0, 0).pack(mav)
+          for k in range(400)]
+    hb = [mav.heartbeat_encode(6, 8, 0, 0, 4).pack(mav) for _ in range(20)]
+
+    def fates(order, pre):
+        imp = LinkImpairment(loss=0.2, seed=7)
+        for p in hb[:pre]:
+            assert imp.passes(0.0, p)  # before the start: a good link
+        imp.start(0.0)
+        return {i: imp.passes(0.01 * j + 0.01, pkts[i]) for j, i in enumerate(order)}, imp
+
+    pkts = sp + hb
+    sp_idx, hb_idx = list(range(400)), list(range(400, 420))
+    a, ia = fates(sp_idx + hb_idx, pre=3)
+    rng = np.random.default_rng(0)
+    b, ib = fates(list(rng.permutation(sp_idx)) + hb_idx, pre=11)
+    assert a == b and ia.dropped == ib.dropped
+    assert 0.15 < ia.dropped / len(pkts) < 0.25  # measured 0.212 for this seed: the loss asked for

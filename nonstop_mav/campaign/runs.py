@@ -18,6 +18,7 @@ import socket
 import threading
 from pathlib import Path
 
+from ..carriers.models import TrimError
 from ..files import atomic_writer
 from ..flight.fly import FlyOptions, LinkSpec, fly
 from ..planner.plan_file import load_plan
@@ -85,7 +86,10 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     opts = FlyOptions(duration_s=spec.flight_s(plan.orbit.period_s), lockstep=True, gcs=None, out=fdir,
                       progress=False, world=draw.world, free_ports=True, streamer_log=False,
                       link=LinkSpec(loss=draw.link_loss, seed=k))
-    s = fly(plan, opts, log=lambda line: None)
+    try:
+        s = fly(plan, opts, log=lambda line: None)
+    except TrimError as e:  # this world puts the plan's start beyond the airframe: a result, not a fault
+        s = {"status": "unflyable", "status_reasons": [str(e)]}
     row = row_of(k, attempt, draw.values, s)
     if out is None:
         with atomic_writer(row_path(store_p, k)) as f:

@@ -105,15 +105,27 @@ class SweepSpec:
 
 
 def _number(v: Any, where: str) -> float:
+    if isinstance(v, str):  # YAML 1.1 reads 1e9 (no dot) as a string
+        try:
+            v = float(v)
+        except ValueError:
+            pass
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         raise InputError(f"{where}: must be a finite number, got {v!r}")
     return float(v)
+
+
+def _names(d: dict, where: str) -> None:
+    bad = [k for k in d if not isinstance(k, str)]
+    if bad:
+        raise InputError(f"{where}: {bad[0]!r} is not a name")
 
 
 def _distribution(name: str, v: Any) -> Distribution:
     where = f"factors.{name}"
     if not isinstance(v, dict):
         return Distribution("fixed", (_number(v, where),))
+    _names(v, where)
     if len(v) != 1:
         raise InputError(f"{where}: one of uniform, normal, choice, or a number; got {sorted(v)}")
     kind, args = next(iter(v.items()))
@@ -142,6 +154,7 @@ def parse_spec(data: Any) -> SweepSpec:
         data = {}
     if not isinstance(data, dict):
         raise InputError(f"sweep file: a mapping of seed, periods or duration_s, factors; got {type(data).__name__}")
+    _names(data, "sweep file")
     unknown = sorted(set(data) - {"seed", "periods", "duration_s", "factors"})
     if unknown:
         raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors)")
@@ -153,15 +166,16 @@ def parse_spec(data: Any) -> SweepSpec:
     periods, duration = None, None
     if "duration_s" in data:
         duration = _number(data["duration_s"], "duration_s")
-        if duration <= 0:
-            raise InputError(f"duration_s: must be positive, got {duration:g}")
+        if not 0.1 <= duration <= 86400.0:
+            raise InputError(f"duration_s: between 0.1 s and a day (86400 s), got {duration:g}")
     else:
         periods = _number(data.get("periods", 5.0), "periods")
-        if periods <= 0:
-            raise InputError(f"periods: must be positive, got {periods:g}")
+        if not 0.01 <= periods <= 1000.0:
+            raise InputError(f"periods: between 0.01 and 1000, got {periods:g}")
     raw = data.get("factors", DEFAULT_FACTORS)
     if not isinstance(raw, dict):
         raise InputError(f"factors: a mapping of factor names to distributions, got {type(raw).__name__}")
+    _names(raw, "factors")
     factors = {}
     for name, v in raw.items():
         if name in NOT_YET:
@@ -182,6 +196,8 @@ def load_spec(path: str | Path | None) -> SweepSpec:
         mark = getattr(e, "problem_mark", None)
         at = f" (line {mark.line + 1})" if mark is not None else ""
         raise InputError(f"{path}: not valid YAML{at}") from None
+    if data is None:
+        raise InputError(f"{path}: the sweep file is empty (leave out --spec for the built-in campaign)")
     return parse_spec(data)
 
 

@@ -20,6 +20,7 @@ import csv
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -53,8 +54,14 @@ class SweepOptions:
     progress: bool = True
 
 
-def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path):
-    """Load, plan and open the store; (mission, spec, plan, fingerprint)."""
+MAX_RUNS = 100_000
+MAX_WORKERS = 512
+
+
+def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1):
+    """Check everything, then plan and open the store; (mission, spec, plan, fingerprint).
+    Nothing is written until the mission, the sweep file, every run's draw and the store have
+    been found good."""
     m = load_mission(mission_path)
     spec = load_spec(spec_path)
     fp = fingerprint(m.source, spec)
@@ -62,20 +69,28 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path):
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a directory")
     meta_path = out / "campaign.json"
-    if meta_path.exists():
+    fresh = not meta_path.exists()
+    if not fresh:
         try:
             old = json.loads(meta_path.read_text())
         except (OSError, ValueError):
+            old = None
+        if not isinstance(old, dict) or "fingerprint" not in old:
             raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
-        if old.get("fingerprint") != fp:
+        if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
     plan = make_plan(m)
     if not plan.feasible:
         raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    if not (out / "plan.json").exists():
-        save_plan(plan, out / "plan.json")
-    if not meta_path.exists():
+    for k in range(runs):  # every draw checked before anything is written or flown
+        draw_run(spec, m, plan.orbit.b_frd_m, k)
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot create the store ({e.strerror})") from None
+    if fresh or not (out / "plan.json").exists():
+        save_plan(plan, out / "plan.json")  # a new store: whatever plan.json was there is not this campaign's
+    if fresh:
         with atomic_writer(meta_path) as f:
             json.dump({"fingerprint": fp, "mission": str(mission_path), "spec_file": None if spec_path is None else str(spec_path),
                        "spec": spec.as_dict()}, f, indent=1)
@@ -83,27 +98,35 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path):
 
 
 def stored_rows(out: Path) -> dict[int, dict]:
+    """The rows in the store by run; a file that is not a row (damaged by hand) is left out, so
+    its run is flown again."""
     rows = {}
     for p in sorted((Path(out) / "runs").glob("*.json")):
         try:
             r = json.loads(p.read_text())
-            rows[int(r["run"])] = r
-        except (OSError, ValueError, KeyError):
-            continue  # a row being replaced; atomic writes never leave half a file
+        except (OSError, ValueError):
+            continue
+        if isinstance(r, dict) and isinstance(r.get("run"), int) and isinstance(r.get("status"), str) \
+                and p.stem == f"{r['run']:06d}" and all(_number_or_none(r.get(f)) for f in FIGURES[2:]):
+            rows[r["run"]] = r
     return rows
 
 
+def _number_or_none(v) -> bool:
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
 def replay_command(mission_path, spec_path, out, k: int) -> str:
-    spec = f" --spec {spec_path}" if spec_path is not None else ""
-    return f"nonstop-mav sweep {mission_path}{spec} --out {out} --replay {k}"
+    spec = f" --spec {shlex.quote(str(spec_path))}" if spec_path is not None else ""
+    return f"nonstop-mav sweep {shlex.quote(str(mission_path))}{spec} --out {shlex.quote(str(out))} --replay {k}"
 
 
 def _cluster(opts: SweepOptions):
     if opts.scheduler is not None:
         try:
             return Client(opts.scheduler, timeout="10s"), None
-        except (OSError, TimeoutError) as e:
-            raise InputError(f"--scheduler {opts.scheduler}: no Dask scheduler answers ({e})") from None
+        except (OSError, TimeoutError, ValueError) as e:
+            raise InputError(f"--scheduler {opts.scheduler!r}: no Dask scheduler answers ({e})") from None
     dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 1,
                      "distributed.logging.distributed": "error"})
     workers = opts.workers or os.cpu_count() or 1
@@ -116,11 +139,13 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     """Run (or resume) a campaign; its summary. Rows and files are in opts.out."""
     say = say or (lambda s: print(s, file=sys.stderr, flush=True))
     out = Path(opts.out)
-    if opts.runs < 1:
-        raise InputError(f"--runs: at least 1, got {opts.runs}")
-    m, spec, plan, fp = _prepare(mission_path, spec_path, out)
-    for k in range(opts.runs):  # every draw checked before anything flies
-        draw_run(spec, m, plan.orbit.b_frd_m, k)
+    if not 1 <= opts.runs <= MAX_RUNS:
+        raise InputError(f"--runs: 1 to {MAX_RUNS}, got {opts.runs}")
+    if opts.workers is not None and opts.scheduler is not None:
+        raise InputError("--workers: for the local cluster; a scheduler's workers are started with it")
+    if opts.workers is not None and not 1 <= opts.workers <= MAX_WORKERS:
+        raise InputError(f"--workers: 1 to {MAX_WORKERS}, got {opts.workers}")
+    m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs)
     done = {k: r for k, r in stored_rows(out).items() if k < opts.runs and r["status"] != "failed"}
     todo = [k for k in range(opts.runs) if k not in done]
     say(f"sweep {m.name}: {opts.runs} runs of {spec.flight_s(plan.orbit.period_s):.0f} s; "
@@ -162,8 +187,10 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     wall = time.perf_counter() - t0
     rows = [r for k, r in sorted(stored_rows(out).items()) if k < opts.runs]
     write_table(rows, out / "results.csv")
+    plot = None
     if rows:
-        plot_sweep(rows, varied_factors(spec), out / "sweep.png", f"{m.name}: {len(rows)} runs")
+        plot = out / "sweep.png"
+        plot_sweep(rows, varied_factors(spec), plot, f"{m.name}: {len(rows)} runs")
     worst = worst_runs(rows)
     counts = _counts(rows)
     summary = {
@@ -174,13 +201,13 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         "worst": [{"run": r["run"], "status": r["status"], "load_position_error_max_m": r.get("load_position_error_max_m"),
                    "load_attitude_error_max_deg": r.get("load_attitude_error_max_deg"),
                    "replay": replay_command(mission_path, spec_path, out, r["run"])} for r in worst],
-        "files": {"table": str(out / "results.csv"), "plot": str(out / "sweep.png"), "store": str(out)},
+        "files": {"table": str(out / "results.csv"), "plot": None if plot is None else str(plot), "store": str(out)},
     }
     return summary
 
 
 def _counts(rows) -> dict[str, int]:
-    c = {"ok": 0, "degraded": 0, "lost": 0, "failed": 0, "other": 0}
+    c = {"ok": 0, "degraded": 0, "lost": 0, "unflyable": 0, "failed": 0, "other": 0}
     for r in rows:
         c[r["status"] if r["status"] in c else "other"] += 1
     return c
@@ -191,12 +218,13 @@ def varied_factors(spec: SweepSpec) -> list[str]:
 
 
 def worst_runs(rows: list[dict], n: int = 5) -> list[dict]:
-    """The runs to look at first: lost, then failed, then by the load's worst attitude error."""
-    rank = {"lost": 0, "failed": 1}
+    """The runs to look at first: lost, unflyable (no trim at the plan's start in that world),
+    failed, then by the load's worst attitude error."""
+    rank = {"lost": 0, "unflyable": 1, "failed": 2}
 
     def key(r):
         a = r.get("load_attitude_error_max_deg")
-        return (rank.get(r["status"], 2), -(a if a is not None and math.isfinite(a) else 0.0))
+        return (rank.get(r["status"], 3), -(a if a is not None and math.isfinite(a) else 0.0))
     return sorted(rows, key=key)[:n]
 
 
@@ -223,6 +251,8 @@ def replay(mission_path: str | Path, spec_path: str | Path | None, out: Path, k:
     how it compares with the stored one (figures equal to the last digit, or what differs)."""
     if k < 0:
         raise InputError(f"--replay: a run number (0 or more), got {k}")
+    if not (Path(out) / "campaign.json").exists():
+        raise InputError(f"--out {out}: no campaign is stored there to replay")
     _, spec, _, _ = _prepare(mission_path, spec_path, Path(out))
     fdir = Path(out) / f"replay-{k:06d}"
     row = run_one(str(out), spec, k, out=str(fdir))

@@ -27,7 +27,7 @@ from .autopilot.base import Commands, Controller, Measurement
 from .autopilot.fixed_wing import AutopilotConfig, FixedWingAutopilot
 from .base import AeroState, Carrier, CarrierState, Setpoint
 from .jsbsim_aircraft import JSBSimAircraft
-from .models import AircraftModelError, ModelFigures, aero_coefficients, model_dir, model_figures
+from .models import AircraftModelError, ModelFigures, TrimError, aero_coefficients, model_dir, model_figures
 
 DEFAULT_MODEL = "skywalker_x8"
 DEFAULT_ORIGIN = GeodeticOrigin(47.3977, 8.5456, 488.0)
@@ -226,7 +226,7 @@ class JSBSimCarrier(Carrier):
         force JSBSim computes (aerodynamics, thrust and the cable force) equals a - g, and its
         angular accelerations vanish (the body rates are those of the flight-path rotation).
         Start: the point-mass inversion (autopilot.airframe.solve_demand).
-        Raises AircraftModelError when no trim exists (e.g. below the stall speed or beyond full
+        Raises TrimError when no trim exists (e.g. below the stall speed or beyond full
         throttle); self.trim_residual is the final residual norm.
         """
         hook_pos, hook_vel, acc = (np.asarray(v, float) for v in (pos_ned_m, vel_ned_mps, acc_ned_mps2))
@@ -281,7 +281,7 @@ class JSBSimCarrier(Carrier):
             res = residual(x)
         self.trim_residual = float(np.linalg.norm(res))
         if self.trim_residual > 1e-3:
-            raise AircraftModelError(f"cannot trim for the planned state (residual {self.trim_residual:.3g}): "
+            raise TrimError(f"cannot trim for the planned state (residual {self.trim_residual:.3g}): "
                                    f"airspeed, load factor or cable force beyond the aircraft's envelope")
         ac.time_s = float(time_s)
         s = ac.read()

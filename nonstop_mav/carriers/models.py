@@ -40,6 +40,12 @@ class AircraftModelError(InputError):
     state asked of it (bad input: one line for the user, exit code 2)."""
 
 
+class TrimError(AircraftModelError):
+    """The airframe has no trim for the state asked of it: airspeed, load factor or cable force
+    beyond its envelope (a campaign's world can put a plan there; a single flight reports it as
+    bad input)."""
+
+
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 

@@ -130,6 +130,9 @@ class MavlinkFleet:
         """Carriers in their planned state, then wait until the controller holds all of them."""
         states = [c.reset(pos_ned_m[i], vel_ned_mps[i], acc_ned_mps2[i], hook_force_ned_n[i], time_s) for i, c in enumerate(self.carriers)]
         self._wait_for_control(time_s)
+        for b in self.bridges:  # a degraded radio degrades the flight, not the take-off
+            if b.impairment is not None:
+                b.impairment.start(time_s)
         self.say(f"fly: {self.n} carriers armed in OFFBOARD; flying "
                  f"{'in lockstep' if self.lockstep else f'at {self.speedup:g}x real time'}")
         self.wall_start = time.perf_counter()

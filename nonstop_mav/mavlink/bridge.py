@@ -290,7 +290,7 @@ class VehicleBridge:
 
     def handle(self, data: bytes, time_s: float, arrival_s: float | None = None, addr: tuple[str, int] | None = None) -> None:
         """Act on one datagram received at arrival_s (s since the epoch; default: now) from addr."""
-        if self.impairment is not None and not self.impairment.passes(time_s):
+        if self.impairment is not None and not self.impairment.passes(time_s, data):
             return
         self._arrival_s = time.time() if arrival_s is None else arrival_s
         msgs = parse_datagram(self.parser, data)

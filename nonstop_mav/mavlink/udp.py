@@ -3,6 +3,7 @@ impairment that degrades a link on purpose (loss, bursts, latency) for tests and
 
 from __future__ import annotations
 
+import hashlib
 import math
 import socket
 import struct
@@ -103,13 +104,23 @@ class UdpSocket:
         self.sock.close()
 
 
+SETPOINT_MSGIDS = (84, 86)  # SET_POSITION_TARGET_LOCAL_NED, _GLOBAL_INT: time_boot_ms leads their payload
+
+
 @dataclass
 class LinkImpairment:
     """A radio link degraded on purpose, on the simulation clock (so lockstep stays deterministic).
 
     loss: the share of packets dropped at random; bursts of burst_s seconds in which every packet
     is dropped arrive at random at burst_rate_hz on average (a Poisson process); latency_s
-    delays what gets through. Seeded: the same seed drops the same packets.
+    delays what gets through. Nothing is lost before the flight's clock runs (start()): the
+    team takes off on a good link.
+
+    Seeded, and the same packets are dropped however the packets interleave: a setpoint's fate
+    is drawn from (seed, message, its time_boot_ms), any other message's from (seed, message, how
+    many of that message came before it), the bursts from a generator of their own on the
+    simulation clock. (A single generator drawn packet by packet made a lockstep flight depend
+    on how many heartbeats happened to arrive before the start, a wall-clock accident.)
     """
 
     loss: float = 0.0
@@ -119,25 +130,48 @@ class LinkImpairment:
     seed: int = 0
     dropped: int = 0
     passed: int = 0
+    started: bool = False
     _rng: np.random.Generator = field(init=False, repr=False)
+    _counts: dict = field(init=False, repr=False, default_factory=dict)
     _burst_end: float = field(init=False, default=-math.inf)
     _next_burst: float = field(init=False, default=math.inf)
 
     def __post_init__(self):
-        self._rng = np.random.default_rng(self.seed)
-        if self.burst_s > 0 and self.burst_rate_hz > 0:
-            self._next_burst = self._rng.exponential(1.0 / self.burst_rate_hz)
+        self._rng = np.random.default_rng([self.seed, 1])
 
     @property
     def active(self) -> bool:
         return self.loss > 0 or (self.burst_s > 0 and self.burst_rate_hz > 0) or self.latency_s > 0
 
-    def passes(self, time_s: float) -> bool:
-        """Whether a packet received at time_s gets through."""
+    def start(self, time_s: float) -> None:
+        """The flight's clock runs from time_s: from now on packets can be lost."""
+        self.started = True
+        if self.burst_s > 0 and self.burst_rate_hz > 0:
+            self._next_burst = time_s + self._rng.exponential(1.0 / self.burst_rate_hz)
+
+    def _uniform(self, packet: bytes) -> float:
+        """A uniform draw in [0, 1) fixed by the seed and the packet's identity."""
+        if len(packet) >= 14 and packet[0] == 0xFD:
+            msgid = int.from_bytes(packet[7:10], "little")
+            if msgid in SETPOINT_MSGIDS:
+                ident = b"%d:" % msgid + bytes(packet[10:14])
+            else:
+                k = self._counts[msgid] = self._counts.get(msgid, 0) + 1
+                ident = b"%d#%d" % (msgid, k)
+        else:
+            k = self._counts[-1] = self._counts.get(-1, 0) + 1
+            ident = b"?#%d" % k
+        h = hashlib.blake2b(ident, digest_size=8, key=b"%d" % self.seed).digest()
+        return int.from_bytes(h, "little") / 2.0**64
+
+    def passes(self, time_s: float, packet: bytes = b"") -> bool:
+        """Whether `packet`, received at time_s, gets through."""
+        if not self.started:
+            return True
         while time_s >= self._next_burst:
             self._burst_end = self._next_burst + self.burst_s
             self._next_burst = self._burst_end + self._rng.exponential(1.0 / self.burst_rate_hz)
-        ok = time_s >= self._burst_end and not (self.loss > 0 and self._rng.random() < self.loss)
+        ok = time_s >= self._burst_end and not (self.loss > 0 and self._uniform(packet) < self.loss)
         if ok:
             self.passed += 1
         else:
