@@ -17,7 +17,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from nonstop_mav.carriers.factory import make_carriers
 from nonstop_mav.mission import TrackingBudget, load_mission

@@ -133,8 +133,8 @@ class TrackingBudget:
     the worst carrier and instant after the first period in benchmarks/mission_set.py's flights
     (0.213 m along and 0.345 m across in ring6-soft-wind, 0.10 m/s, 2.4 deg; n5 and n10 alone,
     benchmarks/tracking_budget.py: 0.204 m, 0.220 m, 0.07 m/s, 2.4 deg) with about 1.3x
-    headroom. Stiffer lines push the carriers harder (ring5-medium-wind on 20 N/m lines flew
-    0.357 m, 0.376 m and 24 deg beyond its plan): the budget does not yet scale with the line.
+    headroom. On 20 N/m lines in wind (ring5-medium-wind) they fly 0.219 m along and 0.256 m
+    across, inside it.
     "nominal" (all zero) is the orbit itself, for comparison. check_orbit holds the plan to it;
     the designer does not yet plan for it (a plan it cannot keep is refused, with advice)."""
 

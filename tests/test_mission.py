@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import yaml
 
-from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
 from nonstop_mav.mission import TrackingBudget, load_mission, parse_mission
 

@@ -38,6 +38,12 @@ def row_path(store: Path, k: int) -> Path:
     return store / "runs" / f"{k:06d}.json"
 
 
+def write_row(store: Path, row: dict) -> None:
+    """Store a run's row (atomically: a reader sees the old row or the new one)."""
+    with atomic_writer(row_path(store, row["run"])) as f:
+        json.dump(row, f)
+
+
 def _attempt(store: Path, k: int) -> int:
     """Count this attempt of run k (1 for the first) in the store."""
     path = store / "runs" / f"{k:06d}.attempts"
@@ -92,8 +98,7 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
         s = {"status": "unflyable", "status_reasons": [str(e)]}
     row = row_of(k, attempt, draw.values, s)
     if out is None:
-        with atomic_writer(row_path(store_p, k)) as f:
-            json.dump(row, f)
+        write_row(store_p, row)
         if not keep_files:
             shutil.rmtree(fdir, ignore_errors=True)
     return row

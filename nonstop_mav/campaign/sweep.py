@@ -36,7 +36,7 @@ from ..mission import load_mission
 from ..planner.plan import make_plan
 from ..planner.plan_file import save_plan
 from ..plots import plot_sweep
-from .runs import FIGURES, row_path, run_one
+from .runs import FIGURES, run_one, write_row
 from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec
 
 
@@ -168,8 +168,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
                 except Exception as e:  # raised twice, or its worker died twice: the run is failed
                     failed.append(k)
                     row = {"run": k, "status": "failed", "reasons": f"{type(e).__name__}: {e}"}
-                    with atomic_writer(row_path(out, k)) as f:
-                        json.dump(row, f)
+                    write_row(out, row)
                 done[k] = row
                 n_done += 1
                 if opts.progress:

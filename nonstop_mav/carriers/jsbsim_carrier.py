@@ -27,7 +27,7 @@ from .autopilot.base import Commands, Controller, Measurement
 from .autopilot.fixed_wing import AutopilotConfig, FixedWingAutopilot
 from .base import AeroState, Carrier, CarrierState, Setpoint
 from .jsbsim_aircraft import JSBSimAircraft
-from .models import AircraftModelError, ModelFigures, TrimError, aero_coefficients, model_dir, model_figures
+from .models import ModelFigures, TrimError, aero_coefficients, model_dir, model_figures
 
 DEFAULT_MODEL = "skywalker_x8"
 DEFAULT_ORIGIN = GeodeticOrigin(47.3977, 8.5456, 488.0)

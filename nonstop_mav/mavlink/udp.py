@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .conventions import mavlink2 as M
+
 _SO_TIMESTAMPNS = 35  # Linux: the kernel stamps each datagram's arrival (struct timespec, CLOCK_REALTIME)
 _STAMP_SPACE = socket.CMSG_SPACE(16)
 
@@ -104,7 +106,8 @@ class UdpSocket:
         self.sock.close()
 
 
-SETPOINT_MSGIDS = (84, 86)  # SET_POSITION_TARGET_LOCAL_NED, _GLOBAL_INT: time_boot_ms leads their payload
+SETPOINT_MSGIDS = (M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT)
+"""Messages whose payload starts with their time_boot_ms (MAVLink orders fields by size)."""
 
 
 @dataclass
@@ -164,7 +167,7 @@ class LinkImpairment:
         h = hashlib.blake2b(ident, digest_size=8, key=b"%d" % self.seed).digest()
         return int.from_bytes(h, "little") / 2.0**64
 
-    def passes(self, time_s: float, packet: bytes = b"") -> bool:
+    def passes(self, time_s: float, packet: bytes) -> bool:
         """Whether `packet`, received at time_s, gets through."""
         if not self.started:
             return True
