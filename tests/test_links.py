@@ -468,6 +468,81 @@ def test_peers_and_queues_are_bounded():
     sock.close()
 
 
+class Recorded(Outlet):
+    """The ground-station link and .tlog of a bridge under test: every packet kept."""
+
+    def __init__(self):
+        super().__init__(None, None)
+        self.packets: list[bytes] = []
+
+    def copy(self, time_s, packet):
+        self.packets.append(packet)
+
+
+def count_types(packets: list[bytes]) -> dict[str, int]:
+    parser, out = new_parser(), {}
+    for p in packets:
+        for m in parser.parse_buffer(p) or []:
+            out[m.get_type()] = out.get(m.get_type(), 0) + 1
+    return out
+
+
+def test_the_controller_sets_its_links_streams_and_the_ground_station_keeps_all():
+    """MAV_CMD_SET_MESSAGE_INTERVAL: the controller's turns ATTITUDE off and VFR_HUD to 2 Hz on
+    its link, and 0 turns ATTITUDE back to its default; a stranger's is DENIED, so is a rate
+    above the default, and an id that is not streamed is UNSUPPORTED. The ground-station link
+    keeps every stream at its default rate, and its packets' sequence numbers count up one by
+    one."""
+    sock = UdpSocket(bind=("127.0.0.1", 0))
+    ctl_sock = UdpSocket(bind=("127.0.0.1", 0))
+    c = KinematicCarrier(1 / 60)
+    st = c.reset(np.zeros(3), np.array([18.0, 0, 0]), np.zeros(3), np.zeros(3))
+    out = Recorded()
+    b = VehicleBridge(1, c, sock, GeodeticOrigin(47.0, 8.0, 400.0), out)
+    ctl, stranger = new_parser(STREAMER_SYSID, STREAMER_COMPID), new_parser(7, 1)
+    at = ("127.0.0.1", ctl_sock.port)
+
+    def send(mav, msg):
+        b.handle(msg.pack(mav), b.time_s, addr=at if mav is ctl else ("127.0.0.1", 9))
+
+    take_control(b, ctl, lambda data: b.handle(data, 0.0, addr=at))
+    interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
+    send(stranger, command_long(stranger, 1, interval, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, -1))
+    send(ctl, command_long(ctl, 1, interval, M.MAVLINK_MSG_ID_ATTITUDE, -1))
+    send(ctl, command_long(ctl, 1, interval, M.MAVLINK_MSG_ID_VFR_HUD, 500_000))
+    send(ctl, command_long(ctl, 1, interval, M.MAVLINK_MSG_ID_BATTERY_STATUS, 100_000))
+    send(ctl, command_long(ctl, 1, interval, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 50_000))
+
+    def fly_for(seconds):
+        rx = []
+        for _ in range(int(round(seconds * 60))):
+            st2 = c.step(np.zeros(3))
+            b.publish(b.time_s + 1 / 60, st2, 0.0)
+            rx += [d for d, _, _ in ctl_sock.recv_all()]
+        return rx
+
+    out.packets.clear()
+    rx = fly_for(10.0)
+    link, ground = count_types(rx), count_types(out.packets)
+    parser = new_parser()
+    acks = [(m.target_system, m.result) for d in rx for m in parser.parse_buffer(d) or []
+            if m.get_type() == "COMMAND_ACK" and m.command == interval]
+    assert acks == [(7, M.MAV_RESULT_DENIED)] + [(STREAMER_SYSID, r) for r in (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_ACCEPTED,
+                                                                               M.MAV_RESULT_UNSUPPORTED, M.MAV_RESULT_DENIED)]
+    assert b.stats.refused == {"command from another than the controller": 1}
+    # a stream sends at the first step (t = 1/60 s), then on its period's grid up to t = 10 s; the
+    # link's 2 Hz VFR_HUD takes every other slot of the 4 Hz grid (0.5 s, 1 s, ...)
+    assert link.get("ATTITUDE", 0) == 0 and link["VFR_HUD"] == 21 and link["LOCAL_POSITION_NED"] == 101
+    assert ground["ATTITUDE"] == 101 and ground["VFR_HUD"] == 41 and ground["LOCAL_POSITION_NED"] == 101
+    send(ctl, command_long(ctl, 1, interval, M.MAVLINK_MSG_ID_ATTITUDE, 0))
+    assert count_types(fly_for(5.0))["ATTITUDE"] == 50
+    seqs = [p[4] for p in out.packets]
+    assert all((b_ - a_) % 256 == 1 for a_, b_ in zip(seqs, seqs[1:])) and len(set(seqs)) == 256
+    assert st.airspeed_mps > 0
+    sock.close()
+    ctl_sock.close()
+
+
 def test_fuzzed_datagrams_change_nothing():
     """10^4 random and mutated datagrams (of genuine signed packets) at a signed carrier under
     control: no exception, nothing obeyed, and it still flies its controller's setpoints."""

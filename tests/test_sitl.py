@@ -127,6 +127,11 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     # 10 Hz positions of the five carriers and the load: measured 3618 against 3612
     assert abs(counts.get("GLOBAL_POSITION_INT", 0) - 6 * 10 * T) < 20
     assert counts.get("HEARTBEAT", 0) > 11 * T  # 1 Hz from five carriers, the load and the streamer to each: measured 716
+    # ... while the streamer asked for only its clock on its own link (lockstep): HEARTBEAT,
+    # SYSTEM_TIME and LOCAL_POSITION_NED, 12 a second per carrier, besides its acks (48 unmuted)
+    heard = s["streamer"]["messages_received"] / (5 * T)
+    print(f"the streamer heard {heard:.2f} messages per carrier-second")
+    assert 12.0 <= heard < 12.5
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
 
 

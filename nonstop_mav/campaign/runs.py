@@ -91,6 +91,7 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     fdir = Path(out) if out is not None else store_p / "runs" / f"{k:06d}"
     opts = FlyOptions(duration_s=spec.flight_s(plan.orbit.period_s), lockstep=True, gcs=None, out=fdir,
                       progress=False, world=draw.world, free_ports=True, streamer_log=False,
+                      products=keep_files or out is not None,
                       link=LinkSpec(loss=draw.link_loss, seed=k))
     try:
         s = fly(plan, opts, log=lambda line: None)

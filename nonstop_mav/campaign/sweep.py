@@ -56,6 +56,11 @@ class SweepOptions:
 
 MAX_RUNS = 100_000
 MAX_WORKERS = 512
+WORKER_QUIET = {"distributed.worker.profile.enabled": False, "distributed.admin.system-monitor.gil.enabled": False,
+                "distributed.admin.tick.interval": "1s"}
+"""Dask's worker housekeeping that competes with a flight for the worker's GIL: the statistical
+profiler (a stack sample every 10 ms), the GIL monitor and the 20 ms event-loop tick. With them a
+lockstep flight ran 1.6x slower in a worker than alone (see benchmarks/sweep_throughput.py)."""
 
 
 def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1):
@@ -128,7 +133,7 @@ def _cluster(opts: SweepOptions):
         except (OSError, TimeoutError, ValueError) as e:
             raise InputError(f"--scheduler {opts.scheduler!r}: no Dask scheduler answers ({e})") from None
     dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 1,
-                     "distributed.logging.distributed": "error"})
+                     "distributed.logging.distributed": "error", **WORKER_QUIET})
     workers = opts.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None, silence_logs=50)

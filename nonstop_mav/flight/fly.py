@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing as mp
-import os
 import queue
 import sys
 import time
@@ -109,6 +108,7 @@ class FlyOptions:
     world: World = field(default_factory=World)
     free_ports: bool = False  # the simulated carriers take any free ports (many flights on one host)
     streamer_log: bool = True  # the streamer's lines on stderr (a campaign's runs keep quiet)
+    products: bool = True  # flight.csv and flight.png (a campaign run whose files are not kept skips them)
 
 
 def load_observer(pub: LoadPublisher, orbit):
@@ -181,6 +181,18 @@ def failsafe_config(plan: Plan) -> FailsafeConfig:
     return FailsafeConfig(takeover_s=fs.takeover_s, hold_s=fs.hold_s, descent_m=float(depth), descent_mps=fs.descent_mps)
 
 
+def streamer_context():
+    """How the streamer's process starts: forked from multiprocessing's fork server, which has
+    imported the streamer once (a campaign worker flies hundreds of flights, and a fresh
+    interpreter importing numpy, scipy and pymavlink costs about a CPU second each); spawned
+    where there is no fork server. Never a plain fork: the flight's process has threads."""
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["nonstop_mav.flight.streamer_process"])
+        return ctx
+    return mp.get_context("spawn")
+
+
 def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     """Fly a plan over MAVLink; returns the summary (the `fly --json` object)."""
     say = log or (lambda s: print(s, file=sys.stderr, flush=True))
@@ -223,14 +235,14 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     if opts.free_ports:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 
-    ctx = mp.get_context("spawn")
+    ctx = streamer_context()
     results = ctx.Queue()
     stop = ctx.Event()
     scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
                           hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
-                       kwargs={"parent_pid": os.getpid(), "quiet": not opts.streamer_log}, daemon=True)
+                       kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive
     b_true = orbit.b_frd_m if w.attachments_frd_m is None else np.asarray(w.attachments_frd_m, float)
     cables = orbit.cables if w.stiffness_n_per_m is None else dataclasses.replace(orbit.cables, stiffness_n_per_m=float(w.stiffness_n_per_m))
@@ -261,14 +273,16 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         host_stats = fleet.finish()
     if flog is None:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
-    write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
+    if opts.products:
+        write_csv(flog, out / "flight.csv", decimate=max(1, int(round(0.05 / fleet.dt_s))))
     ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
     summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe,
                        ref, t_safe)
     summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
-    plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
-                (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n), load_ref_ned_m=ref)
+    if opts.products:
+        plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
+                    (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n), load_ref_ned_m=ref)
     return summary
 
 
@@ -408,7 +422,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
                           "p99": float(np.percentile(spreads, 99) * 1000) if spreads.size else None},
         "link_losses": srep.get("link_losses", []),
         "streamer": {"status": srep.get("status"), "events": watch_events, "refused": srep.get("refused", {}),
-                     "safe_action_s": srep.get("safe_action_s")},
+                     "safe_action_s": srep.get("safe_action_s"), "messages_received": srep.get("messages_received"),
+                     "cpu_s": srep.get("cpu_s")},
         "refused": refused,
         "plan_check": check,
         "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
@@ -419,5 +434,6 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "final_modes": [h["mode"] for h in host_stats],  # the autopilots' (HEARTBEAT), what a ground station shows
         "final_companion_modes": [h["companion"]["mode"] if h["companion"] else None for h in host_stats],
         "malformed_packets": sum(h["malformed"] for h in host_stats),
-        "files": {k: str(out / f) for k, f in (("plan", "plan.json"), ("tlog", "flight.tlog"), ("csv", "flight.csv"), ("plot", "flight.png"))},
+        "files": {k: str(out / f) for k, f in (("plan", "plan.json"), ("tlog", "flight.tlog"), ("csv", "flight.csv"), ("plot", "flight.png"))
+                  if opts.products or k in ("plan", "tlog")},
     }

@@ -3,13 +3,16 @@
 Plans are the planner's and the streamer is the MAVLink layer's, which knows none: this is
 where the two meet (the orbit is the streamer's TargetSource, the team's safe action its
 LoweredTargets). The process ends with the flight: when told to, when its parent dies (Linux:
-the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM.
+the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM. Its
+parent is the flight (spawn) or multiprocessing's fork server (forkserver), which exits when the
+flight does.
 """
 
 from __future__ import annotations
 
 import ctypes
 import os
+import resource
 import signal
 import sys
 
@@ -30,7 +33,7 @@ def _die_with_parent() -> None:
 
 
 class _Stop:
-    """is_set(): the flight said stop, or the parent is gone."""
+    """is_set(): the flight said stop, or the parent is gone (this process was re-parented)."""
 
     def __init__(self, event, parent_pid: int):
         self.event, self.parent_pid = event, parent_pid
@@ -50,7 +53,7 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
 
 
 def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
-                         ready_event=None, parent_pid: int | None = None, quiet: bool = False) -> None:
+                         ready_event=None, quiet: bool = False) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
 
     Ctrl-C reaches the whole process group; the flight decides, and stops this process through
@@ -61,7 +64,7 @@ def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, lambda *_: os._exit(143))
     _die_with_parent()
-    stop = _Stop(stop_event, parent_pid if parent_pid is not None else os.getppid())
+    stop = _Stop(stop_event, os.getppid())
     try:
         s = team_streamer(load_plan(plan_path), cfg, failsafe, log=(lambda line: None) if quiet else None)
         if ready_event is not None:
@@ -69,4 +72,6 @@ def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop
         rep = s.run(stop)
     except Exception as e:  # noqa: BLE001 - the parent reports it as the run's status
         rep = StreamReport(status=f"streamer failed: {type(e).__name__}: {e}")
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    rep.cpu_s = use.ru_utime + use.ru_stime  # this process's whole life, start-up included
     result_queue.put(rep.__dict__)

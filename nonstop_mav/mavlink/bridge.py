@@ -23,6 +23,9 @@ What a vehicle obeys (its authority rules):
   answered with the unchanged value). An unsigned or wrongly signed command is answered
   COMMAND_ACK DENIED (at the same bounded rate) and changes nothing.
 - Setpoints stamped more than SETPOINT_FUTURE_S ahead are refused, and at most MAX_QUEUE wait.
+- The controller may slow or stop each telemetry stream on the vehicle's socket
+  (MAV_CMD_SET_MESSAGE_INTERVAL, as on PX4 per MAVLink instance); the ground-station link and
+  the .tlog keep the default periods of conventions.TELEMETRY_PERIODS_S.
 Refusals are counted per reason in stats.refused, sent as NAMED_VALUE_INT REFUSED at 1 Hz, and
 said once per source in a STATUSTEXT. Malformed datagrams and unknown messages change nothing.
 """
@@ -59,7 +62,7 @@ from .conventions import (
     parse_datagram,
     px4_mode,
 )
-from .signing import Verifier, keep_clock, sign_outgoing
+from .signing import Verifier, pack_next, sign_outgoing
 from .tlog import EPOCH_US, TlogWriter
 from .udp import LinkImpairment, UdpSocket
 
@@ -77,6 +80,8 @@ MAX_QUEUE = 256
 UNSIGNED_ANSWERS_PER_S = 20.0
 READ_ONLY = {"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "MISSION_REQUEST_LIST"}
 READ_ONLY_COMMANDS = {M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES}
+STREAM_BY_ID = {float(getattr(M, f"MAVLINK_MSG_ID_{name}")): name for name in TELEMETRY_PERIODS_S}
+"""The telemetry streams by MAVLink message id (SET_MESSAGE_INTERVAL's param1)."""
 
 
 class RateBudget:
@@ -170,7 +175,13 @@ class VehicleBridge:
         self.stats = BridgeStats()
         self._told: set = set()  # (source, reason) already said in a STATUSTEXT
         self._answers = RateBudget(UNSIGNED_ANSWERS_PER_S, UNSIGNED_ANSWERS_PER_S)
+        # The outlet (ground station, .tlog) gets every stream at its default period; this socket's
+        # peers get those packets, or fewer: its controller may slow or stop a stream on this link
+        # (SET_MESSAGE_INTERVAL; None: off). Every packet goes to the outlet, so the ground
+        # station's sequence numbers have no gaps.
+        self.link_periods_s: dict[str, float | None] = dict(TELEMETRY_PERIODS_S)
         self._next = {name: 0.0 for name in TELEMETRY_PERIODS_S}
+        self._next_link = {name: 0.0 for name in TELEMETRY_PERIODS_S}
         self._next_due = 0.0  # min of _next: most steps have nothing to send
         self._tension_n = 0.0
         self.link_down_at_s: float | None = None  # fault injection: the radio link dies then
@@ -180,8 +191,7 @@ class VehicleBridge:
 
     # --- sending
     def _send(self, msg, time_s: float, to_peer: bool = True) -> None:
-        keep_clock(self.mav)
-        packet = msg.pack(self.mav)
+        packet = pack_next(self.mav, msg)
         if to_peer and not self.link_down:
             self.sock.send(packet)
         self.outlet.copy(time_s, packet)
@@ -192,7 +202,7 @@ class VehicleBridge:
         return (self.link_down_at_s is not None and self.time_s >= self.link_down_at_s
                 and (self.link_up_at_s is None or self.time_s < self.link_up_at_s))
 
-    def heartbeat(self, time_s: float) -> None:
+    def _heartbeat_msg(self):
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if self.armed:
             base |= M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -201,58 +211,73 @@ class VehicleBridge:
         elif self.reported_mode == MODE_LOITER:
             base |= M.MAV_MODE_FLAG_AUTO_ENABLED
         status = M.MAV_STATE_ACTIVE if self.armed else M.MAV_STATE_STANDBY
-        self._send(self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, AUTOPILOT, base, self.reported_mode, status), time_s)
+        return self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, AUTOPILOT, base, self.reported_mode, status)
+
+    def heartbeat(self, time_s: float) -> None:
+        self._send(self._heartbeat_msg(), time_s)
+
+    def _system_time_msg(self, time_s: float):
+        return self.mav.system_time_encode(EPOCH_US + int(round(time_s * 1e6)), int(round(time_s * 1000)))
 
     def system_time(self, time_s: float) -> None:
         """SYSTEM_TIME now: in lockstep it tells the streamer where the clock stands."""
-        self._send(self.mav.system_time_encode(EPOCH_US + int(round(time_s * 1e6)), int(round(time_s * 1000))), time_s)
+        self._send(self._system_time_msg(time_s), time_s)
 
     def statustext(self, time_s: float, text: str, severity: int = SEVERITY_NOTICE) -> None:
         self._send(self.mav.statustext_encode(severity, text.encode()[:50]), time_s)
 
     def publish(self, time_s: float, st: CarrierState, tension_n: float) -> None:
-        """Telemetry due at time_s (simulation clock)."""
+        """Telemetry due at time_s (simulation clock), on each link at its own periods."""
         self.time_s = time_s
         self._tension_n = tension_n
         self._track_mode(time_s, st)
         if time_s + 1e-9 < self._next_due:
             return
-        nxt = self._next
-        ms = int(round(time_s * 1000))
+        nxt, nxt_link = self._next, self._next_link
         for name, period in TELEMETRY_PERIODS_S.items():
             if time_s + 1e-9 < nxt[name]:
                 continue
             nxt[name] = max(nxt[name] + period, time_s)
-            if name == "HEARTBEAT":
-                self.heartbeat(time_s)
-            elif name == "SYS_STATUS":
-                sensors = M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_GPS
-                healthy = sensors | M.MAV_SYS_STATUS_GEOFENCE  # no fence, and none breached (MAVProxy reads this bit)
-                cur = st.aero.current_a if st.aero is not None else 0.0
-                self._send(self.mav.sys_status_encode(sensors, sensors, healthy, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0), time_s)
-            elif name == "SYSTEM_TIME":
-                self.system_time(time_s)
-            elif name == "GLOBAL_POSITION_INT":
-                lat, lon, alt = ned_to_geodetic(self.origin, np.asarray(st.hook_pos_ned_m))
-                v = st.vel_ned_mps
-                hdg = int(round(math.degrees(st.yaw_rad) * 100)) % 36000
-                self._send(self.mav.global_position_int_encode(ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
-                                                               int(round(float(alt) * 1000)), int(round(-st.hook_pos_ned_m[2] * 1000)),
-                                                               int(round(v[0] * 100)), int(round(v[1] * 100)), int(round(v[2] * 100)), hdg), time_s)
-            elif name == "LOCAL_POSITION_NED":
-                p, v = st.hook_pos_ned_m, st.vel_ned_mps
-                self._send(self.mav.local_position_ned_encode(ms, p[0], p[1], p[2], v[0], v[1], v[2]), time_s)
-            elif name == "ATTITUDE":
-                self._send(self.mav.attitude_encode(ms, st.roll_rad, st.pitch_rad, st.yaw_rad, *st.body_rates_frd_rps), time_s)
-            elif name == "VFR_HUD":
-                v = st.vel_ned_mps
-                self._send(self.mav.vfr_hud_encode(st.airspeed_mps, math.hypot(v[0], v[1]), int(round(math.degrees(st.yaw_rad))) % 360,
-                                                   int(round(100 * st.throttle)), float(self.origin.alt_m - st.hook_pos_ned_m[2]), -v[2]), time_s)
-            elif name == "NAMED_VALUE_FLOAT":
-                self._send(self.mav.named_value_float_encode(ms, b"TENSION", float(tension_n)), time_s)
-            elif name == "NAMED_VALUE_INT":
-                self._send(self.mav.named_value_int_encode(ms, b"REFUSED", sum(self.stats.refused.values())), time_s)
+            link_period = self.link_periods_s[name]
+            peer = link_period is not None and time_s + 1e-9 >= nxt_link[name]
+            if peer:  # then the first slot of the default schedule at least link_period on
+                nxt_link[name] = time_s + link_period - 0.5 * period
+            self._send(self._telemetry(name, time_s, st, tension_n), time_s, to_peer=peer)
         self._next_due = min(nxt.values())
+
+    def _telemetry(self, name: str, time_s: float, st: CarrierState, tension_n: float):
+        """The telemetry message `name` (a key of TELEMETRY_PERIODS_S) of state st at time_s."""
+        ms = int(round(time_s * 1000))
+        if name == "HEARTBEAT":
+            return self._heartbeat_msg()
+        if name == "SYS_STATUS":
+            sensors = M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_GPS
+            healthy = sensors | M.MAV_SYS_STATUS_GEOFENCE  # no fence, and none breached (MAVProxy reads this bit)
+            cur = st.aero.current_a if st.aero is not None else 0.0
+            return self.mav.sys_status_encode(sensors, sensors, healthy, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0)
+        if name == "SYSTEM_TIME":
+            return self._system_time_msg(time_s)
+        if name == "GLOBAL_POSITION_INT":
+            lat, lon, alt = ned_to_geodetic(self.origin, np.asarray(st.hook_pos_ned_m))
+            v = st.vel_ned_mps
+            hdg = int(round(math.degrees(st.yaw_rad) * 100)) % 36000
+            return self.mav.global_position_int_encode(ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
+                                                       int(round(float(alt) * 1000)), int(round(-st.hook_pos_ned_m[2] * 1000)),
+                                                       int(round(v[0] * 100)), int(round(v[1] * 100)), int(round(v[2] * 100)), hdg)
+        if name == "LOCAL_POSITION_NED":
+            p, v = st.hook_pos_ned_m, st.vel_ned_mps
+            return self.mav.local_position_ned_encode(ms, p[0], p[1], p[2], v[0], v[1], v[2])
+        if name == "ATTITUDE":
+            return self.mav.attitude_encode(ms, st.roll_rad, st.pitch_rad, st.yaw_rad, *st.body_rates_frd_rps)
+        if name == "VFR_HUD":
+            v = st.vel_ned_mps
+            return self.mav.vfr_hud_encode(st.airspeed_mps, math.hypot(v[0], v[1]), int(round(math.degrees(st.yaw_rad))) % 360,
+                                           int(round(100 * st.throttle)), float(self.origin.alt_m - st.hook_pos_ned_m[2]), -v[2])
+        if name == "NAMED_VALUE_FLOAT":
+            return self.mav.named_value_float_encode(ms, b"TENSION", float(tension_n))
+        if name == "NAMED_VALUE_INT":
+            return self.mav.named_value_int_encode(ms, b"REFUSED", sum(self.stats.refused.values()))
+        raise KeyError(name)
 
     def _track_mode(self, time_s: float, st: CarrierState) -> None:
         """The mode a ground station sees: the commanded one, or LOITER when the autopilot fell
@@ -431,13 +456,16 @@ class VehicleBridge:
                         | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT)
                 self._send(self.mav.autopilot_version_encode(caps, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid), time_s)
             return
-        if cmd != M.MAV_CMD_COMPONENT_ARM_DISARM:
+        if cmd not in (M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_SET_MESSAGE_INTERVAL):
             self._ack(cmd, M.MAV_RESULT_UNSUPPORTED, src, time_s)  # whoever asks: nothing else is implemented
             return
         if src != self.controller:
             why = "not the controller" if self.controller is not None else "no controller yet"
             self._refuse("command from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
             self._ack(cmd, M.MAV_RESULT_DENIED, src, time_s)
+            return
+        if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            self._ack(cmd, self._set_interval(msg.param1, msg.param2), src, time_s)
             return
         result = M.MAV_RESULT_ACCEPTED
         if msg.param1 == 1:
@@ -449,6 +477,24 @@ class VehicleBridge:
         self._ack(cmd, result, src, time_s)
         if result == M.MAV_RESULT_ACCEPTED:
             self.heartbeat(time_s)
+
+    def _set_interval(self, msg_id: float, interval_us: float) -> int:
+        """MAV_CMD_SET_MESSAGE_INTERVAL (the controller's): the interval of one telemetry stream
+        on this socket's link, in microseconds: -1 off, 0 the default, or at least the default
+        period (a stream is sent on its default schedule, so no faster; DENIED). The outlet's
+        streams (ground station, .tlog) do not change. Returns the MAV_RESULT."""
+        name = STREAM_BY_ID.get(msg_id)
+        if name is None:
+            return M.MAV_RESULT_UNSUPPORTED
+        if interval_us == -1:
+            self.link_periods_s[name] = None
+        elif interval_us == 0:
+            self.link_periods_s[name] = TELEMETRY_PERIODS_S[name]
+        elif math.isfinite(interval_us) and interval_us * 1e-6 >= TELEMETRY_PERIODS_S[name] - 1e-9:
+            self.link_periods_s[name] = interval_us * 1e-6
+        else:
+            return M.MAV_RESULT_DENIED
+        return M.MAV_RESULT_ACCEPTED
 
     def _set_mode(self, base: int, custom: int, time_s: float, src: tuple[int, int], addr, ack: int | None) -> None:
         """A mode change (COMMAND_LONG DO_SET_MODE, acknowledged, or the SET_MODE message)."""
@@ -568,5 +614,4 @@ class LoadPublisher:
             out.append(self.mav.named_value_float_encode(ms, b"POS_ERR", float(pos_err_m)))
             out.append(self.mav.named_value_float_encode(ms, b"ATT_ERR", float(att_err_deg)))
         for msg in out:
-            keep_clock(self.mav)
-            self.outlet.copy(time_s, msg.pack(self.mav))
+            self.outlet.copy(time_s, pack_next(self.mav, msg))

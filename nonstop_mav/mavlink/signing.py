@@ -95,6 +95,16 @@ def keep_clock(mav) -> None:
             mav.signing.timestamp = now
 
 
+def pack_next(mav, msg) -> bytes:
+    """msg's bytes on the wire, sent by encoder mav: what pymavlink's MAVLink.send does around
+    msg.pack besides writing. The signing timestamp is kept at the wall clock, and the packet
+    sequence number advances (ground stations count lost packets from its gaps)."""
+    keep_clock(mav)
+    packet = msg.pack(mav)
+    mav.seq = (mav.seq + 1) % 256
+    return packet
+
+
 @dataclass
 class Verifier:
     """Checks the signatures of received packets (key None: accepts everything, signing off).

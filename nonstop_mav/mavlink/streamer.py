@@ -36,6 +36,7 @@ from .conventions import (
     STREAMER_COMPID,
     STREAMER_LINK_ID,
     STREAMER_SYSID,
+    TELEMETRY_PERIODS_S,
     carrier_sysid,
     mavlink2,
     new_parser,
@@ -45,10 +46,12 @@ from .conventions import (
     tick_index,
     tick_ms,
 )
-from .signing import Verifier, keep_clock, sign_outgoing
+from .signing import Verifier, pack_next, sign_outgoing
 from .udp import UdpSocket
 
 M = mavlink2
+CLOCK_STREAMS = ("HEARTBEAT", "SYSTEM_TIME", "LOCAL_POSITION_NED")
+"""The telemetry a streamer in lockstep keeps on its link: liveness and the vehicle's clock."""
 
 
 @dataclass
@@ -80,6 +83,7 @@ class StreamReport:
     malformed_received: int = 0
     refused: dict[str, int] = field(default_factory=dict)
     safe_action_s: float | None = None
+    cpu_s: float | None = None  # CPU seconds its process used (set by the process that ran it)
 
 
 class Streamer:
@@ -125,8 +129,7 @@ class Streamer:
 
     # --- plumbing
     def _send(self, i: int, msg) -> None:
-        keep_clock(self.mav)
-        self.socks[i].send(msg.pack(self.mav))
+        self.socks[i].send(pack_next(self.mav, msg))
 
     def _refuse(self, reason: str) -> None:
         self.report.refused[reason] = self.report.refused.get(reason, 0) + 1
@@ -249,6 +252,7 @@ class Streamer:
         t_end = time.perf_counter() + self.cfg.connect_timeout_s
         next_try = 0.0
         last_tick = -1
+        armed_asked = [False] * self.n
         while not all(all(a.values()) for a in self.acked):
             w = time.perf_counter()
             if w > t_end:
@@ -260,23 +264,40 @@ class Streamer:
                 last_tick = j0  # flight it runs at the setpoint rate, so a carrier's companion hands over once
                 for i in range(self.n):
                     self._send_tick(i, j0)
-            if w >= next_try:
+            retry = w >= next_try
+            if retry:
                 next_try = w + 0.3
                 self._heartbeat_all()
-                for i in range(self.n):
-                    if not self.acked[i][M.MAV_CMD_DO_SET_MODE]:
+            for i in range(self.n):
+                if not self.acked[i][M.MAV_CMD_DO_SET_MODE]:
+                    if retry:
                         main, sub = px4_main_sub(MODE_OFFBOARD)
                         self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_DO_SET_MODE, 0,
                                                                    M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, 0, 0, 0, 0))
-                    elif not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM]:  # arm once OFFBOARD made us the controller
-                        self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+                elif not self.acked[i][M.MAV_CMD_COMPONENT_ARM_DISARM] and (retry or not armed_asked[i]):
+                    armed_asked[i] = True  # arm as soon as OFFBOARD made us the controller, then on the retry clock
+                    self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
             self._receive(0.02)
         j0 = self._start_tick()
         for i in range(self.n):
             self._send_tick(i, j0)
             self.next_tick[i] = j0
+            if self.cfg.lockstep:
+                self._mute_unread_streams(i)
         self.log("streamer: every carrier is armed in OFFBOARD; streaming")
         return True
+
+    def _mute_unread_streams(self, i: int) -> None:
+        """Lockstep: ask carrier i to stop sending this link the telemetry the streamer does not
+        read (it reads only a clock and liveness: HEARTBEAT, SYSTEM_TIME, LOCAL_POSITION_NED), as
+        a companion computer configures its link. Receiving, verifying and decoding the rest cost
+        more CPU than anything else the streamer does. A simulated vehicle's ground-station link
+        keeps every stream; a lost request only costs CPU. Not done on the wall clock: there the
+        link to a real vehicle may be shared with a ground station."""
+        for name in TELEMETRY_PERIODS_S:
+            if name not in CLOCK_STREAMS:
+                self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                           getattr(M, f"MAVLINK_MSG_ID_{name}"), -1, 0, 0, 0, 0, 0))
 
     def stream(self, stop_event=None) -> None:
         cfg = self.cfg
