@@ -1,6 +1,9 @@
 """Campaign throughput: the same runs of one campaign flown one after another in this process,
 then as a `sweep` on a local Dask cluster (one worker per core); prints runs per hour of each
-and their ratio, measured in this one run, and checks that both gave the same figures.
+and their ratio, measured in this one run, and checks that both gave the same figures. Also the
+CPU a run costs (its flight and its streamer process, from the rows) and how many cores each way
+keeps busy: a flight one after another already keeps its streamer on a second core, so no sweep
+can beat it by more than cores x (serial wall per run) / (CPU per run); that bound is printed.
 
     python benchmarks/sweep_throughput.py [--mission missions/n5.yaml] [--runs 40] [--periods 5]
 """
@@ -8,6 +11,7 @@ and their ratio, measured in this one run, and checks that both gave the same fi
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
 import os
 import sys
 import tempfile
@@ -21,6 +25,35 @@ from nonstop_mav.campaign.spec import DEFAULT_FACTORS, load_spec
 from nonstop_mav.campaign.sweep import SweepOptions, _prepare, stored_rows, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bare(seconds: float, out) -> None:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from fly_speed import bare_jsbsim_rtf
+
+    out.put(bare_jsbsim_rtf(seconds))
+
+
+def machine_scaling(cores: int, seconds: float = 10.0) -> float:
+    """How much of `cores` this machine gives CPU-bound simulation: bare JSBSim's real-time
+    factor summed over `cores` processes at once, over `cores` times one process alone (1.0:
+    every core as fast as one alone)."""
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+
+    def run(k):
+        ps = [ctx.Process(target=_bare, args=(seconds, q)) for _ in range(k)]
+        for p in ps:
+            p.start()
+        for p in ps:
+            p.join()
+        return [q.get() for _ in ps]
+    run(1)  # warm-up: the first process after a quiet spell runs slow here
+    alone, together = [], []
+    for _ in range(2):  # interleaved: this machine's speed drifts over a minute
+        alone += run(1)
+        together.append(sum(run(cores)))
+    return sum(together) / len(together) / (cores * sum(alone) / len(alone))
 
 
 def main() -> None:
@@ -47,11 +80,19 @@ def main() -> None:
         t_par = time.perf_counter() - t0  # the whole command: planning and the cluster's start included
         ra, rb = stored_rows(serial), stored_rows(par)
         same = all(ra[k][f] == rb[k][f] for k in range(a.runs) for f in FIGURES)
-    print(f"{a.runs} runs of {Path(a.mission).stem}, {a.periods:g} periods each, {os.cpu_count()} cores:")
-    print(f"  one after another in one process: {t_serial:7.1f} s  {a.runs / t_serial * 3600:6.0f} runs/h")
-    print(f"  sweep on a local Dask cluster ({a.workers} workers): {t_par:7.1f} s  {a.runs / t_par * 3600:6.0f} runs/h")
-    print(f"  ratio (sweep / serial runs per hour): {t_serial / t_par:.2f}x; outcomes {s['counts']}")
+        cpu_a, cpu_b = (sum(r[k]["cpu_s"] for k in range(a.runs)) for r in (ra, rb))
+    cores = os.cpu_count()
+    scaling = machine_scaling(cores)
+    print(f"{a.runs} runs of {Path(a.mission).stem}, {a.periods:g} periods each, {cores} cores:")
+    print(f"  one after another in one process: {t_serial:7.1f} s  {a.runs / t_serial * 3600:6.0f} runs/h; "
+          f"CPU {cpu_a / a.runs:.2f} s a run (flight and its streamer), {cpu_a / t_serial:.2f} of the {cores} cores busy")
+    print(f"  sweep on a local Dask cluster ({a.workers} workers): {t_par:7.1f} s  {a.runs / t_par * 3600:6.0f} runs/h; "
+          f"CPU {cpu_b / a.runs:.2f} s a run, {cpu_b / t_par:.2f} of the {cores} cores busy")
+    print(f"  ratio (sweep / serial runs per hour): {t_serial / t_par:.2f}x; the most {cores} cores allow at the serial "
+          f"CPU per run: {cores * t_serial / cpu_a:.2f}x; outcomes {s['counts']}")
     print(f"  figures of every run identical in both: {same}")
+    print(f"  this machine: {cores} bare JSBSim processes at once run at {scaling:.2f} of one alone each; a run's CPU "
+          f"in the sweep is {cpu_b / cpu_a:.2f}x its CPU one after another")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ import os
 import shutil
 import socket
 import threading
+import time
 from pathlib import Path
 
 from ..carriers.models import TrimError
@@ -59,8 +60,8 @@ def _maybe_die(k: int, attempt: int) -> None:
         threading.Timer(1.0, lambda: os._exit(137)).start()
 
 
-def row_of(k: int, attempt: int, values: dict, s: dict) -> dict:
-    """The campaign's row for run k from fly's summary s."""
+def row_of(k: int, attempt: int, values: dict, s: dict, cpu_s: float | None = None) -> dict:
+    """The campaign's row for run k from fly's summary s; cpu_s: the CPU seconds it cost."""
     pc = s.get("plan_check") or {}
     tr = pc.get("tracking") or {}
     pe, ae = s.get("load_position_error_m") or {}, s.get("load_attitude_error_deg") or {}
@@ -74,7 +75,7 @@ def row_of(k: int, attempt: int, values: dict, s: dict) -> dict:
            "bank_max_deg": s.get("bank_deg_max"),
            "tracking_along_m": tr.get("along_cable_m"), "tracking_across_m": tr.get("across_cable_m"),
            "link_losses": len(s.get("link_losses") or []), "sim_time_s": s.get("sim_time_s"),
-           "wall_time_s": s.get("wall_time_s"), "reasons": "; ".join(s.get("status_reasons") or []),
+           "wall_time_s": s.get("wall_time_s"), "cpu_s": cpu_s, "reasons": "; ".join(s.get("status_reasons") or []),
            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     return row
 
@@ -93,11 +94,13 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
                       progress=False, world=draw.world, free_ports=True, streamer_log=False,
                       products=keep_files or out is not None,
                       link=LinkSpec(loss=draw.link_loss, seed=k))
+    cpu0 = time.thread_time()  # this thread's CPU: a Dask worker runs the task in a thread of its own
     try:
         s = fly(plan, opts, log=lambda line: None)
     except TrimError as e:  # this world puts the plan's start beyond the airframe: a result, not a fault
         s = {"status": "unflyable", "status_reasons": [str(e)]}
-    row = row_of(k, attempt, draw.values, s)
+    cpu = time.thread_time() - cpu0 + ((s.get("streamer") or {}).get("cpu_s") or 0.0)
+    row = row_of(k, attempt, draw.values, s, round(cpu, 3))
     if out is None:
         write_row(store_p, row)
         if not keep_files:
