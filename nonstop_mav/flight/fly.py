@@ -183,12 +183,16 @@ def failsafe_config(plan: Plan) -> FailsafeConfig:
 
 def streamer_context():
     """How the streamer's process starts: forked from multiprocessing's fork server, which has
-    imported the streamer once (a campaign worker flies hundreds of flights, and a fresh
+    imported the package once (a campaign worker flies hundreds of flights, and a fresh
     interpreter importing numpy, scipy and pymavlink costs about a CPU second each); spawned
     where there is no fork server. Never a plain fork: the flight's process has threads."""
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["nonstop_mav.flight.streamer_process"])
+        # Every child runs the main script's imports again (CPython 3.11's fork server ignores
+        # "__main__" in this list). The console script's are the CLI's, which import everything,
+        # matplotlib and JSBSim included: a third of a CPU second per flight, unless the server
+        # has imported them already.
+        ctx.set_forkserver_preload(["nonstop_mav.cli"])
         return ctx
     return mp.get_context("spawn")
 
