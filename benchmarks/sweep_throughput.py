@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import yaml
+from fly_speed import bare_jsbsim_rtf  # benchmarks/ is on the path of a script run from it
 
 from nonstop_mav.campaign.runs import FIGURES, run_one
 from nonstop_mav.campaign.spec import DEFAULT_FACTORS, load_spec
@@ -28,9 +29,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _bare(seconds: float, out) -> None:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from fly_speed import bare_jsbsim_rtf
-
     out.put(bare_jsbsim_rtf(seconds))
 
 

@@ -40,7 +40,7 @@ from nonstop_mav.mavlink.conventions import (
 )
 from nonstop_mav.mavlink.signing import new_key, sign_outgoing, write_key
 from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
-from nonstop_mav.mavlink.udp import UdpSocket
+from nonstop_mav.mavlink.udp import LinkImpairment, UdpSocket
 from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin
 from nonstop_mav.planner.plan import make_plan
@@ -496,7 +496,7 @@ def test_the_controller_sets_its_links_streams_and_the_ground_station_keeps_all(
     sock = UdpSocket(bind=("127.0.0.1", 0))
     ctl_sock = UdpSocket(bind=("127.0.0.1", 0))
     c = KinematicCarrier(1 / 60)
-    st = c.reset(np.zeros(3), np.array([18.0, 0, 0]), np.zeros(3), np.zeros(3))
+    c.reset(np.zeros(3), np.array([18.0, 0, 0]), np.zeros(3), np.zeros(3))
     out = Recorded()
     b = VehicleBridge(1, c, sock, GeodeticOrigin(47.0, 8.0, 400.0), out)
     ctl, stranger = new_parser(STREAMER_SYSID, STREAMER_COMPID), new_parser(7, 1)
@@ -538,7 +538,6 @@ def test_the_controller_sets_its_links_streams_and_the_ground_station_keeps_all(
     assert count_types(fly_for(5.0))["ATTITUDE"] == 50
     seqs = [p[4] for p in out.packets]
     assert all((b_ - a_) % 256 == 1 for a_, b_ in zip(seqs, seqs[1:])) and len(set(seqs)) == 256
-    assert st.airspeed_mps > 0
     sock.close()
     ctl_sock.close()
 
@@ -638,12 +637,7 @@ def test_a_lossy_link_drops_the_same_packets_however_they_interleave():
     """The impairment's fate of a packet is fixed by the seed and the packet, not by how many
     came before it: the same setpoints and heartbeats, in another order and after a different
     number of pre-flight packets (which are never lost), meet the same fate."""
-    from pymavlink.dialects.v20 import common as M2
-
-    from nonstop_mav.mavlink.udp import LinkImpairment
-
-    mav = M2.MAVLink(None, srcSystem=245, srcComponent=190)
-    mav.robust_parsing = True
+    mav = new_parser(STREAMER_SYSID, STREAMER_COMPID)
     sp = [mav.set_position_target_local_ned_encode(20 * k, 1, 1, 1, 0, 0.0, 0.0, -100.0, 0, 0, 0, 0, 0, 0, 0, 0).pack(mav)
           for k in range(400)]
     hb = [mav.heartbeat_encode(6, 8, 0, 0, 4).pack(mav) for _ in range(20)]

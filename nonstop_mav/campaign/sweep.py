@@ -58,9 +58,10 @@ MAX_RUNS = 100_000
 MAX_WORKERS = 512
 WORKER_QUIET = {"distributed.worker.profile.enabled": False, "distributed.admin.system-monitor.gil.enabled": False,
                 "distributed.admin.tick.interval": "1s"}
-"""Dask's worker housekeeping that competes with a flight for the worker's GIL: the statistical
-profiler (a stack sample every 10 ms), the GIL monitor and the 20 ms event-loop tick. With them a
-lockstep flight ran 1.6x slower in a worker than alone (see benchmarks/sweep_throughput.py)."""
+"""Dask's worker housekeeping, off: the statistical profiler (a stack sample of every thread each
+10 ms), the GIL monitor and the 20 ms event-loop tick take the worker's GIL from the flight that
+runs in it, and a campaign reads none of what they record. (Their cost to a flight was not
+measured apart from this machine's drift.)"""
 
 
 def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1):

@@ -55,6 +55,7 @@ from .conventions import (
     MODE_MANUAL,
     MODE_NAMES,
     MODE_OFFBOARD,
+    TELEMETRY_MSGIDS,
     TELEMETRY_PERIODS_S,
     carrier_link_id,
     mavlink2,
@@ -80,8 +81,8 @@ MAX_QUEUE = 256
 UNSIGNED_ANSWERS_PER_S = 20.0
 READ_ONLY = {"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "MISSION_REQUEST_LIST"}
 READ_ONLY_COMMANDS = {M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES}
-STREAM_BY_ID = {float(getattr(M, f"MAVLINK_MSG_ID_{name}")): name for name in TELEMETRY_PERIODS_S}
-"""The telemetry streams by MAVLink message id (SET_MESSAGE_INTERVAL's param1)."""
+STREAM_BY_ID = {float(i): name for name, i in TELEMETRY_MSGIDS.items()}
+"""The telemetry streams by SET_MESSAGE_INTERVAL's param1 (a float)."""
 
 
 class RateBudget:

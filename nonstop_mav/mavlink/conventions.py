@@ -84,6 +84,8 @@ TELEMETRY_PERIODS_S = {
     "NAMED_VALUE_FLOAT": 0.1,
     "NAMED_VALUE_INT": 1.0,
 }
+TELEMETRY_MSGIDS = {name: getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in TELEMETRY_PERIODS_S}
+"""Each telemetry stream's MAVLink message id (what MAV_CMD_SET_MESSAGE_INTERVAL names)."""
 
 
 def carrier_sysid(i: int) -> int:

@@ -36,7 +36,7 @@ from .conventions import (
     STREAMER_COMPID,
     STREAMER_LINK_ID,
     STREAMER_SYSID,
-    TELEMETRY_PERIODS_S,
+    TELEMETRY_MSGIDS,
     carrier_sysid,
     mavlink2,
     new_parser,
@@ -294,10 +294,10 @@ class Streamer:
         more CPU than anything else the streamer does. A simulated vehicle's ground-station link
         keeps every stream; a lost request only costs CPU. Not done on the wall clock: there the
         link to a real vehicle may be shared with a ground station."""
-        for name in TELEMETRY_PERIODS_S:
+        for name, msgid in TELEMETRY_MSGIDS.items():
             if name not in CLOCK_STREAMS:
                 self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-                                                           getattr(M, f"MAVLINK_MSG_ID_{name}"), -1, 0, 0, 0, 0, 0))
+                                                           msgid, -1, 0, 0, 0, 0, 0))
 
     def stream(self, stop_event=None) -> None:
         cfg = self.cfg
