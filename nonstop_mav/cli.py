@@ -57,9 +57,13 @@ def _out_dir(arg: str | None) -> Path | None:
     return out
 
 
+def _progress_to_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     m = load_mission(args.mission, args.world)
-    plan = make_plan(m)
+    plan = make_plan(m, _progress_to_stderr)
     out = _out_dir(args.out)
     written = []
     if out is not None:
@@ -100,7 +104,7 @@ def _mission_and_plan(args: argparse.Namespace):
         if planning_source(plan.mission.source) != planning_source(m.source):
             raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
         return m, dataclasses.replace(plan, mission=m)  # the mission's own flight section
-    return m, make_plan(m)
+    return m, make_plan(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
 
 
 def _link_spec(args: argparse.Namespace) -> LinkSpec:

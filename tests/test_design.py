@@ -36,12 +36,17 @@ def ring_mission(n, mass, **design):
     return parse_mission(d)
 
 
-@pytest.mark.parametrize("with_ratio", [False, True])
-def test_structured_jacobian_matches_finite_differences(with_ratio):
+@pytest.mark.parametrize("with_ratio, with_lines", [(False, False), (True, False), (True, True)])
+def test_structured_jacobian_matches_finite_differences(with_ratio, with_lines):
     m = ideal_mission(ROOT / "missions" / "n5.yaml")
     grasp, w = _setup(m)
     p = DesignProblem(m, grasp, w, 2, 2, 16)
     p.ratio_max = 1.2 if with_ratio else None
+    if with_lines:  # the designer's rounds with lines: frozen hook offsets (m) and line pull (N), smooth in phase
+        c, sn = np.cos(p.s)[:, None, None], np.sin(p.s)[:, None, None]
+        amp = np.random.default_rng(1).normal(size=(2, m.n, 3))
+        p.line_correction = (5.0 * (amp[0] * c + amp[1] * sn), 5.0 * (amp[1] * c - amp[0] * sn),
+                             -5.0 * (amp[0] * c + amp[1] * sn), 0.5 * (amp[0] * sn - amp[1] * c))
     name, lam, tau0 = _seeds(p, _rest_lengths(m))[0]
     x = p.pack(lam, _rest_lengths(m), tau0, np.array([0.05, -0.03, 0.02, 0.01]))
     x = x + 1e-3 * np.random.default_rng(0).normal(size=x.shape)

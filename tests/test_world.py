@@ -15,6 +15,8 @@ from nonstop_mav.carriers.factory import make_carriers
 from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft
 from nonstop_mav.errors import InputError
 from nonstop_mav.mission import in_world, load_mission, parse_mission
+from nonstop_mav.paper.periodic import TWO_PI
+from nonstop_mav.planner.lines import SAMPLES, line_states
 from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.report import format_table, summary
 from nonstop_mav.sim.fleet import LocalFleet
@@ -134,4 +136,49 @@ def test_perfect_carriers_hold_the_load_on_real_lines_only_with_the_shaped_plan(
     assert shaped["load_attitude_error_deg"]["rms"] < 0.5  # measured 0.23
     assert straight["load_position_error_m"]["rms"] > 0.25  # measured 0.37
     assert straight["load_attitude_error_deg"]["rms"] > 8.0  # measured 12.8
+    assert shaped["slack_events"] == 0
+
+
+def test_the_shaped_hooks_are_the_lines_own_fixed_point_between_the_samples(n5):
+    """Newton's solve of the line shape (planner.lines): the quasi-static line under the shaped
+    orbit's own hook motion, solved half-way between the phases the series was fitted at, ends
+    where the plan puts the hook (the relaxed iteration it replaced stalled 0.2 m off on n5)."""
+    _, plan = n5
+    o = plan.orbit
+    s = TWO_PI * (np.arange(SAMPLES) + 0.5) / SAMPLES
+    qs, straight = line_states(o, o.line.lines, s)
+    gap = float(np.abs(qs.hook_offset_ned_m - straight - o.line.offset(s)).max())
+    offset = float(np.abs(o.line.offset(s)).max())
+    print(f"gap {gap:.2e} m on offsets up to {offset:.1f} m; residual at the samples {o.line.residual_m:.2e} m")
+    assert offset > 8.0  # measured 12.2 m: the lines' shape is not a detail
+    assert gap < 1.2e-4 and o.line.residual_m < 1.2e-4  # measured 5.7e-5 m both
+
+
+@pytest.fixture(scope="module")
+def n10_wind():
+    src = copy.deepcopy(load_mission(ROOT / "missions" / "n10.yaml").source)
+    src["wind"] = {"ned_mps": [-5.0, 0.0, 0.0]}  # 5 m/s from the north
+    m = parse_mission(src)
+    return m, make_plan(m)
+
+
+def test_in_wind_the_lines_in_the_loop_make_the_plan_flyable_and_it_holds_the_load(n10_wind):
+    """In a 5 m/s wind the straight-line search's orbit, shaped for the real lines, breaks the
+    excess-thrust limit; the rounds with the lines' effect in the margins make it flyable. Perfect
+    carriers flying it on the simulator's chains in that wind keep the load near still; the same
+    load-end forces on straight-line hooks do not."""
+    m, plan = n10_wind
+    rounds = plan.info["line_rounds"]
+    print(rounds, plan.report.worst)
+    assert rounds and rounds[0]["margin"] < 0  # measured -0.041: the straight-line search alone is not flyable
+    assert plan.feasible and plan.report.worst[3] > 0.04  # measured +0.079 of its limit after 2 rounds
+    assert f"designed with the lines in the loop ({len(rounds)} rounds" in format_table(plan)
+    o = plan.orbit
+    shaped = _fly_perfectly(m, o, o.line.lines, o.period_s)
+    straight = _fly_perfectly(m, dataclasses.replace(o, line=None), o.line.lines, o.period_s)
+    print(f"shaped: {shaped['load_position_error_m']} m {shaped['load_attitude_error_deg']} deg; "
+          f"straight: {straight['load_position_error_m']} m {straight['load_attitude_error_deg']} deg")
+    assert shaped["load_position_error_m"]["rms"] < 0.09  # measured 0.047
+    assert shaped["load_attitude_error_deg"]["rms"] < 2.0  # measured 0.99
+    assert straight["load_attitude_error_deg"]["rms"] > 5.0  # measured 7.5
     assert shaped["slack_events"] == 0

@@ -203,14 +203,14 @@ def _seeds(p: DesignProblem, lengths: np.ndarray) -> list[tuple[str, np.ndarray,
 
 
 def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12, scout_iter: int = 20,
-                      max_iter: int = 150, scouts: int = 5, finalists: int = 2) -> Design:
+                      max_iter: int = 150, scouts: int = 5, finalists: int = 2, progress=None) -> Design:
     """Search the admissible orbits for the plan with the best worst normalised margin.
 
     Every seed is scored; up to `scouts` of them (the best of each family first, since a start
     margin says little about where a start ends up) get a short SLSQP run on a coarse phase
     grid, and the best `finalists` of those are run to convergence on the full grid. The
     certified check of the result (check_orbit) is the verdict. Deterministic: no clocks, no
-    shared state.
+    shared state. progress(str), if given, hears of each round with the lines in the loop.
     """
     t0 = time.perf_counter()
     grasp, w = _setup(m)
@@ -254,11 +254,57 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
         tried.append({"start": cands[i][1], "start_margin": cands[i][0], "margin": score, "speed_ratio": ratio})
         if best is None or _rank(score, ratio) > best[0]:
             best = (_rank(score, ratio), cands[i][1], x)
-    lam, lens, tau0, tau_h = p.unpack(best[2])
-    orbit = make_orbit(m, force_series(grasp, w, TrigSeries(lam[0])), lens[0], p.time_law(tau0[0], tau_h[0]), stretch_planned=True)
-    report = check_mission_orbit(orbit, m)
-    info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples}
+    def realise(x):
+        lam, lens, tau0, tau_h = p.unpack(x)
+        orbit = make_orbit(m, force_series(grasp, w, TrigSeries(lam[0])), lens[0], p.time_law(tau0[0], tau_h[0]), stretch_planned=True)
+        return orbit, check_mission_orbit(orbit, m)
+
+    x = best[2]
+    orbit, report = realise(x)
+    rounds = []
+    # The search above flies straight lines. Where the real lines' shape and drag make its orbit
+    # unflyable (a 5 m/s wind: on n5 the drag of a 120 m line at 23 m/s eats the X8's excess
+    # thrust), search again with the lines' effect at the current orbit frozen into the margins,
+    # inside a trust region: the hooks' offsets follow the orbit (a small move of the straight
+    # orbit changes them by as much), so a frozen effect holds only near where it was taken. Each
+    # round's orbit is shaped and checked anew; the region grows after a gain, shrinks after a loss.
+    lp = DesignProblem(m, grasp, w, H, M, LINE_SAMPLES)
+    radius = LINE_TRUST_RADIUS
+    while orbit.line is not None and not report.feasible and len(rounds) < LINE_ROUNDS:
+        lp.line_correction = _line_correction(orbit, lp.s)
+        lp.trust = (x, radius)
+        x_new, _, _ = run(lp, x, max_iter)
+        orbit_new, report_new = realise(x_new)
+        gained = report_new.worst[3] > report.worst[3]
+        rounds.append({"trust_radius": radius, "margin": report_new.worst[3], "kept": gained})
+        if progress is not None:
+            progress(f"lines in the loop, round {len(rounds)}: worst margin {report_new.worst[3]:+.3f} of its limit "
+                     f"({'kept' if gained else 'not kept'}; best {max(report.worst[3], report_new.worst[3]):+.3f})")
+        if gained:
+            x, orbit, report = x_new, orbit_new, report_new
+        radius *= 1.5 if gained else 0.4
+    info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples,
+            "line_rounds": rounds}
     return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)
+
+
+LINE_ROUNDS = 16
+"""Searches with the lines' effect in the margins after the straight-line one, at most (n5 in
+a 5 m/s wind becomes flyable in the 12th, 90 s in all; calm plans need none)."""
+LINE_TRUST_RADIUS = 0.05
+"""The first round's box about the current parameters, as a fraction of each (at least 1 unit of
+the normalised parameter): lambda / W, lengths / 100 m, tau_0."""
+LINE_SAMPLES = 64
+"""Phases the line rounds judge margins at: the lines' effect has harmonics up to 8, which the
+search's 24 samples miss (a 0.13 gap to the certified margin)."""
+
+
+def _line_correction(orbit: Orbit, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """DesignProblem.line_correction from a shaped orbit at phases s: the hook offsets and their
+    two phase derivatives, and the line's pull on each carrier beyond minus its load-end force."""
+    ln = orbit.line
+    beyond = ln.hook_force(s) + orbit.force(s) @ orbit.R_ned_from_frd.T
+    return ln.offset(s), ln.offset(s, 1), ln.offset(s, 2), beyond
 
 
 SPEED_RATIO_TARGET = 1.2
@@ -333,8 +379,8 @@ STALL_GAIN = 2e-4
 """SLSQP stops when the worst normalised margin gained less than STALL_GAIN in STALL_ITERS iterations."""
 
 
-def design(m: Mission) -> Design:
-    """Plan a mission with its design.method."""
+def design(m: Mission, progress=None) -> Design:
+    """Plan a mission with its design.method (progress: see design_fixed_wing)."""
     if m.design.method == "paper":
         return design_paper(m)
-    return design_fixed_wing(m)
+    return design_fixed_wing(m, progress=progress)

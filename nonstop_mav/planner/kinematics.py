@@ -206,7 +206,7 @@ class LineShape:
     force and stretch would put it; hook_force (n, 3) NED, N: the force the line exerts ON the
     carrier (the load end's force plus the line's weight and drag); lines: the physical lines
     flown (physics.line.LineModel); residual_m: how far the offsets are from consistent with
-    the hook velocities they imply (the last fixed-point step, m). Built by
+    the hook velocities they imply (the largest gap at the fit's phases, m). Built by
     planner.lines.with_line_shape."""
 
     offset: TrigSeries

@@ -47,7 +47,8 @@ def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport
     return Plan(m, method, orbit, report, p1, sens, plan_time_s, info)
 
 
-def make_plan(m: Mission) -> Plan:
-    """Design the mission's orbit with its method and check it."""
-    d: Design = design(m)
+def make_plan(m: Mission, progress=None) -> Plan:
+    """Design the mission's orbit with its method and check it (progress(str): long searches'
+    news, see designer.design_fixed_wing)."""
+    d: Design = design(m, progress)
     return checked_plan(m, d.method, d.orbit, d.report, d.plan_time_s, d.info)

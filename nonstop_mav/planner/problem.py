@@ -91,6 +91,11 @@ class DesignProblem:
         self.n_len = self.n if self.free_lengths else 0
         self.dim = self.n_lam + self.n_len + 1 + 2 * M
         self.ratio_max: float | None = None
+        # Lines with weight and drag (planner.lines), frozen from the last shaped orbit at the
+        # samples: the hooks' offsets from the straight line and their two phase derivatives, and
+        # the line's own weight and drag on each carrier ((S, n, 3) each, NED). None: straight lines.
+        self.line_correction: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.trust: tuple[np.ndarray, float] | None = None  # bounds() within a box, see designer
         R = m.load.R_ned_from_frd
         self.R = R
         self.Sm = mass_scaling(m.load.mass_kg, R @ m.load.inertia_kgm2 @ R.T)
@@ -125,6 +130,10 @@ class DesignProblem:
             b += [(lo / 100.0, hi / 100.0)] * self.n
         b += [(0.2, 50.0)]
         b += [(-0.2, 0.2)] * (2 * self.M)
+        if self.trust is not None:  # a box about a centre, in the normalised parameters
+            centre, radius = self.trust
+            b = [(max(c - radius * max(1.0, abs(c)), -np.inf if lo is None else lo),
+                  min(c + radius * max(1.0, abs(c)), np.inf if hi is None else hi)) for c, (lo, hi) in zip(centre, b)]
         return b
 
     def time_law(self, tau0: float, tau_h: np.ndarray) -> TimeLaw:
@@ -151,10 +160,14 @@ class DesignProblem:
         dtau = tau0[:, None] * (tau_h @ self.tau_basis[1].T)
         # Keep cables off zero tension inside the search (q is undefined there).
         u = np.where(np.linalg.norm(u, axis=-1, keepdims=True) < 1e-6, u + 1e-6, u)
+        offset = hook_force = None
+        if self.line_correction is not None:
+            *offset, line_force = self.line_correction
+            hook_force = line_force - u @ self.R.T  # a carrier's own: the structure below holds
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             kin = team_kinematics(u, du, ddu, self.grasp.b_frd_m, lengths[:, None, :], m.cables.stiffness_n_per_m,
                                   1.0 / tau, -dtau / tau**2, m.load.position_ned_m, self.R, m.wind_ned_mps,
-                                  m.aircraft.mass_kg)
+                                  m.aircraft.mass_kg, offset, hook_force)
             cm = carrier_margins(kin, m.aircraft, both_ends=False)
             cols = []
             for name in CARRIER_CONSTRAINTS:

@@ -83,7 +83,9 @@ def _lines(plan: Plan) -> dict | None:
     return {"line": dataclasses.asdict(lm.line), "elastic": dataclasses.asdict(lm.elastic),
             "elastic_length_m": [float(x) for x in lm.elastic_length_m], "density_kgpm3": lm.density_kgpm3,
             "extra_thrust_n": {"mean": float(ex["line_extra_thrust_mean_n"].mean()), "max": float(ex["line_extra_thrust_max_n"].max())},
-            "hook_offset_m_max": float(ex["line_hook_offset_max_m"].max()), "shape_residual_m": ln.residual_m}
+            "hook_offset_m_max": float(ex["line_hook_offset_max_m"].max()), "shape_residual_m": ln.residual_m,
+            # searches after the straight-line one, with the lines' effect in the margins (designer)
+            "design_rounds": len((plan.info or {}).get("line_rounds", []))}
 
 
 def format_table(plan: Plan) -> str:
@@ -119,6 +121,8 @@ def format_table(plan: Plan) -> str:
             f"{sm['hook_tension_n']['max']:.2f} N; the drag costs {sm['lines']['extra_thrust_n']['mean']:.2f} N of thrust on "
             f"average (at most {sm['lines']['extra_thrust_n']['max']:.2f} N); the shape is consistent with the hooks' motion to "
             f"{sm['lines']['shape_residual_m']:.2f} m"
+            + ("" if not sm["lines"]["design_rounds"] else
+               f"; designed with the lines in the loop ({sm['lines']['design_rounds']} rounds after the straight-line search)")
             + ("" if sm["lines"]["shape_residual_m"] <= tb["along_cable_m"] else
                f" -- WARNING: more than the tracking budget's {tb['along_cable_m']:g} m along the cable, the carriers "
                f"will fly off the plan by about that much")]),
