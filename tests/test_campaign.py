@@ -7,9 +7,11 @@ from __future__ import annotations
 import json
 import math
 import os
+import dataclasses
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,7 +24,9 @@ from nonstop_mav.campaign.runs import FIGURES, KILL_ENV
 from nonstop_mav.campaign.spec import draw_run, parse_spec
 from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
+from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission
+from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 N5_FILE = ROOT / "missions" / "n5.yaml"
@@ -49,7 +53,9 @@ factors:
 
 @pytest.mark.parametrize("text, says", [
     ("factors: {gusts: 3}", "factors.gusts: unknown factor"),
-    ("factors: {turbulence_severity: {uniform: [0, 1]}}", "turbulence is not a sweep factor yet: set it in the mission"),
+    ("factors: {turbulence_severity: {uniform: [0, 1]}}", "factors.turbulence_severity: not a factor; use turbulence_wind_at_20ft_mps"),
+    ("factors: {sensor_noise_scale: 2}", "factors.sensor_noise_scale: the mission's sensors are perfect"),  # N5 is ideal
+    ("factors: {model_error_scale: {uniform: [0, 5]}}", "factors.model_error_scale: 5 outside the factor's range 0 to 4"),
     ("factors: {wind_speed_mps: {uniform: [4, 2]}}", "factors.wind_speed_mps.uniform: lo 4 above hi 2"),
     ("factors: {wind_speed_mps: {gauss: [1, 2]}}", "unknown distribution 'gauss'"),
     ("factors: {link_loss: {uniform: [0, 1.5]}}", "factors.link_loss: 1.5 outside the factor's range"),
@@ -89,6 +95,40 @@ def test_each_run_draws_its_own_world_and_the_same_one_every_time(N5):
     np.testing.assert_allclose(np.linalg.norm(np.array(a.world.attachments_frd_m) - b, axis=1), 0.02, rtol=1e-12)
     assert a.world.stiffness_n_per_m in (0.5 * m.cables.stiffness_n_per_m, 2.0 * m.cables.stiffness_n_per_m)
     assert a.world.load_mass_kg is None  # not a factor: the truth is the mission's
+
+
+def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them():
+    """The realistic world's factors: every sensor error figure and model-error sigma scaled, the
+    rest of the suite as it was; the turbulence at the drawn intensity in the mission's model.
+    Flown for 8 s with the same seed: moderate turbulence shakes the carriers off their paths
+    and calm air does not."""
+    m = load_mission(N5_FILE)
+    b = np.array(m.load.attachments_frd_m, float)
+    spec = parse_spec({"factors": {"sensor_noise_scale": 2.0, "model_error_scale": 0.5,
+                                   "turbulence_wind_at_20ft_mps": {"choice": [0.0, 15.43]}}})
+    draws = {d.values["turbulence_wind_at_20ft_mps"]: d for d in (draw_run(spec, m, b, k) for k in range(8))}
+    calm, moderate = draws[0.0], draws[15.43]
+    s, s0 = calm.world.sensors, m.sensors
+    assert s.gnss.horizontal_sigma_m == 2 * s0.gnss.horizontal_sigma_m and s.gnss.rate_hz == s0.gnss.rate_hz
+    assert s.imu.gyro_noise_density_rps_per_rthz == 2 * s0.imu.gyro_noise_density_rps_per_rthz
+    assert s.imu.bias_correlation_time_s == s0.imu.bias_correlation_time_s and s.load_cell.bandwidth_hz == s0.load_cell.bandwidth_hz
+    assert s.baro.drift_m_per_rts == 2 * s0.baro.drift_m_per_rts and s.mag.field_ned_ut == s0.mag.field_ned_ut
+    assert calm.world.model_error.drag_sigma_frac == 0.5 * m.model_error.drag_sigma_frac
+    assert calm.world.air.turbulence is None
+    t = moderate.world.air.turbulence
+    assert (t.model, t.severity, t.wind_at_20ft_mps) == ("dryden", "moderate", 15.43)
+    plan = make_plan(m)
+    out = {}
+    for name, d in (("calm", calm), ("moderate", moderate)):
+        world = dataclasses.replace(d.world, seed=m.seed)  # the same noise and model error draws in both
+        r = fly(plan, FlyOptions(duration_s=8.0, lockstep=True, gcs=None, out=Path(tempfile.mkdtemp()), progress=False,
+                                 free_ports=True, products=False, streamer_log=False, world=world), log=lambda x: None)
+        out[name] = r
+    print({k: (v["carrier_tracking_error_m"], v["simulated_world"]["turbulence"]) for k, v in out.items()})
+    assert out["calm"]["simulated_world"]["turbulence"] is None
+    assert out["moderate"]["simulated_world"]["turbulence"] == "dryden, wind at 20 ft 15.43 m/s"
+    # measured 0.89 m against 0.32 m RMS (2.8x)
+    assert out["moderate"]["carrier_tracking_error_m"]["rms"] > 2 * out["calm"]["carrier_tracking_error_m"]["rms"]
 
 
 def _sweep(args, env=None, **kw):

@@ -24,7 +24,7 @@ ALLOWED = {
     "sim": {"physics", "paper", "carriers", "planner", "files"},
     "plots": {"mission", "planner", "sim"},
     "flight": {"physics", "carriers", "mavlink", "mission", "planner", "plots", "sim", "errors", "files"},
-    "campaign": {"carriers.models", "flight", "mission", "planner", "plots", "errors", "files"},
+    "campaign": {"carriers.models", "physics", "flight", "mission", "planner", "plots", "errors", "files"},
     "cli": {"campaign", "carriers.factory", "flight", "mission", "mavlink.conventions", "mavlink.signing", "mavlink.streamer", "planner", "plots", "errors", "__init__"},
     "__main__": {"cli"},
     "__init__": set(),

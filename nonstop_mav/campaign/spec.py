@@ -12,16 +12,25 @@ many worlds: the truth that differs from what the planner assumed. A sweep file:
       load_mass_scale:    {uniform: [0.9, 1.1]}
       attachment_error_m: {uniform: [0, 0.03]}
       link_loss:          {uniform: [0, 0.05]}
+      turbulence_wind_at_20ft_mps: {choice: [0, 7.72, 15.43]}   # none, light, moderate
+      sensor_noise_scale: {uniform: [0.5, 2]}
+      model_error_scale:  {uniform: [0, 2]}
 
 Factors, all SI: the true mean wind (horizontal, speed and the direction it blows FROM, deg
 from north) in place of the mission's; the lines' true stiffness and the load's true mass as
 multiples of the mission's; each attachment point displaced by this distance in a random
-direction (load FRD); the share of each carrier's incoming packets lost. Without a sweep file
-the campaign is DEFAULT_FACTORS.
+direction (load FRD); the share of each carrier's incoming packets lost; the turbulence's
+intensity as MIL-F-8785C's wind at 20 ft (light 7.72, moderate 15.43, severe 23.15 m/s; 0: none),
+in the mission's turbulence model (Dryden if it has none); every sensor's error figures (noise,
+bias, offset, drift sigmas; not rates or latencies) and every model-error sigma as multiples of
+the mission's (each autopilot's filter is tuned to the sensors it has). Every run draws its own
+noise, model error and turbulence from its own seed in any case. Without a sweep file the
+campaign is DEFAULT_FACTORS.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -36,6 +45,7 @@ from ..errors import InputError
 from ..files import read_text
 from ..flight.fly import World
 from ..mission import Mission
+from ..physics.air import SEVERITY_WIND_AT_20FT_MPS, AirConfig, TurbulenceConfig
 
 FACTORS = {
     "wind_speed_mps": (0.0, 30.0),
@@ -44,16 +54,18 @@ FACTORS = {
     "load_mass_scale": (0.1, 10.0),
     "attachment_error_m": (0.0, 10.0),
     "link_loss": (0.0, 0.95),
+    "turbulence_wind_at_20ft_mps": (0.0, 30.0),
+    "sensor_noise_scale": (0.0, 10.0),
+    "model_error_scale": (0.0, 4.0),  # the shipped 8 % drag sigma stays below a third
 }
 """Each factor and the range its draws must stay in (a draw outside is refused, not clipped)."""
 
 NOT_YET = {
-    "turbulence": "turbulence", "turbulence_severity": "turbulence", "turbulence_seed": "turbulence",
-    "sensor_noise_scale": "sensor noise", "model_error_scale": "model error",
+    "turbulence": "turbulence_wind_at_20ft_mps (the intensity; light 7.72, moderate 15.43, severe 23.15 m/s)",
+    "turbulence_severity": "turbulence_wind_at_20ft_mps (the intensity; light 7.72, moderate 15.43, severe 23.15 m/s)",
+    "turbulence_seed": "nothing: every run draws its own turbulence, noise and model error from its own seed",
 }
-"""Factors the campaign issue names that a sweep cannot draw yet: the realistic world has them,
-but set in the mission (its sensors, model_error and air sections), the same for every run
-except their random draws (each run its own seed). Refused with that reason rather than ignored."""
+"""Names a user may try for what another factor does: refused, pointing to it."""
 
 DEFAULT_FACTORS = {
     "wind_speed_mps": {"uniform": [0.0, 4.0]},
@@ -180,8 +192,7 @@ def parse_spec(data: Any) -> SweepSpec:
     factors = {}
     for name, v in raw.items():
         if name in NOT_YET:
-            raise InputError(f"factors.{name}: {NOT_YET[name]} is not a sweep factor yet: set it in the mission "
-                             f"(sensors, model_error, air); every run draws its own noise, model error and turbulence")
+            raise InputError(f"factors.{name}: not a factor; use {NOT_YET[name]}")
         if name not in FACTORS:
             raise InputError(f"factors.{name}: unknown factor ({', '.join(FACTORS)})")
         factors[name] = _distribution(name, v)
@@ -237,7 +248,50 @@ def draw_run(spec: SweepSpec, m: Mission, b_frd_m: np.ndarray, k: int) -> RunDra
         attach = tuple(tuple(float(x) for x in row) for row in np.asarray(b_frd_m, float) + values["attachment_error_m"] * u)
     # every run its own sensor noise, model error and turbulence (the same for the same run)
     seed = int(np.random.SeedSequence([spec.seed, k, 11]).generate_state(1)[0] % 2**31)
-    return RunDraw(k, values, World(wind, mass, attach, stiffness, seed), values.get("link_loss", 0.0))
+    sensors = model_error = air = None
+    if "sensor_noise_scale" in values:
+        if m.sensors is None:
+            raise InputError("factors.sensor_noise_scale: the mission's sensors are perfect (world: ideal or sensors: "
+                             "ideal): there is no noise to scale")
+        sensors = _scaled(m.sensors, values["sensor_noise_scale"], _SENSOR_ERROR_WORDS)
+    if "model_error_scale" in values:
+        if m.model_error is None:
+            raise InputError("factors.model_error_scale: the mission has no model error (world: ideal or model_error: "
+                             "none): there is none to scale")
+        model_error = _scaled(m.model_error, values["model_error_scale"], ("sigma",))
+    if "turbulence_wind_at_20ft_mps" in values:
+        air = AirConfig(_turbulence(m, values["turbulence_wind_at_20ft_mps"]), m.air.gust)
+    world = World(wind, mass, attach, stiffness, seed, sensors, model_error, air)
+    return RunDraw(k, values, world, values.get("link_loss", 0.0))
+
+
+_SENSOR_ERROR_WORDS = ("sigma", "noise", "instability", "drift")
+"""A sensor figure is an error figure when its name says so (the 1-sigma errors, noise densities,
+bias instabilities and drift rates); rates, latencies, bandwidths, correlation times and the
+magnetic field are not scaled."""
+
+
+def _scaled(cfg, scale: float, words: tuple[str, ...]):
+    """A frozen config dataclass with every float field whose name holds one of `words` times
+    scale, nested configs likewise (None stays None)."""
+    changes = {}
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(v):
+            changes[f.name] = _scaled(v, scale, words)
+        elif isinstance(v, float) and any(w in f.name for w in words):
+            changes[f.name] = v * scale
+    return dataclasses.replace(cfg, **changes)
+
+
+def _turbulence(m: Mission, w20_mps: float) -> TurbulenceConfig | None:
+    """The mission's turbulence model at the intensity of a w20_mps wind at 20 ft (0: none)."""
+    if w20_mps <= 0.0:
+        return None
+    t = m.air.turbulence
+    model = t.model if t is not None and t.model != "none" else "dryden"
+    severity = min(SEVERITY_WIND_AT_20FT_MPS, key=lambda k: abs(SEVERITY_WIND_AT_20FT_MPS[k] - w20_mps))  # its name
+    return TurbulenceConfig(model, severity, float(w20_mps))
 
 
 def fingerprint(mission_source: dict, spec: SweepSpec) -> str:

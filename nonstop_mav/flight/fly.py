@@ -84,13 +84,23 @@ class World:
     """The truth where it differs from what the plan assumed (None: as planned), for campaigns
     that fly one plan in many worlds: the wind (NED, m/s) on the carriers and the load, the
     load's mass (kg) and attachment points (load FRD, m), the lines' axial stiffness (N/m), the
-    seed of the sensors' noise, the model error and the turbulence (None: the mission's)."""
+    seed of the sensors' noise, the model error and the turbulence, and the sensors
+    (carriers.sensing.SensorConfig), model error (carriers.model_error.ModelErrorConfig) and air
+    (physics.air.AirConfig) themselves (None: the mission's)."""
 
     wind_ned_mps: tuple[float, float, float] | None = None
     load_mass_kg: float | None = None
     attachments_frd_m: tuple[tuple[float, float, float], ...] | None = None
     stiffness_n_per_m: float | None = None
     seed: int | None = None
+    sensors: object | None = None
+    model_error: object | None = None
+    air: object | None = None
+
+    def mission(self, m: Mission) -> Mission:
+        """m with this world's sensors, model error and air where it gives them."""
+        changes = {k: getattr(self, k) for k in ("sensors", "model_error", "air") if getattr(self, k) is not None}
+        return dataclasses.replace(m, **changes) if changes else m
 
 
 @dataclass
@@ -206,7 +216,7 @@ def streamer_context():
 def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     """Fly a plan over MAVLink; returns the summary (the `fly --json` object)."""
     say = log or (lambda s: print(s, file=sys.stderr, flush=True))
-    m = plan.mission
+    m = opts.world.mission(plan.mission)  # the world flown: a campaign run's sensors, model error, air
     orbit = plan.orbit
     n = orbit.n
     duration = float(opts.duration_s if opts.duration_s is not None else m.flight.duration_s)
@@ -408,7 +418,8 @@ def _world_flown(m: Mission, orbit) -> dict:
     t = m.air.turbulence
     return {"name": m.world, "sensors": None if m.sensors is None else ("rtk" if m.sensors.gnss.horizontal_sigma_m < 0.1 else "gnss"),
             "load_cell": m.sensors is not None and m.sensors.load_cell is not None, "model_error": m.model_error is not None,
-            "turbulence": None if t is None or t.model == "none" else f"{t.model} {t.severity}", "gust": m.air.gust is not None,
+            "turbulence": None if t is None or t.model == "none" else (
+                f"{t.model} {t.severity}" if t.wind_at_20ft_mps is None else f"{t.model}, wind at 20 ft {t.wind_at_20ft_mps:.2f} m/s"), "gust": m.air.gust is not None,
             "lines": orbit.line is not None}
 
 
@@ -455,7 +466,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "clock": "lockstep" if opts.lockstep else f"wall x{opts.speedup:g}",
         "signing": key_source,
         "world": {k: v for k, v in dataclasses.asdict(opts.world).items() if v is not None},  # where the truth differed from the plan
-        "simulated_world": _world_flown(plan.mission, orbit),
+        "simulated_world": _world_flown(opts.world.mission(plan.mission), orbit),
         "sim_time_s": met["sim_time_s"],
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),
