@@ -11,6 +11,7 @@ through the same code path as `nonstop-mav fly`, with the same seed in every row
     turb light   + light Dryden turbulence alone     turb moderate: moderate alone
     wind 5 m/s   + a 5 m/s mean wind from the north alone (the plan is made for it)
     cables       + lines with weight and drag alone (the plan accounts for them)
+    cables + wind  the lines in the 5 m/s wind: the plan's own world, with perfect sensing
     all light    everything together as missions/n5.yaml ships it: sensing, model error, light
                  turbulence, cables (the default world)
     all moderate the same in moderate turbulence
@@ -53,6 +54,7 @@ ROWS = {
     "turb moderate": {**OFF, "air": {"turbulence": {"severity": "moderate"}}, "line": False},
     "wind 5 m/s": {**OFF, "wind": [-5.0, 0.0, 0.0], "line": False},
     "cables": {**OFF},
+    "cables + wind": {**OFF, "wind": [-5.0, 0.0, 0.0]},
     "all light": {},
     "all moderate": {"air": {"turbulence": {"severity": "moderate"}}},
     "all + wind": {"wind": [-5.0, 0.0, 0.0]},

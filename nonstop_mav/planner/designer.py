@@ -13,6 +13,11 @@ co-rotating with phases psi_i = m theta_i (m coprime to n spreads them evenly an
 net horizontal force and yaw torque on rings), and on even n the two interleaved counter-
 rotating groups at different heights (an exact family for even rings, see docs/design.md). The plan is then checked with
 certified minima (check_orbit), which is the verdict.
+
+The search flies straight lines; the orbit it finds is then shaped for the mission's real lines
+(planner.lines: each hook where its loaded line ends). If that breaks a limit, the search runs
+again with the lines' effect at the current orbit frozen into the margins, in a trust region,
+round after round (LINE_ROUNDS), each round's orbit shaped and checked anew.
 """
 
 from __future__ import annotations
