@@ -51,3 +51,8 @@ world: realistic
 sensors: rtk
 model_error: {mass_sigma_frac: 0.02, lift_slope_sigma_frac: 0.04, drag_sigma_frac: 0.08, thrust_sigma_frac: 0.05}
 air: {turbulence: {model: dryden, severity: light}}
+# The closed-loop load controller (control/load.py; `fly --load-control on`): the team corrects
+# its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its own link
+# (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default). Off by default: it
+# holds the load to 0.2 deg where the error repeats every orbit, not yet in turbulence.
+load_control: off

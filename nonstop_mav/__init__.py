@@ -9,6 +9,7 @@ Layers, lowest first (each imports only from those before it):
   planner   kinematics, constraints, stiffness, the designer, plans and plan files
   sim       the rigid load and cables, fleets, the one simulation loop, logs and metrics
   plots     PNG figures of plans and flights
+  control   the team's load controller (closed-loop load holding)
   flight    the MAVLink-hosted fleet and `nonstop-mav fly`
   cli       the command line
 

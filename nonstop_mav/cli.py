@@ -132,7 +132,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
-                      out=out, progress=not args.quiet, signing=args.signing or "mission", link=link)
+                      out=out, progress=not args.quiet, signing=args.signing or "mission", link=link,
+                      load_control=args.load_control or "mission")
     signal.signal(signal.SIGTERM, _on_sigterm)
     summary = fly(plan, opts)
     if _TERMINATED and summary["status"] != "lost":
@@ -296,6 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     f.add_argument("--out", metavar="DIR", help="where the CSV log, .tlog and plots go (default out/MISSION)")
     f.add_argument("--quiet", action="store_true", help="no progress lines")
+    f.add_argument("--load-control", choices=("on", "off"),
+                   help="the team corrects its orbits from the load's measured pose, over the load's own link (default: the mission's load_control, off)")
     f.add_argument("--signing", metavar="KEY", help="the team's key file, 'auto' (a new key for the flight) or 'off' (default: flight.signing)")
     f.add_argument("--link-loss", type=float, default=0.0, metavar="P", help="drop this share of each carrier's incoming packets")
     f.add_argument("--link-burst-ms", type=float, default=0.0, metavar="MS", help="outages of this length on each carrier's link")

@@ -21,7 +21,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .carriers.model_error import ModelErrorConfig
 from .carriers.models import AircraftModelError, available_models, model_figures, search_path
-from .carriers.sensing import SensorConfig
+from .carriers.sensing import LoadSensorConfig, SensorConfig
 from .errors import InputError
 from .files import read_text
 from .mavlink.conventions import GCS_DEFAULT, LOAD_SYSID, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
@@ -251,6 +251,8 @@ class Mission:
     sensors: SensorConfig | None = None  # None: perfect sensing
     model_error: ModelErrorConfig | None = None  # None: the autopilot's model is the plant
     air: AirConfig = AirConfig(None, None)  # turbulence and gusts over the steady wind
+    load_sensors: LoadSensorConfig = LoadSensorConfig.perfect()  # the load's own pose sensing
+    load_control: bool = False  # the team corrects its orbits from the load's measured pose (control.load)
 
     @property
     def n(self) -> int:
@@ -360,9 +362,11 @@ def _kind(v: Any) -> str:
 
 
 def planning_source(source: dict) -> dict:
-    """What a plan depends on in a mission's YAML: everything but the flight section, as it
-    reads back from JSON (a plan file keeps it that way: mapping keys become strings)."""
-    d = {k: v for k, v in json.loads(json.dumps(source, sort_keys=True)).items() if k != "flight"}
+    """What a plan depends on in a mission's YAML: everything but how it is flown (the flight
+    section, the load's sensing and its control), as it reads back from JSON (a plan file keeps
+    it that way: mapping keys become strings)."""
+    d = {k: v for k, v in json.loads(json.dumps(source, sort_keys=True)).items()
+         if k not in ("flight", "load_sensors", "load_control")}
     d.setdefault("world", "realistic")  # a mission without the key is in the default world
     return d
 
@@ -397,7 +401,7 @@ def parse_mission(data: Any) -> Mission:
     if not isinstance(data, dict):
         raise InputError(f"the mission must be a mapping of keys (name, seed, origin, load, ...), got {_kind(data)}")
     top = r.section(data, "", ("name", "seed", "origin", "load", "cables", "aircraft"),
-                    ("wind", "design", "flight", "world", "sensors", "model_error", "air"))
+                    ("wind", "design", "flight", "world", "sensors", "model_error", "air", "load_sensors", "load_control"))
 
     name = r.string(top, "name", "")
     if name is not None and (name in (".", "..") or any(c in name for c in "/\\\0") or len(name) > 100):
@@ -522,6 +526,11 @@ def parse_mission(data: Any) -> Mission:
         me = top.get("model_error", {})
         model_error = None if me in ("none", None) else _parse_dataclass(r, me, "model_error", ModelErrorConfig())
     air = AirConfig(None, None) if ideal else _parse_air(r, top.get("air", {}))
+    load_sensors = LoadSensorConfig.perfect() if ideal else _parse_dataclass(r, top.get("load_sensors", {}), "load_sensors", LoadSensorConfig())
+    lc = top.get("load_control", "off")
+    if lc not in ("on", "off", True, False):  # YAML 1.1 reads a bare on / off as true / false
+        r.err("load_control", f"must be on or off, got {lc!r}")
+    load_control = lc in ("on", True)
     if cables is not None and ideal:
         cables = dataclasses.replace(cables, line=None, elastic=None)
     if cables is not None and cables.line is not None and cables.elastic is not None:
@@ -537,7 +546,7 @@ def parse_mission(data: Any) -> Mission:
         raise InputError(r.errors)
     return Mission(name=name, seed=int(seed), origin=origin, load=load, cables=cables, aircraft=aircraft,
                    wind_ned_mps=wind, design=design, flight=flight, source=data, world=world, sensors=sensors,
-                   model_error=model_error, air=air)
+                   model_error=model_error, air=air, load_sensors=load_sensors or LoadSensorConfig(), load_control=load_control)
 
 
 def in_world(m: Mission, world: str | None) -> Mission:

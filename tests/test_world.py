@@ -83,6 +83,10 @@ def _with(m, **changes):
     ({"cables__stiffness_n_per_m": 500}, "cables.stiffness_n_per_m: no elastic length gives 500 N/m on a 60 m cable"),
     ({"cables__line__diameter_m": 0}, "cables.line.diameter_m: must be > 0"),
     ({"world": "real"}, "world: must be one of realistic, ideal"),
+    ({"load_control": "maybe"}, "load_control: must be on or off, got 'maybe'"),
+    ({"load_sensors__rate_hz": 0}, "load_sensors.rate_hz: must be > 0"),
+    ({"load_sensors__link_loss_frac": 0.5}, "load_sensors.link_loss_frac: must be <= 0.333"),
+    ({"load_sensors__gyro": 1}, "load_sensors.gyro: unknown key"),
 ])
 def test_a_bad_world_key_is_named_in_one_line(n5, changes, needle):
     with pytest.raises(InputError) as e:
@@ -122,16 +126,22 @@ def _fly_perfectly(m, orbit, lines, duration_s):
     return flight_metrics(simulate(fleet, sim, planned_start(orbit), duration_s, targets=orbit), orbit, skip_s=0.0)
 
 
-def test_perfect_carriers_hold_the_load_on_real_lines_only_with_the_shaped_plan(n5):
-    """Kinematic carriers (exactly on their plan) on the simulator's lumped-mass lines: the plan
-    that moved every hook to where its loaded line ends keeps the load near still; the same
-    load-end forces flown on straight-line hooks drag the load far off."""
-    m, plan = n5
+def _shaped_and_straight(m, plan):
+    """One period of perfect carriers on the simulator's chains: on the plan, and on the same
+    load-end forces with the hooks where straight lines would end."""
     o = plan.orbit
     shaped = _fly_perfectly(m, o, o.line.lines, o.period_s)
     straight = _fly_perfectly(m, dataclasses.replace(o, line=None), o.line.lines, o.period_s)
     print(f"shaped: {shaped['load_position_error_m']} m {shaped['load_attitude_error_deg']} deg; "
           f"straight: {straight['load_position_error_m']} m {straight['load_attitude_error_deg']} deg")
+    return shaped, straight
+
+
+def test_perfect_carriers_hold_the_load_on_real_lines_only_with_the_shaped_plan(n5):
+    """Kinematic carriers (exactly on their plan) on the simulator's lumped-mass lines: the plan
+    that moved every hook to where its loaded line ends keeps the load near still; the same
+    load-end forces flown on straight-line hooks drag the load far off."""
+    shaped, straight = _shaped_and_straight(*n5)
     assert shaped["load_position_error_m"]["rms"] < 0.02  # measured 0.009
     assert shaped["load_attitude_error_deg"]["rms"] < 0.5  # measured 0.23
     assert straight["load_position_error_m"]["rms"] > 0.25  # measured 0.37
@@ -173,11 +183,7 @@ def test_in_wind_the_lines_in_the_loop_make_the_plan_flyable_and_it_holds_the_lo
     assert rounds and rounds[0]["margin"] < 0  # measured -0.041: the straight-line search alone is not flyable
     assert plan.feasible and plan.report.worst[3] > 0.04  # measured +0.079 of its limit after 2 rounds
     assert f"designed with the lines in the loop ({len(rounds)} rounds" in format_table(plan)
-    o = plan.orbit
-    shaped = _fly_perfectly(m, o, o.line.lines, o.period_s)
-    straight = _fly_perfectly(m, dataclasses.replace(o, line=None), o.line.lines, o.period_s)
-    print(f"shaped: {shaped['load_position_error_m']} m {shaped['load_attitude_error_deg']} deg; "
-          f"straight: {straight['load_position_error_m']} m {straight['load_attitude_error_deg']} deg")
+    shaped, straight = _shaped_and_straight(m, plan)
     assert shaped["load_position_error_m"]["rms"] < 0.09  # measured 0.047
     assert shaped["load_attitude_error_deg"]["rms"] < 2.0  # measured 0.99
     assert straight["load_attitude_error_deg"]["rms"] > 5.0  # measured 7.5

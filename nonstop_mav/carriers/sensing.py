@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..physics.rotations import rotvec_to_R
 from ..physics.constants import (
     AIR_DENSITY_SEA_LEVEL_KGPM3,
     GRAVITY_MPS2,
@@ -148,6 +149,29 @@ class SensorConfig:
     mag: MagConfig | None = field(default_factory=MagConfig)
     load_cell: LoadCellConfig | None = field(default_factory=LoadCellConfig)
 
+
+
+@dataclass(frozen=True)
+class LoadSensorConfig:
+    """The load's own GNSS-aided INS: its estimated pose and velocity, sent on the load's own
+    radio link at rate_hz, latency_s after the time it is valid for; 1-sigma errors per axis
+    (white from one output to the next); link_loss_frac: the share of its messages the radio
+    loses. perfect(): the truth at the same rate, no latency, no loss (the ideal world)."""
+
+    # RTK position as the carriers' receiver (u-blox ZED-F9P datasheet, see GnssConfig)
+    horizontal_sigma_m: float = 0.011 * _CEP_TO_SIGMA
+    vertical_sigma_m: float = 0.02
+    velocity_sigma_mps: float = 0.05
+    # roll, pitch and heading of a small dual-antenna GNSS/INS: 0.2 deg (assumption; such units'
+    # datasheets give 0.05-0.5 deg, not verified here)
+    attitude_sigma_deg: float = 0.2
+    rate_hz: float = 10.0
+    latency_s: float = 0.1  # solution computed, packed and sent: assumption
+    link_loss_frac: float = 0.0
+
+    @staticmethod
+    def perfect() -> "LoadSensorConfig":
+        return LoadSensorConfig(0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
 
 
 def _rtk_suite() -> SensorConfig:
@@ -341,3 +365,46 @@ class SensorSuite:
         raw = self.load_cell_scale * tension_n + self.load_cell_offset_n + lc.noise_sigma_n * self._rng_lc.standard_normal()
         self._tension = raw if self._tension is None else self._tension + self._lc_alpha * (raw - self._tension)
         return self._tension
+
+
+# --- the load's own sensing ---------------------------------------------------------------------------
+
+
+class LoadReading(NamedTuple):
+    """One output of the load's GNSS/INS: valid at valid_s, delivered at deliver_s (s, the flight's
+    clock); position, velocity and attitude NED."""
+
+    valid_s: float
+    deliver_s: float
+    pos_ned_m: np.ndarray
+    vel_ned_mps: np.ndarray
+    R_ned_from_frd: np.ndarray
+
+
+class LoadSensor:
+    """The load's GNSS/INS (LoadSensorConfig): sample() with the true state every step makes a
+    reading at rate_hz, with its errors drawn from the seed; delivered(t) hands over the readings
+    whose latency has passed. The link's losses are the radio's (mavlink.udp.LinkImpairment)."""
+
+    def __init__(self, cfg: LoadSensorConfig, seed: int):
+        self.cfg = cfg
+        self.rng = np.random.default_rng([int(seed), 100])  # stream 100: the load's (carriers use 0..n-1)
+        self.next_s = 0.0
+        self.queue: list[LoadReading] = []
+
+    def sample(self, time_s: float, pos_ned_m, vel_ned_mps, R_ned_from_frd) -> None:
+        c = self.cfg
+        if time_s + 1e-9 < self.next_s:
+            return
+        self.next_s = max(self.next_s + 1.0 / c.rate_hz, time_s)
+        n = self.rng.standard_normal(9)
+        pos = np.asarray(pos_ned_m, float) + n[:3] * (c.horizontal_sigma_m, c.horizontal_sigma_m, c.vertical_sigma_m)
+        vel = np.asarray(vel_ned_mps, float) + n[3:6] * c.velocity_sigma_mps
+        R = rotvec_to_R(n[6:] * math.radians(c.attitude_sigma_deg)) @ np.asarray(R_ned_from_frd, float)  # error in NED
+        self.queue.append(LoadReading(time_s, time_s + c.latency_s, pos, vel, R))
+
+    def delivered(self, time_s: float) -> list[LoadReading]:
+        out = []
+        while self.queue and self.queue[0].deliver_s <= time_s + 1e-9:
+            out.append(self.queue.pop(0))
+        return out

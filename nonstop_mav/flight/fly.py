@@ -42,13 +42,14 @@ import numpy as np
 from ..carriers.companion import FailsafeConfig, descent_m
 from ..carriers.factory import make_carriers
 from ..errors import InputError
-from ..mavlink.bridge import LoadPublisher
+from ..carriers.sensing import LoadSensor
+from ..mavlink.bridge import LoadNode, LoadPublisher
 from ..mavlink.conventions import default_endpoints
 from ..mavlink.signing import new_key, read_key, write_key
 from ..mavlink.streamer import StreamerConfig
-from ..mavlink.udp import LinkImpairment
+from ..mavlink.udp import LinkImpairment, UdpSocket
 from ..mission import Mission
-from ..physics.rotations import R_to_euler, quat_to_R, rotation_angle_deg
+from ..physics.rotations import R_to_euler, R_to_quat, quat_to_R, rotation_angle_deg
 from ..planner.lines import PlannedPull
 from ..planner.plan import Plan
 from ..planner.plan_file import save_plan
@@ -121,10 +122,31 @@ class FlyOptions:
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection in the streamer
     connect_timeout_s: float = 30.0
     world: World = field(default_factory=World)
+    load_control: str = "mission"  # "on", "off", or "mission": the mission's load_control
+    load_link_down: tuple[float, float] | None = None  # fault injection: the load's link dead from, until (sim s)
     free_ports: bool = False  # the simulated carriers take any free ports (many flights on one host)
     streamer_log: bool = True  # the streamer's lines on stderr (a campaign's runs keep quiet)
     products: bool = True  # flight.csv and flight.png (a campaign run whose files are not kept skips them)
     on_log: Callable[[FlightLog], None] | None = None  # handed the flight's log (benchmarks that need every step)
+
+
+def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, float] | None = None):
+    """An observer that gives the load's sensor the true state every step and sends what it
+    delivers on the load's link (the sensor keeps its own rate and latency); down: the link
+    is dead in that window (fault injection)."""
+    def observe(rec: StepRecord) -> None:
+        ld = rec.load
+        R = None
+        if rec.time_s + 1e-9 >= sensor.next_s:
+            R = quat_to_R(ld.quat_wxyz)
+            sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R)
+        for r in sensor.delivered(rec.time_s):
+            if down is not None and down[0] <= rec.time_s < down[1]:
+                continue
+            R = quat_to_R(ld.quat_wxyz) if R is None else R
+            # the angular rate as measured now (NED): the INS's gyro, without the pose's latency
+            node.send(rec.time_s, r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_quat(r.R_ned_from_frd), R @ ld.omega_frd_rps)
+    return observe
 
 
 def load_observer(pub: LoadPublisher, orbit):
@@ -261,12 +283,19 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     if opts.free_ports:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 
+    load_control = m.load_control if opts.load_control == "mission" else opts.load_control == "on"
+    node = node_sock = None
+    if load_control:  # the load's sensor node on its own link, for the streamer's load controller
+        node_sock = UdpSocket(bind=("127.0.0.1", 0))
+        ls = m.load_sensors
+        node = LoadNode(node_sock, key, LinkImpairment(ls.link_loss_frac, seed=seed) if ls.link_loss_frac > 0 else None)
     ctx = streamer_context()
     results = ctx.Queue()
     stop = ctx.Event()
     scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
-                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending))
+                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending),
+                          load_endpoint=None if node is None else f"udpout:127.0.0.1:{node_sock.port}")
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
                        kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive
@@ -285,6 +314,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     load_sim = LoadSim(load, b_true, cables, fleet.dt_s, wind, lines=lines, load_air=load_air)
     watch = StreamerWatch(proc, fleet, say)
     observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), orbit), watch]
+    if node is not None:
+        observers.append(load_node_observer(LoadSensor(m.load_sensors, seed), node, opts.load_link_down))
     if opts.progress:
         observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say))
 
@@ -308,6 +339,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         stop.set()
         srep = _streamer_report(proc, results)
         host_stats = fleet.finish()
+        if node_sock is not None:
+            node_sock.close()
         if never_started:
             _remove_new(out, existed)
     if flog is None:
@@ -467,6 +500,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "signing": key_source,
         "world": {k: v for k, v in dataclasses.asdict(opts.world).items() if v is not None},  # where the truth differed from the plan
         "simulated_world": _world_flown(opts.world.mission(plan.mission), orbit),
+        # the streamer's load controller: measurements it used, largest move, events (None: off)
+        "load_control": srep.get("load_control"),
         "sim_time_s": met["sim_time_s"],
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),

@@ -17,6 +17,7 @@ import signal
 import sys
 
 from ..carriers.companion import FailsafeConfig, LoweredTargets
+from ..control.load import LoadController
 from ..mavlink.streamer import StreamReport, Streamer, StreamerConfig
 from ..planner.plan_file import load_plan
 
@@ -44,12 +45,16 @@ class _Stop:
 
 def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, log=None) -> Streamer:
     """A streamer of the plan's orbit that follows a carrier it loses into the team's safe action
-    (failsafe None: no companions, no safe action)."""
+    (failsafe None: no companions, no safe action), with the load controller when the config
+    has a load link (its moves held inside the plan's tracking budget along each cable)."""
     safe = None
     if failsafe is not None:
         def safe(t0, orbit=plan.orbit, fs=failsafe):
             return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
-    return Streamer(plan.orbit, plan.mission.origin, cfg, log=log, safe_action=safe)
+    control = None
+    if cfg.load_endpoint is not None:
+        control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m)
+    return Streamer(plan.orbit, plan.mission.origin, cfg, log=log, safe_action=safe, load_control=control)
 
 
 def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,

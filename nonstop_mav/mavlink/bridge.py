@@ -57,6 +57,7 @@ from .conventions import (
     MODE_MANUAL,
     MODE_NAMES,
     MODE_OFFBOARD,
+    STREAMER_SYSID,
     TELEMETRY_MSGIDS,
     TELEMETRY_PERIODS_S,
     carrier_link_id,
@@ -630,3 +631,49 @@ class LoadPublisher:
             out.append(self.mav.named_value_float_encode(ms, b"ATT_ERR", float(att_err_deg)))
         for msg in out:
             self.outlet.copy(time_s, pack_next(self.mav, msg))
+
+
+class LoadNode:
+    """The load's own sensor node on its own radio link: system LOAD_SYSID, component 2, sending
+    its estimated pose to the team's controller (the streamer) once it has heard the
+    controller's heartbeat, signed with the team key where the controller's is. Each output is
+    one datagram of LOCAL_POSITION_NED and ATTITUDE_QUATERNION with the time it is valid for in
+    time_boot_ms (the link's loss takes or leaves the pair together); the angular rates are the
+    quaternion message's (NED, not body: rollspeed, pitchspeed, yawspeed carry x, y, z)."""
+
+    COMPID = 2
+
+    def __init__(self, sock: UdpSocket, key: bytes | None = None, impairment: LinkImpairment | None = None):
+        self.sock, self.impairment = sock, impairment
+        self.mav = new_parser(LOAD_SYSID, self.COMPID)
+        if key is not None:
+            sign_outgoing(self.mav, key, carrier_link_id(LOAD_SYSID) + 1)
+        self.verifier = Verifier(key)
+        self.parser = new_parser()
+        self.sent = self.dropped = self.refused = 0
+
+    def poll(self) -> None:
+        """Learn the controller's address from its (signed) heartbeat; anything else is ignored."""
+        for data, addr, _ in self.sock.recv_all():
+            for msg in parse_datagram(self.parser, data):
+                if msg.get_type() != "HEARTBEAT" or msg.get_srcSystem() != STREAMER_SYSID:
+                    continue
+                if self.verifier.check(msg.get_msgbuf(), msg.get_srcSystem(), msg.get_srcComponent()) is not None:
+                    self.refused += 1
+                    continue
+                self.sock.add_peer(addr, pin=True)
+
+    def send(self, time_s: float, valid_s: float, pos_ned_m, vel_ned_mps, quat_wxyz, omega_ned_rps) -> None:
+        """One output, valid at valid_s, on the link at time_s (s, the flight's clock; SI, NED)."""
+        self.poll()
+        ms = int(round(valid_s * 1000))
+        p, v, q, w = (np.asarray(a, float) for a in (pos_ned_m, vel_ned_mps, quat_wxyz, omega_ned_rps))
+        pkt = (pack_next(self.mav, self.mav.local_position_ned_encode(ms, *map(float, p), *map(float, v)))
+               + pack_next(self.mav, self.mav.attitude_quaternion_encode(ms, *map(float, q), *map(float, w))))
+        if self.impairment is not None and not self.impairment.started:
+            self.impairment.start(time_s)
+        if self.impairment is not None and not self.impairment.passes(time_s, pkt):
+            self.dropped += 1
+            return
+        self.sock.send(pkt)
+        self.sent += 1

@@ -27,10 +27,12 @@ import numpy as np
 
 from ..carriers.base import TargetSource
 from ..physics.geodesy import GeodeticOrigin, ned_to_geodetic
+from ..physics.rotations import quat_to_R
 from .conventions import (
     IGNORE_YAW,
     IGNORE_YAW_RATE,
     LINK_LOST_AFTER_S,
+    LOAD_SYSID,
     MODE_OFFBOARD,
     SETPOINT_RATE_HZ_DEFAULT,
     STREAMER_COMPID,
@@ -67,6 +69,7 @@ class StreamerConfig:
     key: bytes | None = None  # the team's signing key (None: signing off)
     hold_after_loss_s: float | None = None  # a carrier silent this long after its last message: team safe action (None: never)
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
+    load_endpoint: str | None = None  # the load's sensor node, udpout:HOST:PORT (None: no load link)
 
 
 @dataclass
@@ -84,6 +87,8 @@ class StreamReport:
     refused: dict[str, int] = field(default_factory=dict)
     safe_action_s: float | None = None
     cpu_s: float | None = None  # CPU seconds its process used (set by the process that ran it)
+    load_messages: int = 0  # load measurements handed to the load controller
+    load_control: dict | None = None  # what the load controller did (None: none)
 
 
 class Streamer:
@@ -100,9 +105,13 @@ class Streamer:
     MAX_CLOCK_RATE = {True: 1000.0, False: 1.5}  # lockstep, wall clock (times the speed-up)
 
     def __init__(self, targets: TargetSource, origin: GeodeticOrigin, cfg: StreamerConfig, log=None,
-                 safe_action: Callable[[float], TargetSource] | None = None):
+                 safe_action: Callable[[float], TargetSource] | None = None, load_control=None):
         self.targets, self.origin, self.cfg = targets, origin, cfg
         self.safe_action = safe_action
+        # load_control: observe(t, pos, R, vel, omega) with each load measurement from
+        # cfg.load_endpoint, correction(t) -> (T, n, 3) hook moves added to every setpoint
+        # (control.load.LoadController); None: the plan as it is
+        self.load_control = load_control
         self.n = len(cfg.endpoints)
         self.log = log or (lambda s: print(s, file=sys.stderr, flush=True))
         self.socks = []
@@ -126,6 +135,13 @@ class Streamer:
         self.lost = [False] * self.n
         self.next_tick = [0] * self.n
         self._ticks: dict[int, tuple] = {}
+        self.load_sock = None
+        if cfg.load_endpoint is not None:
+            _, host, port = parse_udp_endpoint(cfg.load_endpoint)
+            self.load_sock = UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port))
+            self.load_parser = new_parser()
+            self._load_half: dict[int, dict] = {}  # time_boot_ms -> the messages of one output so far
+        self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # --- plumbing
     def _send(self, i: int, msg) -> None:
@@ -137,10 +153,49 @@ class Streamer:
     def _heartbeat_all(self) -> None:
         for i in range(self.n):
             self._send(i, self.mav.heartbeat_encode(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE))
+        if self.load_sock is not None:  # the load's node sends to whoever it heard this from
+            self.load_sock.send(pack_next(self.mav, self.mav.heartbeat_encode(
+                M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE)))
+
+    def _receive_load(self) -> None:
+        """The load node's outputs: a LOCAL_POSITION_NED and an ATTITUDE_QUATERNION of one
+        time_boot_ms make one measurement for the load controller; a stranger's, unsigned or
+        malformed packet is refused as on the carriers' links."""
+        for data, addr, _ in self.load_sock.recv_all():
+            if addr != self.load_sock.target and not (addr[1] == self.load_sock.target[1] and self.load_sock.target[0] == "localhost"):
+                self._refuse("datagram from a stranger's address")
+                continue
+            for msg in parse_datagram(self.load_parser, data):
+                t = msg.get_type()
+                if t == "BAD_DATA":
+                    self.report.malformed_received += 1
+                    continue
+                if msg.get_srcSystem() != LOAD_SYSID or t not in ("LOCAL_POSITION_NED", "ATTITUDE_QUATERNION"):
+                    continue
+                why = self.verifier.check(msg.get_msgbuf(), msg.get_srcSystem(), msg.get_srcComponent())
+                if why is not None:
+                    self._refuse(why)
+                    continue
+                half = self._load_half.setdefault(msg.time_boot_ms, {})
+                half[t] = msg
+                if len(half) == 2:
+                    del self._load_half[msg.time_boot_ms]
+                    for old in [k for k in self._load_half if k < msg.time_boot_ms]:
+                        del self._load_half[old]  # a half whose other half was lost
+                    self._observe_load(msg.time_boot_ms / 1000.0, half["LOCAL_POSITION_NED"], half["ATTITUDE_QUATERNION"])
+
+    def _observe_load(self, valid_s: float, lp, aq) -> None:
+        if self.load_control is None:
+            return
+        self.report.load_messages += 1
+        self.load_control.observe(valid_s, np.array([lp.x, lp.y, lp.z]), quat_to_R(np.array([aq.q1, aq.q2, aq.q3, aq.q4])),
+                                  np.array([lp.vx, lp.vy, lp.vz]), np.array([aq.rollspeed, aq.pitchspeed, aq.yawspeed]))
 
     def _receive(self, timeout_s: float) -> None:
-        r, _, _ = select.select(self.socks, [], [], max(timeout_s, 0.0))
+        r, _, _ = select.select(self.socks + ([self.load_sock] if self.load_sock is not None else []), [], [], max(timeout_s, 0.0))
         wall = time.perf_counter()
+        if self.load_sock is not None and self.load_sock in r:
+            self._receive_load()
         for i, s in enumerate(self.socks):
             if s not in r:
                 continue
@@ -210,6 +265,9 @@ class Streamer:
     def _setpoint_msg(self, i: int, j: int):
         pos, vel, acc = self._tick(j)
         p, v, a = pos[i], vel[i], acc[i]
+        if self.load_control is not None:
+            d, rate = self._load_move(j)
+            p, v = p + d[i], v + rate[i]
         ms = tick_ms(j, self.cfg.rate_hz)
         mask = IGNORE_YAW | IGNORE_YAW_RATE
         if self.cfg.frame == "global":
@@ -219,6 +277,17 @@ class Streamer:
                 float(alt), *map(float, v), *map(float, a), 0.0, 0.0)
         return self.mav.set_position_target_local_ned_encode(ms, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED, mask, *map(float, p),
                                                              *map(float, v), *map(float, a), 0.0, 0.0)
+
+    def _load_move(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """The load controller's hook moves at tick j and their rate, (n, 3) NED (m, m/s): computed
+        when tick j is first sent, so every carrier's setpoint of a tick carries the same move."""
+        if j not in self._moves:
+            if len(self._moves) > 1024:
+                self._moves.clear()
+            t, h = self.tick_time(j), 0.05
+            c = self.load_control.correction(np.array([t, t - h, t + h]))
+            self._moves[j] = (c[0], (c[2] - c[1]) / (2 * h))
+        return self._moves[j]
 
     def _send_tick(self, i: int, j: int) -> None:
         stop = self.cfg.stop_sending.get(i)
@@ -348,6 +417,8 @@ class Streamer:
                     self._receive(min(max((self.tick_time(j + 1) - self.now()) / cfg.speedup, 0.0), 0.02))
             self._watch_links()
         self.report.sim_time_s = self.now()
+        if self.load_control is not None:
+            self.report.load_control = self.load_control.summary()
 
     def _watch_links(self) -> None:
         t = self.now()
@@ -363,6 +434,9 @@ class Streamer:
                     # that carrier's companion begins the safe action after its hold: all follow it together
                     t0 = self.last_heard[i] + hold
                     self.targets, self._ticks = self.safe_action(t0), {}
+                    if self.load_control is not None:  # the safe action is flown as it is
+                        self.report.load_control = self.load_control.summary()
+                        self.load_control = None
                     self.report.safe_action_s = round(t0, 3)
                     self.log(f"streamer: the team follows carrier {i} into the safe action at t = {t0:.2f} s")
             elif self.lost[i] and silent < 1.0:

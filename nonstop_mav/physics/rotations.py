@@ -92,6 +92,24 @@ def rotvec_to_R(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(th) * kx + (1.0 - math.cos(th)) * kx @ kx
 
 
+def R_to_rotvec(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (rad) of rotation matrix R, the inverse of rotvec_to_R for angles
+    below pi (from the skew part; near pi the axis from the symmetric part)."""
+    R = np.asarray(R, float)
+    w = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    s = float(np.linalg.norm(w))
+    th = math.atan2(s, float(c))
+    if s < 1e-12:
+        if c > 0:
+            return w  # the identity (to first order)
+        # a half turn: the axis is the column of R + I with the largest norm
+        B = R + np.eye(3)
+        a = B[:, int(np.argmax(np.linalg.norm(B, axis=0)))]
+        return math.pi * a / np.linalg.norm(a)
+    return th * w / s
+
+
 def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
     """The angle (deg) of the rotation taking attitude R_b to R_a (0 when equal)."""
     c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0

@@ -1,0 +1,173 @@
+"""Closed-loop load holding: the team corrects its planned hooks from the load's measured pose.
+
+The plan's own geometry says how the load answers a carrier that flies off its point along its
+cable: xi = X(s) e, with X = K^-1 dW/de (planner.stiffness; 6 x n, metres and radians of load
+pose per metre along each cable, NED) at the orbit's phase s. The controller turns that around:
+from the measured pose error xi it moves each hook along its cable by
+
+    z(t) = z_I(t) + z_R(s(t))        z_I' = -k_I X^+ xi        (integral: steady offsets)
+                                     z_R  per phase, learnt     (repetitive: the orbit's own error)
+
+X^+ the weighted least-squares inverse (a rotation weighed by the load's radius against a
+shift). The repetitive table z_R(s) is the integral of the error seen at that phase, one period
+after the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
+(the filter that keeps it stable where the quasi-static X stops describing the load: near the
+load's own modes), and applied `lag_s` early (what the carriers and the load take to answer).
+Each hook's move is held inside the plan's tracking budget along the cable (what the
+constraints were certified with), so the corrected setpoints stay inside every margin.
+
+Without load measurements for `stale_s` the corrections fade to zero over `fade_s` (the plan
+flown open loop), without a jump, and come back when the measurements do.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..paper.periodic import TWO_PI
+from ..physics.rotations import R_to_rotvec
+from ..planner.kinematics import Orbit
+from ..planner.stiffness import error_wrench, load_stiffness
+
+
+@dataclass(frozen=True)
+class LoadControlConfig:
+    """Gains and limits. integral_rate_per_s: k_I (1/s, well below the load's slowest mode);
+    learning_gain: the share of a period's error the repetitive table takes back per period;
+    harmonics: of the repetitive table; lag_s: how far ahead the table is applied; bins: phase
+    bins of the table; rotation_weight_m_per_rad: how much a radian of tilt counts against a
+    metre of shift; limit_m: the largest move along a cable (None: the plan's tracking budget);
+    stale_s, fade_s: measurements older than stale_s fade the corrections out over fade_s."""
+
+    integral_rate_per_s: float = 0.0
+    damping_s: float = 0.0
+    learning_gain: float = 0.5
+    harmonics: int = 2
+    lag_s: float = 0.5
+    bins: int = 64
+    rotation_weight_m_per_rad: float = 1.0
+    limit_m: float | None = None
+    stale_s: float = 2.0  # above the streamer's lead (0.5 s), the latency and a few lost outputs
+    fade_s: float = 5.0
+
+
+class LoadController:
+    """The team's load controller for one orbit: observe(t, pos, R) with each load measurement,
+    correction(t) -> every hook's move (n, 3) NED m; targets(t) is the plan's with the moves
+    added (a TargetSource)."""
+
+    def __init__(self, orbit: Orbit, cfg: LoadControlConfig = LoadControlConfig(), limit_m: float | None = None,
+                 phases: int = 256):
+        self.orbit, self.cfg = orbit, cfg
+        self.limit_m = cfg.limit_m if cfg.limit_m is not None else limit_m
+        n = orbit.n
+        s = TWO_PI * np.arange(phases) / phases
+        kin = orbit.at_phase(s)
+        k = orbit.cables.stiffness_n_per_m
+        K = load_stiffness(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k)
+        X = np.linalg.solve(K, error_wrench(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k))  # (S, 6, n)
+        W = np.diag([1.0, 1.0, 1.0] + [cfg.rotation_weight_m_per_rad] * 3)
+        self._inv = np.linalg.pinv(W @ X) @ W  # (S, n, 6): e = inv xi, least squares
+        self._dir = kin.q_frd @ orbit.R_ned_from_frd.T  # (S, n, 3): unit cable directions, attachment to hook
+        self._phases = phases
+        self.z_int = np.zeros(n)
+        self.z_damp = np.zeros(n)
+        self.z_rep = np.zeros((cfg.bins, n))
+        self._last_t: float | None = None
+        self._last_meas_t: float | None = None
+        self.events: list[tuple[float, str]] = []
+        self._fading = False
+        self.measurements = 0
+        self.move_max_m = 0.0
+
+    # -- geometry at a phase
+    def _index(self, s: np.ndarray) -> np.ndarray:
+        return np.round(np.asarray(s) / TWO_PI * self._phases).astype(int) % self._phases
+
+    def pose_error(self, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray) -> np.ndarray:
+        """xi = (shift m, rotation vector rad), NED, of a measured pose from the held one."""
+        o = self.orbit
+        return np.concatenate([np.asarray(pos_ned_m, float) - o.load_pos_ned_m, R_to_rotvec(np.asarray(R_ned_from_frd) @ o.R_ned_from_frd.T)])
+
+    def observe(self, time_s: float, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray,
+                vel_ned_mps: np.ndarray | None = None, omega_ned_rps: np.ndarray | None = None) -> None:
+        """One load measurement, valid at time_s (s, the flight's clock); with the load's velocity
+        and angular rate (NED) the damping term acts on them."""
+        cfg = self.cfg
+        xi = self.pose_error(pos_ned_m, R_ned_from_frd)
+        dt = 0.0 if self._last_meas_t is None else min(max(time_s - self._last_meas_t, 0.0), cfg.stale_s)
+        if self._fading:
+            if time_s > self.events[-1][0]:
+                self.events.append((time_s, "load measurements back: closing the loop again"))
+            else:  # a move asked for ahead of time saw the gap before this measurement filled it
+                self.events.pop()
+            self._fading = False
+        self._last_meas_t = time_s
+        self.measurements += 1
+        s = float(self.orbit.time_law.phase_of_time(np.array([time_s]))[0]) % TWO_PI
+        e = self._inv[self._index(s)] @ xi  # (n,) the along-cable errors that explain xi
+        self.z_int = self._clip(self.z_int - cfg.integral_rate_per_s * dt * e)
+        if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
+            self.z_damp = -cfg.damping_s * (self._inv[self._index(s)] @ np.concatenate([vel_ned_mps, omega_ned_rps]))
+        # the repetitive table: at the phase whose move this error answers, the share of the
+        # error a period's worth of samples takes back, smoothed to its first harmonics
+        P = self.orbit.period_s
+        s_cause = float(self.orbit.time_law.phase_of_time(np.array([time_s - cfg.lag_s]))[0]) % TWO_PI
+        b = int(s_cause / TWO_PI * cfg.bins) % cfg.bins
+        self.z_rep[b] -= cfg.learning_gain * (dt * cfg.bins / P) * e
+        spec = np.fft.rfft(self.z_rep, axis=0)
+        spec[cfg.harmonics + 1:] = 0.0
+        self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
+
+    def _clip(self, z: np.ndarray) -> np.ndarray:
+        return z if self.limit_m is None else np.clip(z, -self.limit_m, self.limit_m)
+
+    def _fade(self, time_s: float) -> float:
+        """1 while measurements are fresh, falling linearly to 0 over fade_s once they are stale."""
+        if self._last_meas_t is None:
+            return 0.0
+        late = time_s - self._last_meas_t - self.cfg.stale_s
+        if late <= 0.0:
+            return 1.0
+        if not self._fading:
+            self._fading = True
+            self.events.append((self._last_meas_t + self.cfg.stale_s, "no load measurements: fading back to the open-loop plan"))
+        return max(0.0, 1.0 - late / self.cfg.fade_s)
+
+    def move_along_m(self, t_s: np.ndarray) -> np.ndarray:
+        """Each hook's move along its cable at times t_s (T, n), m, the limit held."""
+        t_s = np.atleast_1d(np.asarray(t_s, float))
+        s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
+        # the table is periodic and smooth: interpolate it linearly between bins
+        x = s / TWO_PI * self.cfg.bins
+        i0 = np.floor(x).astype(int) % self.cfg.bins
+        f = (x - np.floor(x))[:, None]
+        rep = (1 - f) * self.z_rep[i0] + f * self.z_rep[(i0 + 1) % self.cfg.bins]
+        fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
+        z = self._clip(fade * (self.z_int[None] + self.z_damp[None] + rep))
+        self.move_max_m = max(self.move_max_m, float(np.abs(z).max()))
+        return z
+
+    def summary(self) -> dict:
+        """What the controller did: measurements taken, the largest move along a cable (m), its
+        limit (m) and its events (time s, what)."""
+        return {"measurements": self.measurements, "move_max_m": self.move_max_m, "limit_m": self.limit_m,
+                "events": [{"time_s": t, "event": e} for t, e in self.events]}
+
+    def correction(self, t_s: np.ndarray) -> np.ndarray:
+        """Every hook's move (T, n, 3), NED m."""
+        t_s = np.atleast_1d(np.asarray(t_s, float))
+        s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
+        return self.move_along_m(t_s)[..., None] * self._dir[self._index(s)]
+
+    def targets(self, t_s: np.ndarray):
+        """The plan's hook targets with the moves: (pos, vel, acc), each (T, n, 3); the velocity
+        gains the moves' rate (a central difference over 0.1 s), the acceleration is the plan's."""
+        t_s = np.atleast_1d(np.asarray(t_s, float))
+        pos, vel, acc = self.orbit.targets(t_s)
+        h = 0.05
+        d = self.correction(t_s)
+        rate = (self.correction(t_s + h) - self.correction(t_s - h)) / (2 * h)
+        return pos + d, vel + rate, acc

@@ -1,0 +1,163 @@
+"""Closed-loop load holding (control/load.py): the controller's learning against the plan's own
+linear model, its limit and its fade without measurements, and whole flights over MAVLink with
+the load's own sensor node on its own link, including that link dropping and coming back."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from harness import ideal_mission
+
+from nonstop_mav.carriers.sensing import LoadSensorConfig
+from nonstop_mav.control.load import LoadControlConfig, LoadController
+from nonstop_mav.flight.fly import FlyOptions, fly
+from nonstop_mav.paper.periodic import TWO_PI
+from nonstop_mav.physics.rotations import R_to_rotvec, quat_to_R, rotation_angle_deg, rotvec_to_R
+from nonstop_mav.planner.plan import make_plan
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_R_to_rotvec_inverts_rotvec_to_R():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        v = rng.normal(size=3)
+        v *= rng.uniform(0.0, 3.1) / np.linalg.norm(v)
+        np.testing.assert_allclose(R_to_rotvec(rotvec_to_R(v)), v, atol=1e-12)
+    half = R_to_rotvec(rotvec_to_R(np.array([0.0, np.pi, 0.0])))
+    assert abs(abs(half[1]) - np.pi) < 1e-9 and np.abs(half[[0, 2]]).max() < 1e-9
+    np.testing.assert_array_equal(R_to_rotvec(np.eye(3)), np.zeros(3))
+
+
+@pytest.fixture(scope="module")
+def n5():
+    m = ideal_mission(ROOT / "missions" / "n5.yaml")
+    return m, make_plan(m)
+
+
+def _linear_flight(ctl: LoadController, disturbance, periods: int, rate_hz: float = 10.0):
+    """The plan's own quasi-static model as the plant: the load's pose error is a periodic
+    disturbance plus X(s) times the hook moves along the cables; the attitude error (deg) per period."""
+    o = ctl.orbit
+    s_grid = TWO_PI * np.arange(ctl._phases) / ctl._phases
+    kin = o.at_phase(s_grid)
+    from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
+    k = o.cables.stiffness_n_per_m
+    X = np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))
+    out = []
+    dt = 1.0 / rate_hz
+    for p in range(periods):
+        worst = 0.0
+        for t in np.arange(p * o.period_s, (p + 1) * o.period_s, dt):
+            s = float(o.time_law.phase_of_time(np.array([t]))[0]) % TWO_PI
+            xi = disturbance(s) + X[ctl._index(s)] @ ctl.move_along_m(np.array([t]))[0]
+            ctl.observe(t, o.load_pos_ned_m + xi[:3], rotvec_to_R(xi[3:]) @ o.R_ned_from_frd)
+            worst = max(worst, float(np.degrees(np.linalg.norm(xi[3:]))))
+        out.append(worst)
+    return out
+
+
+def test_the_learning_removes_a_periodic_error_the_plan_can_explain(n5):
+    """A disturbance the carriers' moves can produce (X times a smooth periodic move of about
+    a decimetre) is learnt away period after period on the plan's own linear model."""
+    _, plan = n5
+    o = plan.orbit
+    ctl = LoadController(o, LoadControlConfig(lag_s=0.0), limit_m=0.26)
+    s_grid = TWO_PI * np.arange(ctl._phases) / ctl._phases
+    rng = np.random.default_rng(0)
+    a, b, c = rng.normal(0.0, 0.06, (3, o.n))
+    from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
+    kin = o.at_phase(s_grid)
+    k = o.cables.stiffness_n_per_m
+    X = np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))
+
+    def disturbance(s):
+        return X[ctl._index(s)] @ (a + b * np.cos(s) + c * np.sin(s))
+
+    worst = _linear_flight(ctl, disturbance, 8)
+    print("worst attitude error per period (deg):", np.round(worst, 3))
+    assert worst[0] > 2.5  # measured 5.1 deg: the disturbance is not small
+    assert worst[-1] < 0.05 * worst[0]  # measured 3.3 % of the first period's after 8 periods (0.61 per period)
+    assert all(w2 <= w1 * 1.001 for w1, w2 in zip(worst, worst[1:]))  # it never grows
+
+
+def test_the_moves_stay_inside_the_limit_and_fade_without_measurements(n5):
+    _, plan = n5
+    o = plan.orbit
+    # a pose error no move inside the limit can remove: the moves saturate at the limit
+    ctl = LoadController(o, LoadControlConfig(), limit_m=0.1)
+    for t in np.arange(0.0, 3 * o.period_s, 0.1):
+        ctl.observe(t, o.load_pos_ned_m + np.array([0.0, 0.0, 1.0]), o.R_ned_from_frd)
+    t_last = 3 * o.period_s - 0.1
+    assert np.abs(ctl.move_along_m(np.linspace(t_last - o.period_s, t_last, 50))).max() == pytest.approx(0.1)
+    # without a limit, the moves after the last measurement: whole for stale_s, then falling
+    # linearly to nothing over fade_s
+    ctl = LoadController(o, LoadControlConfig())
+    for t in np.arange(0.0, 3 * o.period_s, 0.1):
+        ctl.observe(t, o.load_pos_ned_m + np.array([0.0, 0.0, 0.2]), o.R_ned_from_frd)
+    t_last = ctl._last_meas_t
+    stale, fade = ctl.cfg.stale_s, ctl.cfg.fade_s
+    late = np.array([0.5 * stale, stale + 0.25 * fade, stale + 0.75 * fade, stale + fade + 1.0])
+    ratios = []
+    for dt in late:
+        faded = ctl.move_along_m(np.array([t_last + dt]))[0]
+        ctl._last_meas_t = t_last + dt  # the same moment with a fresh measurement
+        fresh = ctl.move_along_m(np.array([t_last + dt]))[0]
+        ctl._last_meas_t = t_last
+        ratios.append(float(np.abs(faded).max() / np.abs(fresh).max()))
+    np.testing.assert_allclose(ratios, [1.0, 0.75, 0.25, 0.0], atol=1e-12)
+    assert "fading back to the open-loop plan" in ctl.events[-1][1]
+    ctl.observe(t_last + late[-1], o.load_pos_ned_m, o.R_ned_from_frd)
+    assert "closing the loop again" in ctl.events[-1][1]
+
+
+def _fly(plan, tmp_path, name, periods, **opts):
+    logs = []
+    s = fly(plan, FlyOptions(duration_s=periods * plan.orbit.period_s, lockstep=True, gcs=None, out=tmp_path / name, progress=False,
+                             free_ports=True, products=False, streamer_log=False, on_log=logs.append, **opts), log=lambda x: None)
+    return s, logs[0]
+
+
+def _attitude_rms_deg(log, orbit, t_from_s):
+    sel = log.time_s >= t_from_s
+    ae = np.array([rotation_angle_deg(quat_to_R(q), orbit.R_ned_from_frd) for q in log.load_quat_wxyz[sel]])
+    return float(np.sqrt(np.mean(ae**2)))
+
+
+def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_path):
+    """Five periods of n5 in the laboratory world over MAVLink: the load's node sends its pose at
+    10 Hz on its own signed link, the streamer's controller learns the orbit's periodic error."""
+    m, plan = n5
+    o = plan.orbit
+    off, log_off = _fly(plan, tmp_path, "off", 5, load_control="off")
+    on, log_on = _fly(plan, tmp_path, "on", 5, load_control="on")
+    last_off, last_on = _attitude_rms_deg(log_off, o, 4 * o.period_s), _attitude_rms_deg(log_on, o, 4 * o.period_s)
+    print(f"last period attitude RMS: off {last_off:.2f} deg, on {last_on:.2f} deg; {on['load_control']}")
+    assert off["load_control"] is None and on["status"] == "ok"
+    assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1001 of 1003 in 100 s
+    assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
+    assert last_off > 4.0  # measured 5.0 deg
+    assert last_on < 0.8  # measured 0.36 deg (0.21 after 10 periods)
+
+
+def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, tmp_path):
+    """The load's telemetry at 10 Hz, 100 ms late, 20 % of it lost, and the link dead for 15 s
+    in the third period: the controller fades to the plan and says so, takes the loop back when
+    the link returns, and the load ends held."""
+    m, plan = n5
+    o = plan.orbit
+    lossy = dataclasses.replace(plan, mission=dataclasses.replace(
+        m, load_sensors=dataclasses.replace(LoadSensorConfig.perfect(), latency_s=0.1, link_loss_frac=0.2)))
+    down = (2.2 * o.period_s, 2.2 * o.period_s + 15.0)
+    s, log = _fly(lossy, tmp_path, "lossy", 6, load_control="on", load_link_down=down)
+    ev = [e["event"] for e in s["load_control"]["events"]]
+    last = _attitude_rms_deg(log, o, 5 * o.period_s)
+    print(s["load_control"], f"last period {last:.2f} deg")
+    assert s["status"] == "ok"
+    assert any("fading back" in e for e in ev) and any("closing the loop again" in e for e in ev)
+    expected = 0.8 * 10 * (6 * o.period_s - 15.0)  # 20 % lost, and nothing for 15 s
+    assert abs(s["load_control"]["measurements"] / expected - 1.0) < 0.05  # measured 848 against 843
+    assert last < 1.0  # measured 0.48 deg (0.36 on a perfect link)
