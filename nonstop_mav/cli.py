@@ -63,8 +63,14 @@ def _progress_to_stderr(line: str) -> None:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     m = load_mission(args.mission, args.world)
-    plan = make_plan(m, _progress_to_stderr)
-    out = _out_dir(args.out)
+    made = args.out is not None and not Path(args.out).exists()
+    out = _out_dir(args.out)  # before planning: a bad folder fails at once
+    try:
+        plan = make_plan(m, _progress_to_stderr)
+    except BaseException:  # interrupted: the folder made for it goes too
+        if made and not any(out.iterdir()):
+            out.rmdir()
+        raise
     written = []
     if out is not None:
         save_plan(plan, out / "plan.json")

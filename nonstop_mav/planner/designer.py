@@ -275,7 +275,8 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     # round's orbit is shaped and checked anew; the region grows after a gain, shrinks after a loss.
     lp = DesignProblem(m, grasp, w, H, M, LINE_SAMPLES)
     radius = LINE_TRUST_RADIUS
-    while orbit.line is not None and not report.feasible and len(rounds) < LINE_ROUNDS:
+    misses = 0  # rounds in a row without a gain: after LINE_MISSES the region is too small to matter
+    while orbit.line is not None and not report.feasible and len(rounds) < LINE_ROUNDS and misses < LINE_MISSES:
         lp.line_correction = _line_correction(orbit, lp.s)
         lp.trust = (x, radius)
         x_new, _, _ = run(lp, x, max_iter)
@@ -288,6 +289,10 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
         if gained:
             x, orbit, report = x_new, orbit_new, report_new
         radius *= 1.5 if gained else 0.4
+        misses = 0 if gained else misses + 1
+    if rounds and not report.feasible and progress is not None:
+        why = "no gain in the last rounds" if misses >= LINE_MISSES else f"the cap of {LINE_ROUNDS} rounds"
+        progress(f"lines in the loop: no flyable plan after {len(rounds)} rounds ({why}); best margin {report.worst[3]:+.3f}")
     info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples,
             "line_rounds": rounds}
     return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)
@@ -295,7 +300,11 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
 
 LINE_ROUNDS = 16
 """Searches with the lines' effect in the margins after the straight-line one, at most (n5 in
-a 5 m/s wind becomes flyable in the 12th, 90 s in all; calm plans need none)."""
+a 5 m/s wind from the west becomes flyable in the 12th, 85 s in all, from the north only in
+the 16th; calm plans need none)."""
+LINE_MISSES = 4
+"""Rounds in a row without a gain after which the rounds stop (the region is then 0.4^4 = 2.6 %
+of what it was)."""
 LINE_TRUST_RADIUS = 0.05
 """The first round's box about the current parameters, as a fraction of each (at least 1 unit of
 the normalised parameter): lambda / W, lengths / 100 m, tau_0."""

@@ -122,7 +122,8 @@ def format_table(plan: Plan) -> str:
             f"average (at most {sm['lines']['extra_thrust_n']['max']:.2f} N); the shape is consistent with the hooks' motion to "
             f"{sm['lines']['shape_residual_m']:.2f} m"
             + ("" if not sm["lines"]["design_rounds"] else
-               f"; designed with the lines in the loop ({sm['lines']['design_rounds']} rounds after the straight-line search)")
+               f"; designed with the lines in the loop ({sm['lines']['design_rounds']} round{'s' if sm['lines']['design_rounds'] > 1 else ''} "
+               "after the straight-line search)")
             + ("" if sm["lines"]["shape_residual_m"] <= tb["along_cable_m"] else
                f" -- WARNING: more than the tracking budget's {tb['along_cable_m']:g} m along the cable, the carriers "
                f"will fly off the plan by about that much")]),
