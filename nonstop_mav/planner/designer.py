@@ -298,10 +298,11 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     return Design("fixed-wing", orbit, report, time.perf_counter() - t0, info)
 
 
-LINE_ROUNDS = 16
+LINE_ROUNDS = 24
 """Searches with the lines' effect in the margins after the straight-line one, at most (n5 in
-a 5 m/s wind from the west becomes flyable in the 12th, 85 s in all, from the north only in
-the 16th; calm plans need none)."""
+a 5 m/s wind from the west becomes flyable in the 12th, 85 s in all, from the north in the
+16th, 2 min, still gaining a few hundredths a round: a slower gain is worth the wait, a hopeless
+one stops after LINE_MISSES; calm plans need none)."""
 LINE_MISSES = 4
 """Rounds in a row without a gain after which the rounds stop (the region is then 0.4^4 = 2.6 %
 of what it was)."""
