@@ -17,6 +17,7 @@ from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.physics.rotations import R_to_rotvec, quat_to_R, rotation_angle_deg, rotvec_to_R
 from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,15 +39,19 @@ def n5():
     return m, make_plan(m)
 
 
+def _plant_X(ctl: LoadController) -> np.ndarray:
+    """The plan's load pose per metre along each cable, (phases, 6, n), on the controller's grid."""
+    o = ctl.orbit
+    kin = o.at_phase(TWO_PI * np.arange(ctl._phases) / ctl._phases)
+    k = o.cables.stiffness_n_per_m
+    return np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))
+
+
 def _linear_flight(ctl: LoadController, disturbance, periods: int, rate_hz: float = 10.0):
     """The plan's own quasi-static model as the plant: the load's pose error is a periodic
     disturbance plus X(s) times the hook moves along the cables; the attitude error (deg) per period."""
     o = ctl.orbit
-    s_grid = TWO_PI * np.arange(ctl._phases) / ctl._phases
-    kin = o.at_phase(s_grid)
-    from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
-    k = o.cables.stiffness_n_per_m
-    X = np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))
+    X = _plant_X(ctl)
     out = []
     dt = 1.0 / rate_hz
     for p in range(periods):
@@ -66,13 +71,9 @@ def test_the_learning_removes_a_periodic_error_the_plan_can_explain(n5):
     _, plan = n5
     o = plan.orbit
     ctl = LoadController(o, LoadControlConfig(lag_s=0.0), limit_m=0.26)
-    s_grid = TWO_PI * np.arange(ctl._phases) / ctl._phases
     rng = np.random.default_rng(0)
     a, b, c = rng.normal(0.0, 0.06, (3, o.n))
-    from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
-    kin = o.at_phase(s_grid)
-    k = o.cables.stiffness_n_per_m
-    X = np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))
+    X = _plant_X(ctl)
 
     def disturbance(s):
         return X[ctl._index(s)] @ (a + b * np.cos(s) + c * np.sin(s))
@@ -140,7 +141,7 @@ def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_
     assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1001 of 1003 in 100 s
     assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
     assert last_off > 4.0  # measured 5.0 deg
-    assert last_on < 0.8  # measured 0.36 deg (0.21 after 10 periods)
+    assert last_on < 0.7  # measured 0.36 deg (0.21 after 10 periods)
 
 
 def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, tmp_path):

@@ -161,7 +161,7 @@ def test_the_shaped_hooks_are_the_lines_own_fixed_point_between_the_samples(n5):
     offset = float(np.abs(o.line.offset(s)).max())
     print(f"gap {gap:.2e} m on offsets up to {offset:.1f} m; residual at the samples {o.line.residual_m:.2e} m")
     assert offset > 8.0  # measured 12.2 m: the lines' shape is not a detail
-    assert gap < 1.2e-4 and o.line.residual_m < 1.2e-4  # measured 5.7e-5 m both
+    assert gap < 1.1e-4 and o.line.residual_m < 1.1e-4  # measured 5.7e-5 m both
 
 
 @pytest.fixture(scope="module")

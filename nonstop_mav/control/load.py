@@ -5,11 +5,13 @@ cable: xi = X(s) e, with X = K^-1 dW/de (planner.stiffness; 6 x n, metres and ra
 pose per metre along each cable, NED) at the orbit's phase s. The controller turns that around:
 from the measured pose error xi it moves each hook along its cable by
 
-    z(t) = z_I(t) + z_R(s(t))        z_I' = -k_I X^+ xi        (integral: steady offsets)
-                                     z_R  per phase, learnt     (repetitive: the orbit's own error)
+    z(t) = z_R(s(t)) + z_D(t)      z_R per phase, learnt (the orbit's own error, steady offsets
+                                   in its mean), z_D = -d X^+ xi' (optional damping, off by default)
 
 X^+ the weighted least-squares inverse (a rotation weighed by the load's radius against a
-shift). The repetitive table z_R(s) is the integral of the error seen at that phase, one period
+shift). A plain integrator of constant moves does not belong here: the cable directions turn
+with the orbit, so a constant move's mean effect is not what X^+ at each phase inverts (it
+made n5's 5.0 deg RMS 6.5 deg); the table, phase by phase, is the consistent form. The repetitive table z_R(s) is the integral of the error seen at that phase, one period
 after the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
 (the filter that keeps it stable where the quasi-static X stops describing the load: near the
 load's own modes), and applied `lag_s` early (what the carriers and the load take to answer).
@@ -34,14 +36,14 @@ from ..planner.stiffness import error_wrench, load_stiffness
 
 @dataclass(frozen=True)
 class LoadControlConfig:
-    """Gains and limits. integral_rate_per_s: k_I (1/s, well below the load's slowest mode);
+    """Gains and limits. damping_s: d, metres of move per m/s of the load's velocity (0: off;
+    0.5 s took n5 in light turbulence from 14.3 to 11.3 deg RMS in-process, 1.5 s lost it);
     learning_gain: the share of a period's error the repetitive table takes back per period;
     harmonics: of the repetitive table; lag_s: how far ahead the table is applied; bins: phase
     bins of the table; rotation_weight_m_per_rad: how much a radian of tilt counts against a
     metre of shift; limit_m: the largest move along a cable (None: the plan's tracking budget);
     stale_s, fade_s: measurements older than stale_s fade the corrections out over fade_s."""
 
-    integral_rate_per_s: float = 0.0
     damping_s: float = 0.0
     learning_gain: float = 0.5
     harmonics: int = 2
@@ -72,10 +74,8 @@ class LoadController:
         self._inv = np.linalg.pinv(W @ X) @ W  # (S, n, 6): e = inv xi, least squares
         self._dir = kin.q_frd @ orbit.R_ned_from_frd.T  # (S, n, 3): unit cable directions, attachment to hook
         self._phases = phases
-        self.z_int = np.zeros(n)
         self.z_damp = np.zeros(n)
         self.z_rep = np.zeros((cfg.bins, n))
-        self._last_t: float | None = None
         self._last_meas_t: float | None = None
         self.events: list[tuple[float, str]] = []
         self._fading = False
@@ -107,10 +107,10 @@ class LoadController:
         self._last_meas_t = time_s
         self.measurements += 1
         s = float(self.orbit.time_law.phase_of_time(np.array([time_s]))[0]) % TWO_PI
-        e = self._inv[self._index(s)] @ xi  # (n,) the along-cable errors that explain xi
-        self.z_int = self._clip(self.z_int - cfg.integral_rate_per_s * dt * e)
+        inv = self._inv[self._index(s)]
+        e = inv @ xi  # (n,) the along-cable errors that explain xi
         if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
-            self.z_damp = -cfg.damping_s * (self._inv[self._index(s)] @ np.concatenate([vel_ned_mps, omega_ned_rps]))
+            self.z_damp = -cfg.damping_s * (inv @ np.concatenate([vel_ned_mps, omega_ned_rps]))
         # the repetitive table: at the phase whose move this error answers, the share of the
         # error a period's worth of samples takes back, smoothed to its first harmonics
         P = self.orbit.period_s
@@ -136,17 +136,19 @@ class LoadController:
             self.events.append((self._last_meas_t + self.cfg.stale_s, "no load measurements: fading back to the open-loop plan"))
         return max(0.0, 1.0 - late / self.cfg.fade_s)
 
-    def move_along_m(self, t_s: np.ndarray) -> np.ndarray:
-        """Each hook's move along its cable at times t_s (T, n), m, the limit held."""
+    def move_along_m(self, t_s: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
+        """Each hook's move along its cable at times t_s (T, n), m, the limit held (s: their
+        phases, if the caller has them)."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
-        s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
+        if s is None:
+            s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
         # the table is periodic and smooth: interpolate it linearly between bins
         x = s / TWO_PI * self.cfg.bins
         i0 = np.floor(x).astype(int) % self.cfg.bins
         f = (x - np.floor(x))[:, None]
         rep = (1 - f) * self.z_rep[i0] + f * self.z_rep[(i0 + 1) % self.cfg.bins]
         fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
-        z = self._clip(fade * (self.z_int[None] + self.z_damp[None] + rep))
+        z = self._clip(fade * (self.z_damp[None] + rep))
         self.move_max_m = max(self.move_max_m, float(np.abs(z).max()))
         return z
 
@@ -160,14 +162,19 @@ class LoadController:
         """Every hook's move (T, n, 3), NED m."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
-        return self.move_along_m(t_s)[..., None] * self._dir[self._index(s)]
+        return self.move_along_m(t_s, s)[..., None] * self._dir[self._index(s)]
+
+    def move_and_rate(self, t_s: np.ndarray, h_s: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+        """Every hook's move (T, n, 3), NED m, and its rate (m/s, a central difference over 2 h_s),
+        in one evaluation: what a setpoint adds to the plan's position and velocity."""
+        t_s = np.atleast_1d(np.asarray(t_s, float))
+        c = self.correction(np.concatenate([t_s, t_s - h_s, t_s + h_s]))
+        T = len(t_s)
+        return c[:T], (c[2 * T:] - c[T:2 * T]) / (2 * h_s)
 
     def targets(self, t_s: np.ndarray):
         """The plan's hook targets with the moves: (pos, vel, acc), each (T, n, 3); the velocity
-        gains the moves' rate (a central difference over 0.1 s), the acceleration is the plan's."""
-        t_s = np.atleast_1d(np.asarray(t_s, float))
+        gains the moves' rate, the acceleration is the plan's (a TargetSource)."""
         pos, vel, acc = self.orbit.targets(t_s)
-        h = 0.05
-        d = self.correction(t_s)
-        rate = (self.correction(t_s + h) - self.correction(t_s - h)) / (2 * h)
+        d, rate = self.move_and_rate(t_s)
         return pos + d, vel + rate, acc

@@ -91,6 +91,12 @@ class StreamReport:
     load_control: dict | None = None  # what the load controller did (None: none)
 
 
+def _from_target(sock: UdpSocket, addr: tuple[str, int]) -> bool:
+    """Whether a datagram came from the address the socket sends to (localhost: any local address
+    on that port)."""
+    return addr == sock.target or (addr[1] == sock.target[1] and sock.target[0] == "localhost")
+
+
 class Streamer:
     """Streams `targets` (hook targets in local NED at `origin`) to the vehicles of cfg.endpoints.
 
@@ -109,7 +115,7 @@ class Streamer:
         self.targets, self.origin, self.cfg = targets, origin, cfg
         self.safe_action = safe_action
         # load_control: observe(t, pos, R, vel, omega) with each load measurement from
-        # cfg.load_endpoint, correction(t) -> (T, n, 3) hook moves added to every setpoint
+        # cfg.load_endpoint, move_and_rate(t) -> hook moves (T, n, 3) added to every setpoint
         # (control.load.LoadController); None: the plan as it is
         self.load_control = load_control
         self.n = len(cfg.endpoints)
@@ -162,7 +168,7 @@ class Streamer:
         time_boot_ms make one measurement for the load controller; a stranger's, unsigned or
         malformed packet is refused as on the carriers' links."""
         for data, addr, _ in self.load_sock.recv_all():
-            if addr != self.load_sock.target and not (addr[1] == self.load_sock.target[1] and self.load_sock.target[0] == "localhost"):
+            if not _from_target(self.load_sock, addr):
                 self._refuse("datagram from a stranger's address")
                 continue
             for msg in parse_datagram(self.load_parser, data):
@@ -200,7 +206,7 @@ class Streamer:
             if s not in r:
                 continue
             for data, addr, _ in s.recv_all():
-                if addr != s.target and not (addr[1] == s.target[1] and s.target[0] == "localhost"):
+                if not _from_target(s, addr):
                     self._refuse("datagram from a stranger's address")
                     continue
                 for msg in parse_datagram(self.parsers[i], data):
@@ -284,9 +290,8 @@ class Streamer:
         if j not in self._moves:
             if len(self._moves) > 1024:
                 self._moves.clear()
-            t, h = self.tick_time(j), 0.05
-            c = self.load_control.correction(np.array([t, t - h, t + h]))
-            self._moves[j] = (c[0], (c[2] - c[1]) / (2 * h))
+            d, rate = self.load_control.move_and_rate(np.array([self.tick_time(j)]))
+            self._moves[j] = (d[0], rate[0])
         return self._moves[j]
 
     def _send_tick(self, i: int, j: int) -> None:
