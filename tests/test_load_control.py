@@ -14,6 +14,7 @@ from harness import ideal_mission
 from nonstop_mav.carriers.sensing import LoadSensorConfig
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.fly import FlyOptions, fly
+from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.physics.rotations import R_to_rotvec, quat_to_R, rotation_angle_deg, rotvec_to_R
 from nonstop_mav.planner.plan import make_plan
@@ -91,7 +92,7 @@ def test_the_moves_stay_inside_the_limit_and_fade_without_measurements(n5):
     # a pose error no move inside the limit can remove: the moves saturate at the limit
     ctl = LoadController(o, LoadControlConfig(), limit_m=0.1)
     for t in np.arange(0.0, 3 * o.period_s, 0.1):
-        ctl.observe(t, o.load_pos_ned_m + np.array([0.0, 0.0, 1.0]), o.R_ned_from_frd)
+        ctl.observe(t, o.load_pos_ned_m + np.array([0.0, 0.0, 0.9]), o.R_ned_from_frd)
     t_last = 3 * o.period_s - 0.1
     assert np.abs(ctl.move_along_m(np.linspace(t_last - o.period_s, t_last, 50))).max() == pytest.approx(0.1)
     # without a limit, the moves after the last measurement: whole for stale_s, then falling
@@ -113,6 +114,43 @@ def test_the_moves_stay_inside_the_limit_and_fade_without_measurements(n5):
     assert "fading back to the open-loop plan" in ctl.events[-1][1]
     ctl.observe(t_last + late[-1], o.load_pos_ned_m, o.R_ned_from_frd)
     assert "closing the loop again" in ctl.events[-1][1]
+
+
+def test_no_move_takes_a_cable_outside_the_carriers_tension_range(n5):
+    """With a tension range tighter than the plan's, each move is cut where the planned hook
+    tension plus the line's stiffness times the move would leave it, phase by phase."""
+    m, plan = n5
+    o = plan.orbit
+    kin = o.at_phase(TWO_PI * np.arange(256) / 256)
+    T = kin.hook_tension_n
+    lo, hi = float(T.min()) - 0.2, float(T.max()) + 0.2  # 4 cm of room at the tightest phases
+    ctl = LoadController(o, LoadControlConfig(), limit_m=0.26, tension_range_n=(lo, hi))
+    for t in np.arange(0.0, 2 * o.period_s, 0.1):  # an error asking for big moves both ways round the orbit
+        ctl.observe(t, o.load_pos_ned_m + np.array([0.3 * np.sin(t), 0.0, 0.5]), o.R_ned_from_frd)
+    t = np.linspace(2 * o.period_s, 3 * o.period_s, 500)
+    z = ctl.move_along_m(t)
+    s = o.time_law.phase_of_time(t) % TWO_PI
+    Tz = o.at_phase(s).hook_tension_n + o.cables.stiffness_n_per_m * z
+    assert Tz.min() >= lo - 0.05 and Tz.max() <= hi + 0.05  # the window is held at the table's phases (256 of them)
+    assert ctl.tension_clipped > 0 and np.abs(z).max() <= 0.26 + 1e-12
+
+
+def test_the_table_is_held_while_the_load_is_far_off_its_pose(n5):
+    """A gust's excursion beyond what the plan's linear model describes (learn_within_deg) is
+    not learnt: the table stays as it was, the controller says so, and learns again after."""
+    _, plan = n5
+    o = plan.orbit
+    ctl = LoadController(o, LoadControlConfig(learn_within_deg=20.0))
+    tilt = lambda deg: rotvec_to_R(np.radians([deg, 0.0, 0.0])) @ o.R_ned_from_frd  # noqa: E731
+    for t in np.arange(0.0, 10.0, 0.1):
+        ctl.observe(t, o.load_pos_ned_m, tilt(5.0))
+    table = ctl.z_rep.copy()
+    for t in np.arange(10.0, 15.0, 0.1):
+        ctl.observe(t, o.load_pos_ned_m, tilt(25.0))
+    np.testing.assert_array_equal(ctl.z_rep, table)
+    assert "learning held" in ctl.events[-1][1] and ctl.paused_s == pytest.approx(5.0, abs=0.11)
+    ctl.observe(15.0, o.load_pos_ned_m, tilt(5.0))
+    assert "learning again" in ctl.events[-1][1] and not np.array_equal(ctl.z_rep, table)
 
 
 def _fly(plan, tmp_path, name, periods, **opts):
@@ -162,3 +200,71 @@ def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, 
     expected = 0.8 * 10 * (6 * o.period_s - 15.0)  # 20 % lost, and nothing for 15 s
     assert abs(s["load_control"]["measurements"] / expected - 1.0) < 0.05  # measured 848 against 843
     assert last < 1.0  # measured 0.48 deg (0.36 on a perfect link)
+
+
+def _goal_errors(log, orbit, ctl):
+    """Position (m) and attitude (deg) error of the load from the controller's goal, per step."""
+    g = np.array([ctl.goal_pose(t) for t in log.time_s])
+    pe = np.linalg.norm(log.load_pos_ned_m - orbit.load_pos_ned_m - g[:, :3], axis=1)
+    ae = np.array([rotation_angle_deg(quat_to_R(q), rotvec_to_R(gi[3:]) @ orbit.R_ned_from_frd) for q, gi in zip(log.load_quat_wxyz, g)])
+    return pe, ae
+
+
+def test_a_new_goal_moves_the_held_load_a_metre_and_holds_it_there(n5):
+    """In-process, laboratory world: after two periods of learning the goal moves 1 m north over
+    10 s; the hooks translate with it and the loop keeps the load on the moving goal."""
+    m, plan = n5
+    o = plan.orbit
+    ctl = LoadController(o, LoadControlConfig(), limit_m=m.design.tracking_budget.along_cable_m)
+    t_step = 2 * o.period_s
+
+    def on_step(rec, load_sim):
+        if ctl._goal is None and rec.time_s >= t_step:
+            ctl.set_goal(rec.time_s, (1.0, 0.0, 0.0), ramp_s=10.0)
+
+    log = fly_in_process(m, o, 3.5 * o.period_s, controller=ctl, on_step=on_step)
+    pe, ae = _goal_errors(log, o, ctl)
+    during, last = log.time_s >= t_step, log.time_s >= 3.0 * o.period_s
+    moved = float(np.mean(log.load_pos_ned_m[last, 0]) - o.load_pos_ned_m[0])
+    before = (log.time_s >= t_step - 0.5 * o.period_s) & (log.time_s < t_step)
+    print(f"moved {moved:.3f} m; from the goal: peak {pe[during].max():.3f} m, last half period max {pe[last].max():.3f} m "
+          f"{ae[last].max():.2f} deg, the half period before the step {pe[before].max():.3f} m {ae[before].max():.2f} deg; {ctl.events}")
+    assert abs(moved - 1.0) < 0.05  # measured 1.024 m
+    assert pe[during].max() < 0.27  # measured 0.151 m
+    # a period on, the error is what the learning (2 periods in) had left: the step adds little
+    assert pe[last].max() < 1.5 * pe[before].max()  # measured 0.094 against 0.074 m before the step
+    assert ae[last].max() < ae[before].max()  # measured 2.00 against 3.18 deg, the learning going on
+    assert "new goal" in ctl.events[-1][1]
+
+
+def test_a_heavier_payload_sags_the_load_as_the_plans_stiffness_says_and_the_loop_lifts_it(n5):
+    """The load's mass steps by 20 % in flight. Open loop it sinks by what the plan's stiffness
+    gives for the extra weight (K^-1 dW, averaged over the orbit); the loop lifts it back as far
+    as its moves inside the tracking budget can."""
+    m, plan = n5
+    o = plan.orbit
+    t_step = 1.0 * o.period_s
+    limit = m.design.tracking_budget.along_cable_m
+
+    def heavier(rec, load_sim):
+        if rec.time_s >= t_step and load_sim.load.mass_kg == m.load.mass_kg:
+            ld = load_sim.load
+            load_sim.set_load(dataclasses.replace(ld, mass_kg=1.2 * ld.mass_kg, inertia_frd_kgm2=1.2 * ld.inertia_frd_kgm2))
+
+    T = 4.0 * o.period_s
+    log_off = fly_in_process(m, o, T, on_step=heavier)
+    ctl = LoadController(o, LoadControlConfig(), limit_m=limit)
+    log_on = fly_in_process(m, o, T, controller=ctl, on_step=heavier)
+    last = log_off.time_s >= T - o.period_s
+    sag_off = float(np.mean(log_off.load_pos_ned_m[last, 2] - o.load_pos_ned_m[2]))
+    sag_on = float(np.mean(log_on.load_pos_ned_m[last, 2] - o.load_pos_ned_m[2]))
+    # the plan's prediction: the extra weight through the load's stiffness, hooks held
+    kin = o.at_phase(np.linspace(0.0, TWO_PI, 64, endpoint=False))
+    K = load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, o.cables.stiffness_n_per_m)
+    dW = np.array([0.0, 0.0, 0.2 * m.load.mass_kg * 9.80665, 0.0, 0.0, 0.0])
+    predicted = float(np.mean(np.linalg.solve(K, dW)[:, 2]))
+    print(f"sag over the last period: open loop {sag_off:.3f} m (plan: {predicted:.3f} m), closed {sag_on:.3f} m; "
+          f"largest move {ctl.move_max_m:.3f} m of {limit} m")
+    assert sag_off == pytest.approx(predicted, rel=0.05)  # measured 0.485 against 0.497 m
+    assert sag_on < 0.5 * sag_off  # measured 0.27 of the open loop's
+    assert ctl.move_max_m == pytest.approx(limit)  # the budget, not the loop, bounds the lift

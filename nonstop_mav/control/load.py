@@ -11,15 +11,26 @@ from the measured pose error xi it moves each hook along its cable by
 X^+ the weighted least-squares inverse (a rotation weighed by the load's radius against a
 shift). A plain integrator of constant moves does not belong here: the cable directions turn
 with the orbit, so a constant move's mean effect is not what X^+ at each phase inverts (it
-made n5's 5.0 deg RMS 6.5 deg); the table, phase by phase, is the consistent form. The repetitive table z_R(s) is the integral of the error seen at that phase, one period
-after the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
+made n5's 5.0 deg RMS 6.5 deg); the table, phase by phase, is the consistent form.
+
+The repetitive table z_R(s) is the integral of the error seen at that phase, one period after
+the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
 (the filter that keeps it stable where the quasi-static X stops describing the load: near the
 load's own modes), and applied `lag_s` early (what the carriers and the load take to answer).
 Each hook's move is held inside the plan's tracking budget along the cable (what the
 constraints were certified with), so the corrected setpoints stay inside every margin.
 
 Without load measurements for `stale_s` the corrections fade to zero over `fade_s` (the plan
-flown open loop), without a jump, and come back when the measurements do.
+flown open loop), without a jump, and come back when the measurements do. While the load is
+further off its pose than the linear model describes (learn_within_deg, learn_within_m: a gust's
+excursion), the table is held: learning from it wound the table to its limits and turned a
+recoverable 40 deg excursion into a lost load (n5, light turbulence, seed 1). control.stability
+gives the loop's linear model and margins.
+
+A new goal pose (set_goal: a shift and a tilt of the held load) is reached by feedforward, ramped
+smoothly over ramp_s: the shift by translating every hook with it (exact: the same cables, the
+same forces, in uniform air), the tilt by the moves X^+ gives for it (inside the same limit); the
+loop then measures the pose against the ramped goal and learns what the feedforward missed.
 """
 
 from __future__ import annotations
@@ -42,7 +53,10 @@ class LoadControlConfig:
     harmonics: of the repetitive table; lag_s: how far ahead the table is applied; bins: phase
     bins of the table; rotation_weight_m_per_rad: how much a radian of tilt counts against a
     metre of shift; limit_m: the largest move along a cable (None: the plan's tracking budget);
-    stale_s, fade_s: measurements older than stale_s fade the corrections out over fade_s."""
+    stale_s, fade_s: measurements older than stale_s fade the corrections out over fade_s;
+    learn_within_deg, learn_within_m: the table learns only from measurements within this
+    attitude and position error (beyond them the load is outside what the plan's linear model
+    describes, a gust's excursion that would wind the table up: it is held as it is)."""
 
     damping_s: float = 0.0
     learning_gain: float = 0.5
@@ -53,6 +67,8 @@ class LoadControlConfig:
     limit_m: float | None = None
     stale_s: float = 2.0  # above the streamer's lead (0.5 s), the latency and a few lost outputs
     fade_s: float = 5.0
+    learn_within_deg: float = 20.0
+    learn_within_m: float = 1.0
 
 
 class LoadController:
@@ -61,7 +77,10 @@ class LoadController:
     added (a TargetSource)."""
 
     def __init__(self, orbit: Orbit, cfg: LoadControlConfig = LoadControlConfig(), limit_m: float | None = None,
-                 phases: int = 256):
+                 phases: int = 256, tension_range_n: tuple[float, float] | None = None):
+        """limit_m: the largest move along a cable (m; cfg.limit_m first); tension_range_n: the
+        carriers' (min, max) hook tension (N), checked against each move at its phase: a move
+        along the cable changes the tension by the line's stiffness times it."""
         self.orbit, self.cfg = orbit, cfg
         self.limit_m = cfg.limit_m if cfg.limit_m is not None else limit_m
         n = orbit.n
@@ -73,6 +92,13 @@ class LoadController:
         W = np.diag([1.0, 1.0, 1.0] + [cfg.rotation_weight_m_per_rad] * 3)
         self._inv = np.linalg.pinv(W @ X) @ W  # (S, n, 6): e = inv xi, least squares
         self._dir = kin.q_frd @ orbit.R_ned_from_frd.T  # (S, n, 3): unit cable directions, attachment to hook
+        lim = np.inf if self.limit_m is None else self.limit_m
+        self._lo, self._hi = np.full((phases, n), -lim), np.full((phases, n), lim)  # each move's window per phase, m
+        if tension_range_n is not None:
+            T = kin.hook_tension_n
+            self._lo = np.maximum(self._lo, (tension_range_n[0] - T) / k)
+            self._hi = np.minimum(self._hi, (tension_range_n[1] - T) / k)
+        self.tension_clipped = 0  # moves the tension window cut short
         self._phases = phases
         self.z_damp = np.zeros(n)
         self.z_rep = np.zeros((cfg.bins, n))
@@ -81,6 +107,30 @@ class LoadController:
         self._fading = False
         self.measurements = 0
         self.move_max_m = 0.0
+        self._paused = False
+        self.paused_s = 0.0  # time the learning was held (the load too far off its pose), s
+        self._goal: tuple[float, float, np.ndarray, np.ndarray] | None = None  # t0 s, ramp s, shift m, rotvec rad
+
+    # -- the goal pose
+    def set_goal(self, time_s: float, shift_ned_m=(0.0, 0.0, 0.0), rotvec_ned_rad=(0.0, 0.0, 0.0), ramp_s: float = 10.0) -> None:
+        """Hold the load shifted by shift_ned_m (m) and turned by rotvec_ned_rad (rad, NED) from
+        the plan's pose, reached over ramp_s from time_s along a smooth (cosine) ramp."""
+        self._goal = (float(time_s), max(float(ramp_s), 1e-9), np.asarray(shift_ned_m, float), np.asarray(rotvec_ned_rad, float))
+        self.events.append((float(time_s), f"new goal: shift {np.round(self._goal[2], 3).tolist()} m, "
+                                           f"tilt {np.degrees(np.linalg.norm(self._goal[3])):.1f} deg over {ramp_s:g} s"))
+
+    def _ramp(self, t_s: np.ndarray) -> np.ndarray:
+        """How far along its ramp the goal is at t_s (0..1), (T,)."""
+        if self._goal is None:
+            return np.zeros(len(t_s))
+        x = np.clip((t_s - self._goal[0]) / self._goal[1], 0.0, 1.0)
+        return 0.5 * (1.0 - np.cos(np.pi * x))
+
+    def goal_pose(self, time_s: float) -> np.ndarray:
+        """The goal's offset from the plan's pose at time_s: (shift m, rotation vector rad), NED."""
+        if self._goal is None:
+            return np.zeros(6)
+        return float(self._ramp(np.array([time_s]))[0]) * np.concatenate([self._goal[2], self._goal[3]])
 
     # -- geometry at a phase
     def _index(self, s: np.ndarray) -> np.ndarray:
@@ -96,7 +146,7 @@ class LoadController:
         """One load measurement, valid at time_s (s, the flight's clock); with the load's velocity
         and angular rate (NED) the damping term acts on them."""
         cfg = self.cfg
-        xi = self.pose_error(pos_ned_m, R_ned_from_frd)
+        xi = self.pose_error(pos_ned_m, R_ned_from_frd) - self.goal_pose(time_s)
         dt = 0.0 if self._last_meas_t is None else min(max(time_s - self._last_meas_t, 0.0), cfg.stale_s)
         if self._fading:
             if time_s > self.events[-1][0]:
@@ -116,13 +166,28 @@ class LoadController:
         P = self.orbit.period_s
         s_cause = float(self.orbit.time_law.phase_of_time(np.array([time_s - cfg.lag_s]))[0]) % TWO_PI
         b = int(s_cause / TWO_PI * cfg.bins) % cfg.bins
+        if np.degrees(np.linalg.norm(xi[3:])) > cfg.learn_within_deg or np.linalg.norm(xi[:3]) > cfg.learn_within_m:
+            if not self._paused:
+                self._paused = True
+                self.events.append((time_s, f"the load {np.degrees(np.linalg.norm(xi[3:])):.0f} deg, {np.linalg.norm(xi[:3]):.2f} m "
+                                            "off its pose: learning held"))
+            self.paused_s += dt
+            return
+        if self._paused:
+            self._paused = False
+            self.events.append((time_s, "the load back near its pose: learning again"))
         self.z_rep[b] -= cfg.learning_gain * (dt * cfg.bins / P) * e
         spec = np.fft.rfft(self.z_rep, axis=0)
         spec[cfg.harmonics + 1:] = 0.0
         self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
 
-    def _clip(self, z: np.ndarray) -> np.ndarray:
-        return z if self.limit_m is None else np.clip(z, -self.limit_m, self.limit_m)
+    def _clip(self, z: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Each move inside its window at its phase: the limit, and the tension range if given."""
+        i = self._index(s)
+        lo, hi = self._lo[i], self._hi[i]
+        lim = np.inf if self.limit_m is None else self.limit_m
+        self.tension_clipped += int(np.sum((z > hi) & (hi < lim)) + np.sum((z < lo) & (lo > -lim)))
+        return np.clip(z, lo, hi)
 
     def _fade(self, time_s: float) -> float:
         """1 while measurements are fresh, falling linearly to 0 over fade_s once they are stale."""
@@ -148,21 +213,28 @@ class LoadController:
         f = (x - np.floor(x))[:, None]
         rep = (1 - f) * self.z_rep[i0] + f * self.z_rep[(i0 + 1) % self.cfg.bins]
         fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
-        z = self._clip(fade * (self.z_damp[None] + rep))
+        z = fade * (self.z_damp[None] + rep)
+        if self._goal is not None:  # the tilt's feedforward: what X^+ moves for it
+            z = z + self._ramp(t_s)[:, None] * (self._inv[self._index(s)][..., 3:] @ self._goal[3])
+        z = self._clip(z, s)
         self.move_max_m = max(self.move_max_m, float(np.abs(z).max()))
         return z
 
     def summary(self) -> dict:
         """What the controller did: measurements taken, the largest move along a cable (m), its
-        limit (m) and its events (time s, what)."""
+        limit (m), how long its learning was held (s) and its events (time s, what)."""
         return {"measurements": self.measurements, "move_max_m": self.move_max_m, "limit_m": self.limit_m,
+                "learning_held_s": self.paused_s, "tension_clipped": self.tension_clipped,
                 "events": [{"time_s": t, "event": e} for t, e in self.events]}
 
     def correction(self, t_s: np.ndarray) -> np.ndarray:
-        """Every hook's move (T, n, 3), NED m."""
+        """Every hook's move (T, n, 3), NED m: along its cable, and the goal's shift."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
-        return self.move_along_m(t_s, s)[..., None] * self._dir[self._index(s)]
+        c = self.move_along_m(t_s, s)[..., None] * self._dir[self._index(s)]
+        if self._goal is not None:  # the shift's feedforward: every hook translated with it
+            c = c + self._ramp(t_s)[:, None, None] * self._goal[2]
+        return c
 
     def move_and_rate(self, t_s: np.ndarray, h_s: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
         """Every hook's move (T, n, 3), NED m, and its rate (m/s, a central difference over 2 h_s),

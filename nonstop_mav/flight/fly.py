@@ -130,6 +130,40 @@ class FlyOptions:
     on_log: Callable[[FlightLog], None] | None = None  # handed the flight's log (benchmarks that need every step)
 
 
+def team_carriers(m: Mission, orbit, kind: str = "jsbsim", wind_ned_mps=None, seed: int | None = None) -> list:
+    """The mission's carriers as a flight flies them: its sensors, model error and air (seeded
+    by `seed`, default the mission's), in the given steady wind (default the mission's), each
+    told the pull its plan puts on it (its load cell's direction, or the whole pull without one)."""
+    wind = np.asarray(m.wind_ned_mps if wind_ned_mps is None else wind_ned_mps, float)
+    carriers = make_carriers(kind, m.n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=wind, sensors=m.sensors,
+                             model_error=m.model_error, seed=m.seed if seed is None else seed, air=m.air)
+    pull = PlannedPull(orbit)
+    for i, c in enumerate(carriers):
+        c.set_planned_pull(pull.of(i))
+    return carriers
+
+
+def team_load_sim(m: Mission, orbit, dt_s: float, world: World | None = None, wind_ned_mps=None, seed: int | None = None,
+                  duration_s: float = 3600.0) -> LoadSim:
+    """The load and its lines as a flight simulates them, the world's truth (World: the true
+    attachments, stiffness and mass) in place of the plan's; the load's air over duration_s."""
+    w = world or World()
+    wind = np.asarray(m.wind_ned_mps if wind_ned_mps is None else wind_ned_mps, float)
+    b_true = orbit.b_frd_m if w.attachments_frd_m is None else np.asarray(w.attachments_frd_m, float)
+    cables = orbit.cables if w.stiffness_n_per_m is None else dataclasses.replace(orbit.cables, stiffness_n_per_m=float(w.stiffness_n_per_m))
+    load = LoadParams.of(m.load)
+    if w.load_mass_kg is not None:
+        load = dataclasses.replace(load, mass_kg=float(w.load_mass_kg))
+    lines = None if orbit.line is None else orbit.line.lines
+    if lines is not None and w.stiffness_n_per_m is not None:
+        # a line of another stiffness than planned: its elastic is that much stiffer (the
+        # line's own compliance, a few percent of the whole, kept)
+        scale = float(w.stiffness_n_per_m) / orbit.cables.stiffness_n_per_m
+        lines = dataclasses.replace(lines, elastic=dataclasses.replace(lines.elastic, stiffness_length_n=lines.elastic.stiffness_length_n * scale))
+    load_air = LoadAir(m.air, wind, -float(orbit.load_pos_ned_m[2]), m.seed if seed is None else seed, 0.0, duration_s + 1.0)
+    return LoadSim(load, b_true, cables, dt_s, wind, lines=lines, load_air=load_air)
+
+
 def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, float] | None = None):
     """An observer that gives the load's sensor the true state every step and sends what it
     delivers on the load's link (the sensor keeps its own rate and latency); down: the link
@@ -255,11 +289,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     wind = np.asarray(w.wind_ned_mps if w.wind_ned_mps is not None else m.wind_ned_mps, float)
     # the carriers first: a model JSBSim cannot load stops the flight before anything is written
     seed = m.seed if w.seed is None else int(w.seed)
-    carriers = make_carriers(opts.carriers, n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=wind,
-                             sensors=m.sensors, model_error=m.model_error, seed=seed, air=m.air)
-    pull = PlannedPull(orbit)
-    for i, c in enumerate(carriers):
-        c.set_planned_pull(pull.of(i))  # its load cell's direction, or the whole pull without one
+    carriers = team_carriers(m, orbit, opts.carriers, wind, seed)
     out = Path(opts.out)
     existed = {p.name for p in out.iterdir()} if out.is_dir() else None
     out.mkdir(parents=True, exist_ok=True)
@@ -299,19 +329,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
                        kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive
-    b_true = orbit.b_frd_m if w.attachments_frd_m is None else np.asarray(w.attachments_frd_m, float)
-    cables = orbit.cables if w.stiffness_n_per_m is None else dataclasses.replace(orbit.cables, stiffness_n_per_m=float(w.stiffness_n_per_m))
-    load = LoadParams.of(m.load)
-    if w.load_mass_kg is not None:
-        load = dataclasses.replace(load, mass_kg=float(w.load_mass_kg))
-    lines = None if orbit.line is None else orbit.line.lines
-    if lines is not None and w.stiffness_n_per_m is not None:
-        # a line of another stiffness than planned: its elastic is that much stiffer (the
-        # line's own compliance, a few percent of the whole, kept)
-        scale = float(w.stiffness_n_per_m) / orbit.cables.stiffness_n_per_m
-        lines = dataclasses.replace(lines, elastic=dataclasses.replace(lines.elastic, stiffness_length_n=lines.elastic.stiffness_length_n * scale))
-    load_air = LoadAir(m.air, wind, -float(orbit.load_pos_ned_m[2]), seed, 0.0, duration + 1.0)
-    load_sim = LoadSim(load, b_true, cables, fleet.dt_s, wind, lines=lines, load_air=load_air)
+    load_sim = team_load_sim(m, orbit, fleet.dt_s, w, wind, seed, duration)
     watch = StreamerWatch(proc, fleet, say)
     observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), orbit), watch]
     if node is not None:

@@ -53,7 +53,9 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
             return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
     control = None
     if cfg.load_endpoint is not None:
-        control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m)
+        ac = plan.mission.aircraft
+        control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m,
+                                 tension_range_n=(ac.tension_min_n, ac.tension_max_n))
     return Streamer(plan.orbit, plan.mission.origin, cfg, log=log, safe_action=safe, load_control=control)
 
 

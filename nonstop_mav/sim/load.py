@@ -151,6 +151,12 @@ class LoadSim:
         self.y = None
         self.time_s = 0.0
 
+    def set_load(self, load: LoadParams) -> None:
+        """A new payload from the next step on (mass, inertia, drag): cargo taken on or dropped in
+        flight. The substeps chosen at start stay (a heavier load only slows the fastest mode)."""
+        self.load = load
+        self.J_inv = load.inertia_inv
+
     # --- set-up
     def hook_forces_at(self, load_state: LoadState, hook_pos_ned_m: np.ndarray, hook_vel_ned_mps: np.ndarray,
                        hook_acc_ned_mps2: np.ndarray | None = None) -> np.ndarray:
