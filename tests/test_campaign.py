@@ -63,6 +63,7 @@ factors:
     ("seed: -1", "seed: a non-negative integer"),
     ("runs: 5", "runs: unknown sweep key"),
     ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),
+    ("load_control: yes please", "load_control: on, off or mission"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, says, N5):
     spec = tmp_path / "s.yaml"
@@ -71,6 +72,14 @@ def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, says, N
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0], err
     assert not (tmp_path / "o" / "runs").exists()  # nothing half-made
+
+
+def test_a_sweep_file_turns_the_load_controller_on_or_off_for_every_run():
+    assert parse_spec({"load_control": True}).load_control == "on"  # YAML 1.1's bare on
+    assert parse_spec({"load_control": "off"}).load_control == "off"
+    assert parse_spec({}).load_control == "mission"
+    # a campaign without the key keeps the fingerprint its store was made with
+    assert "load_control" not in parse_spec({}).as_dict() and parse_spec({"load_control": "on"}).as_dict()["load_control"] == "on"
 
 
 def test_a_normal_tail_outside_a_factors_range_is_refused_before_anything_flies(N5):

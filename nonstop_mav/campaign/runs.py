@@ -93,7 +93,7 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     opts = FlyOptions(duration_s=spec.flight_s(plan.orbit.period_s), lockstep=True, gcs=None, out=fdir,
                       progress=False, world=draw.world, free_ports=True, streamer_log=False,
                       products=keep_files or out is not None,
-                      link=LinkSpec(loss=draw.link_loss, seed=k))
+                      link=LinkSpec(loss=draw.link_loss, seed=k), load_control=spec.load_control)
     cpu0 = time.thread_time()  # this thread's CPU: a Dask worker runs the task in a thread of its own
     try:
         s = fly(plan, opts, log=lambda line: None)

@@ -5,6 +5,7 @@ many worlds: the truth that differs from what the planner assumed. A sweep file:
 
     seed: 1                 # run k draws from numpy's generator seeded with (seed, k)
     periods: 5              # flight length of each run, orbit periods (or duration_s: seconds)
+    load_control: on        # every run with the load controller on or off (default: the mission's)
     factors:                # each a number (fixed) or one distribution:
       wind_speed_mps:     {uniform: [0, 5]}       #   {uniform: [lo, hi]}
       wind_from_deg:      {uniform: [0, 360]}     #   {normal: [mean, sd]}
@@ -102,19 +103,24 @@ class Distribution:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """seed; periods or duration_s (one of them: the flight length of every run); factors."""
+    """seed; periods or duration_s (one of them: the flight length of every run); factors;
+    load_control: every run with the team's load controller "on", "off", or as the mission says."""
 
     seed: int = 1
     periods: float | None = 5.0
     duration_s: float | None = None
     factors: dict[str, Distribution] = field(default_factory=dict)
+    load_control: str = "mission"
 
     def flight_s(self, period_s: float) -> float:
         return float(self.duration_s) if self.duration_s is not None else float(self.periods) * period_s
 
     def as_dict(self) -> dict:
-        return {"seed": self.seed, "periods": self.periods, "duration_s": self.duration_s,
-                "factors": {k: {d.kind: list(d.args)} for k, d in sorted(self.factors.items())}}
+        d = {"seed": self.seed, "periods": self.periods, "duration_s": self.duration_s,
+             "factors": {k: {d.kind: list(d.args)} for k, d in sorted(self.factors.items())}}
+        if self.load_control != "mission":  # (so the stores of campaigns without it keep their fingerprint)
+            d["load_control"] = self.load_control
+        return d
 
 
 def _number(v: Any, where: str) -> float:
@@ -168,9 +174,13 @@ def parse_spec(data: Any) -> SweepSpec:
     if not isinstance(data, dict):
         raise InputError(f"sweep file: a mapping of seed, periods or duration_s, factors; got {type(data).__name__}")
     _names(data, "sweep file")
-    unknown = sorted(set(data) - {"seed", "periods", "duration_s", "factors"})
+    unknown = sorted(set(data) - {"seed", "periods", "duration_s", "factors", "load_control"})
     if unknown:
-        raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors)")
+        raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors, load_control)")
+    lc = data.get("load_control", "mission")
+    lc = {True: "on", False: "off"}.get(lc, lc)  # YAML 1.1 reads a bare on/off as a boolean
+    if lc not in ("on", "off", "mission"):
+        raise InputError(f"load_control: on, off or mission, got {lc!r}")
     seed = data.get("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"seed: a non-negative integer, got {seed!r}")
@@ -196,7 +206,7 @@ def parse_spec(data: Any) -> SweepSpec:
         if name not in FACTORS:
             raise InputError(f"factors.{name}: unknown factor ({', '.join(FACTORS)})")
         factors[name] = _distribution(name, v)
-    return SweepSpec(seed, periods, duration, factors)
+    return SweepSpec(seed, periods, duration, factors, lc)
 
 
 def load_spec(path: str | Path | None) -> SweepSpec:

@@ -1,0 +1,9 @@
+# The load controller's 20-seed Monte Carlo (README, "Holding the load in closed loop"): every
+# run its own turbulence, sensor noise and model error (its own seed), calm air, the loop off.
+#   nonstop-mav sweep missions/n5.yaml --spec benchmarks/sweeps/load-control-off-calm.yaml --runs 20
+seed: 11
+periods: 6
+load_control: off
+factors:
+  model_error_scale: 1.0
+  turbulence_wind_at_20ft_mps: 0
