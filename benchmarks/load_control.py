@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _args import mission_name, positive
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission, parse_mission
 from nonstop_mav.physics.rotations import quat_to_R, rotation_angle_deg
@@ -49,10 +50,12 @@ def errors(log, orbit, t_from_s: float) -> tuple[float, float, float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--periods", type=float, default=10.0)
-    ap.add_argument("--missions", nargs="*", default=["n5", "n10"])
-    ap.add_argument("--rows", nargs="*", default=list(ROWS))
+    ap.add_argument("--periods", type=positive, default=10.0, help="at least 3 (the figures skip the first, then take the last 2)")
+    ap.add_argument("--missions", nargs="+", default=["n5", "n10"], type=mission_name)
+    ap.add_argument("--rows", nargs="+", default=list(ROWS), choices=list(ROWS))
     a = ap.parse_args()
+    if a.periods < 3.0:
+        ap.error(f"--periods: at least 3, got {a.periods:g}")
     print(f"{'mission':7} {'world':13} {'control':7} | {'after 1st period: m rms':>23} {'max':>6} {'deg rms':>7} {'max':>6} | "
           f"{'last 2: m rms':>13} {'max':>6} {'deg rms':>7} {'max':>6} | {'move m':>6} | status", flush=True)
     with tempfile.TemporaryDirectory() as tmp:

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _args import mission_name, positive
 from nonstop_mav.control import stability as st
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.inprocess import fly_in_process
@@ -62,13 +63,15 @@ def sample(log, orbit, ctl: LoadController, times_s: np.ndarray):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--missions", nargs="*", default=["n5"])
-    ap.add_argument("--worlds", nargs="*", default=list(WORLDS))
-    ap.add_argument("--periods", type=float, default=2.0)
-    ap.add_argument("--amplitude", type=float, default=0.1)
+    ap.add_argument("--missions", nargs="+", default=["n5"], type=mission_name)
+    ap.add_argument("--worlds", nargs="+", default=list(WORLDS), choices=list(WORLDS))
+    ap.add_argument("--periods", type=positive, default=2.0, help="per flight; the last one is measured (at least 1.5)")
+    ap.add_argument("--amplitude", type=positive, default=0.1)
     ap.add_argument("--cache", type=Path, default=ROOT / "out" / "benchmarks" / "load_loop",
                     help="keeps the flights' responses; a rerun recomputes the figures from them (delete to fly again)")
     a = ap.parse_args()
+    if a.periods < 1.5:
+        ap.error(f"--periods: at least 1.5, got {a.periods:g}")
     for name in a.missions:
         for world in a.worlds:
             src = load_mission(ROOT / "missions" / f"{name}.yaml").source

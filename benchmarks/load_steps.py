@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _args import mission_name, positive
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.mission import load_mission, parse_mission
@@ -73,11 +74,11 @@ def goal_errors(log, orbit, ctl, case: str, t_step_s: float):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--missions", nargs="*", default=["n5"])
-    ap.add_argument("--worlds", nargs="*", default=list(WORLDS))
-    ap.add_argument("--cases", nargs="*", default=list(CASES))
-    ap.add_argument("--settle", type=float, default=3.0, help="periods of learning before the step")
-    ap.add_argument("--after", type=float, default=4.0, help="periods flown after the step")
+    ap.add_argument("--missions", nargs="+", default=["n5"], type=mission_name)
+    ap.add_argument("--worlds", nargs="+", default=list(WORLDS), choices=list(WORLDS))
+    ap.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    ap.add_argument("--settle", type=positive, default=3.0, help="periods of learning before the step")
+    ap.add_argument("--after", type=positive, default=4.0, help="periods flown after the step")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmarks" / "load_steps.png")
     a = ap.parse_args()
     import matplotlib

@@ -1,5 +1,7 @@
-"""What bounds the load loop in turbulence: where the load's error comes from, at what
-frequencies, and what any feedback through these carriers could take back.
+"""What bounds the load loop in turbulence: the load's error, its sources and what feedback can take back.
+
+Where the load's error comes from, at what frequencies, and what any feedback through these
+carriers could take back.
 
 Flies the mission open loop (lockstep over MAVLink, `fly`'s own path) for `--periods` periods in
 the given world and splits the load's attitude error (rotation vector, NED):
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import welch
 
+from _args import mission_name, positive
 from nonstop_mav.control.load import LoadController
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission, parse_mission
@@ -41,11 +44,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mission", default="n5")
-    ap.add_argument("--periods", type=float, default=6.0)
-    ap.add_argument("--severity", default="light", help="light, moderate or none")
-    ap.add_argument("--taus", type=float, nargs="*", default=[0.3, 0.6, 0.9, 1.2])
+    ap.add_argument("--mission", default="n5", type=mission_name)
+    ap.add_argument("--periods", type=positive, default=6.0, help="at least 3 (the first is the start's transient)")
+    ap.add_argument("--severity", default="light", choices=["none", "light", "moderate", "severe"])
+    ap.add_argument("--taus", type=positive, nargs="+", default=[0.3, 0.6, 0.9, 1.2])
     a = ap.parse_args()
+    if a.periods < 3.0:
+        ap.error(f"--periods: at least 3, got {a.periods:g}")
     src = load_mission(ROOT / "missions" / f"{a.mission}.yaml").source
     src["air"] = "none" if a.severity == "none" else {"turbulence": {"model": "dryden", "severity": a.severity}}
     m = parse_mission(src)

@@ -528,7 +528,7 @@ def parse_mission(data: Any) -> Mission:
     air = AirConfig(None, None) if ideal else _parse_air(r, top.get("air", {}))
     load_sensors = LoadSensorConfig.perfect() if ideal else _parse_dataclass(r, top.get("load_sensors", {}), "load_sensors", LoadSensorConfig())
     lc = top.get("load_control", "off")
-    if lc not in ("on", "off", True, False):  # YAML 1.1 reads a bare on / off as true / false
+    if not (isinstance(lc, bool) or (isinstance(lc, str) and lc in ("on", "off"))):  # YAML 1.1 reads a bare on / off as true / false
         r.err("load_control", f"must be on or off, got {lc!r}")
     load_control = lc in ("on", True)
     if cables is not None and ideal:

@@ -64,6 +64,7 @@ factors:
     ("runs: 5", "runs: unknown sweep key"),
     ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),
     ("load_control: yes please", "load_control: on, off or mission"),
+    ("load_control: [on]", "load_control: on, off or mission"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, says, N5):
     spec = tmp_path / "s.yaml"

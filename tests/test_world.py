@@ -84,6 +84,7 @@ def _with(m, **changes):
     ({"cables__line__diameter_m": 0}, "cables.line.diameter_m: must be > 0"),
     ({"world": "real"}, "world: must be one of realistic, ideal"),
     ({"load_control": "maybe"}, "load_control: must be on or off, got 'maybe'"),
+    ({"load_control": 1}, "load_control: must be on or off, got 1"),  # 1 == True in Python, not on in the file
     ({"load_sensors__rate_hz": 0}, "load_sensors.rate_hz: must be > 0"),
     ({"load_sensors__link_loss_frac": 0.5}, "load_sensors.link_loss_frac: must be <= 0.333"),
     ({"load_sensors__gyro": 1}, "load_sensors.gyro: unknown key"),

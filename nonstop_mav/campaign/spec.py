@@ -178,8 +178,9 @@ def parse_spec(data: Any) -> SweepSpec:
     if unknown:
         raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors, load_control)")
     lc = data.get("load_control", "mission")
-    lc = {True: "on", False: "off"}.get(lc, lc)  # YAML 1.1 reads a bare on/off as a boolean
-    if lc not in ("on", "off", "mission"):
+    if isinstance(lc, bool):  # YAML 1.1 reads a bare on/off as a boolean
+        lc = "on" if lc else "off"
+    if not isinstance(lc, str) or lc not in ("on", "off", "mission"):
         raise InputError(f"load_control: on, off or mission, got {lc!r}")
     seed = data.get("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:

@@ -70,6 +70,15 @@ class LoadControlConfig:
     learn_within_deg: float = 20.0
     learn_within_m: float = 1.0
 
+    def __post_init__(self):
+        ok = (all(np.isfinite(v) and v >= 0.0 for v in (self.damping_s, self.lag_s, self.stale_s, self.learn_within_deg,
+                                                          self.learn_within_m, self.rotation_weight_m_per_rad))
+              and 0.0 < self.learning_gain < 2.0 and self.fade_s > 0.0 and self.harmonics >= 0
+              and self.bins >= 2 * self.harmonics + 2 and (self.limit_m is None or self.limit_m > 0.0))
+        if not ok:
+            raise ValueError(f"LoadControlConfig: gains and times finite and not negative, 0 < learning_gain < 2 "
+                             f"(the loop diverges at 2 on its own model), fade_s > 0, bins > 2 harmonics + 1, limit_m > 0: {self}")
+
 
 class LoadController:
     """The team's load controller for one orbit: observe(t, pos, R) with each load measurement,
@@ -108,13 +117,19 @@ class LoadController:
         self.measurements = 0
         self.move_max_m = 0.0
         self._paused = False
+        self.rejected = 0  # measurements refused (not finite)
         self.paused_s = 0.0  # time the learning was held (the load too far off its pose), s
         self._goal: tuple[float, float, np.ndarray, np.ndarray] | None = None  # t0 s, ramp s, shift m, rotvec rad
 
     # -- the goal pose
     def set_goal(self, time_s: float, shift_ned_m=(0.0, 0.0, 0.0), rotvec_ned_rad=(0.0, 0.0, 0.0), ramp_s: float = 10.0) -> None:
         """Hold the load shifted by shift_ned_m (m) and turned by rotvec_ned_rad (rad, NED) from
-        the plan's pose, reached over ramp_s from time_s along a smooth (cosine) ramp."""
+        the plan's pose, reached over ramp_s from time_s along a smooth (cosine) ramp.
+        ValueError for a goal that is not finite or a ramp that is not positive."""
+        if not (np.all(np.isfinite(shift_ned_m)) and np.all(np.isfinite(rotvec_ned_rad)) and np.isfinite(time_s)
+                and np.isfinite(ramp_s) and ramp_s > 0.0):
+            raise ValueError(f"set_goal: a finite goal and a positive ramp, got shift {shift_ned_m}, tilt {rotvec_ned_rad}, "
+                             f"time {time_s}, ramp {ramp_s}")
         self._goal = (float(time_s), max(float(ramp_s), 1e-9), np.asarray(shift_ned_m, float), np.asarray(rotvec_ned_rad, float))
         self.events.append((float(time_s), f"new goal: shift {np.round(self._goal[2], 3).tolist()} m, "
                                            f"tilt {np.degrees(np.linalg.norm(self._goal[3])):.1f} deg over {ramp_s:g} s"))
@@ -146,6 +161,13 @@ class LoadController:
         """One load measurement, valid at time_s (s, the flight's clock); with the load's velocity
         and angular rate (NED) the damping term acts on them."""
         cfg = self.cfg
+        parts = [np.asarray(time_s, float), np.asarray(pos_ned_m, float), np.asarray(R_ned_from_frd, float)]
+        parts += [np.asarray(v, float) for v in (vel_ned_mps, omega_ned_rps) if v is not None]
+        if not all(np.all(np.isfinite(p)) for p in parts):  # one bad reading must not poison the table
+            self.rejected += 1
+            if self.rejected == 1:
+                self.events.append((float(time_s) if np.isfinite(time_s) else float("nan"), "a load measurement that is not finite: refused"))
+            return
         xi = self.pose_error(pos_ned_m, R_ned_from_frd) - self.goal_pose(time_s)
         dt = 0.0 if self._last_meas_t is None else min(max(time_s - self._last_meas_t, 0.0), cfg.stale_s)
         if self._fading:
@@ -224,7 +246,7 @@ class LoadController:
         """What the controller did: measurements taken, the largest move along a cable (m), its
         limit (m), how long its learning was held (s) and its events (time s, what)."""
         return {"measurements": self.measurements, "move_max_m": self.move_max_m, "limit_m": self.limit_m,
-                "learning_held_s": self.paused_s, "tension_clipped": self.tension_clipped,
+                "learning_held_s": self.paused_s, "tension_clipped": self.tension_clipped, "refused": self.rejected,
                 "events": [{"time_s": t, "event": e} for t, e in self.events]}
 
     def correction(self, t_s: np.ndarray) -> np.ndarray:

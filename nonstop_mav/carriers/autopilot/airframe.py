@@ -37,6 +37,8 @@ class Table1D:
     def inverse(self, target: float, lo: float, hi: float) -> float:
         """x in [lo, hi] with y(x) = target, for y rising on [lo, hi]; clamped to the ends."""
         ya, yhi = self(lo), self(hi)
+        if not math.isfinite(target):  # NaN passes no comparison: the walk below would never end
+            raise ValueError(f"inverse of a non-finite target {target!r}")
         if target <= ya:
             return lo
         if target >= yhi:
