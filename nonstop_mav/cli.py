@@ -9,6 +9,7 @@ interrupted (Ctrl-C), 143 terminated (SIGTERM).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -57,6 +58,17 @@ def _out_dir(arg: str | None) -> Path | None:
     return out
 
 
+@contextlib.contextmanager
+def _taken_back_if_empty(made: Path | None):
+    """A folder made for a job goes again if the job fails or is interrupted before writing to it."""
+    try:
+        yield
+    except BaseException:
+        if made is not None and made.is_dir() and not any(made.iterdir()):
+            made.rmdir()
+        raise
+
+
 def _progress_to_stderr(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
@@ -65,12 +77,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     m = load_mission(args.mission, args.world)
     made = args.out is not None and not Path(args.out).exists()
     out = _out_dir(args.out)  # before planning: a bad folder fails at once
-    try:
+    with _taken_back_if_empty(out if made else None):
         plan = make_plan(m, _progress_to_stderr)
-    except BaseException:  # interrupted: the folder made for it goes too
-        if made and not any(out.iterdir()):
-            out.rmdir()
-        raise
     written = []
     if out is not None:
         save_plan(plan, out / "plan.json")
@@ -132,8 +140,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
     signing = args.signing or m.flight.signing
     if signing not in ("auto", "off"):
         read_key(signing)  # a bad key file fails before anything is written
-    out = _out_dir(args.out or str(Path("out") / m.name))  # before planning: a bad folder fails at once
-    m, plan = _mission_and_plan(args)
+    out_arg = args.out or str(Path("out") / m.name)
+    made = not Path(out_arg).exists()
+    out = _out_dir(out_arg)  # before planning: a bad folder fails at once
+    with _taken_back_if_empty(out if made else None):
+        m, plan = _mission_and_plan(args)
     if not plan.feasible:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,

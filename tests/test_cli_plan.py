@@ -44,3 +44,11 @@ def test_plan_table_and_paper_method_not_flyable(tmp_path):
     header = r.stdout.splitlines()[1]
     for col in ("airspeed", "bank", "fpa", "tension", "cable", "closest"):
         assert col in header
+
+
+def test_fly_with_another_missions_plan_is_refused_and_leaves_no_folder(tmp_path):
+    assert run("plan", "missions/n5.yaml", "--world", "ideal", "--out", str(tmp_path / "p5")).returncode == 0
+    out = tmp_path / "fly10"
+    r = run("fly", "missions/n10.yaml", "--plan", str(tmp_path / "p5" / "plan.json"), "--out", str(out))
+    assert r.returncode == 2 and "made for another mission" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
