@@ -334,3 +334,15 @@ def test_the_modelled_delay_margin_separates_converging_from_growing_flights(n5)
     print("inside:", np.round(inside, 3), "outside:", np.round(outside, 3))
     assert inside[-1] < 0.1 * inside[0]
     assert outside[-1] > outside[3]
+
+
+def test_a_closed_loop_lockstep_flight_is_the_same_flight_bit_for_bit(n5, tmp_path):
+    """The load's measurements reach the controller by the vehicles' clock, not by when the
+    streamer's process happened to read them: two flights of one plan and seed are identical."""
+    m, plan = n5
+    lossy = dataclasses.replace(plan, mission=dataclasses.replace(
+        m, load_sensors=dataclasses.replace(LoadSensorConfig.perfect(), latency_s=0.1, link_loss_frac=0.2)))
+    a = _fly(lossy, tmp_path, "a", 1, load_control="on")[1]
+    b = _fly(lossy, tmp_path, "b", 1, load_control="on")[1]
+    np.testing.assert_array_equal(a.load_pos_ned_m, b.load_pos_ned_m)
+    np.testing.assert_array_equal(a.hook_pos_ned_m, b.hook_pos_ned_m)

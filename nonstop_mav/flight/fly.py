@@ -325,7 +325,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     scfg = StreamerConfig(endpoints=list(opts.streamer_endpoints or endpoints), rate_hz=rate, frame=opts.frame, lockstep=opts.lockstep, speedup=opts.speedup,
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
                           hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending),
-                          load_endpoint=None if node is None else f"udpout:127.0.0.1:{node_sock.port}")
+                          load_endpoint=None if node is None else f"udpout:127.0.0.1:{node_sock.port}",
+                          load_latency_s=m.load_sensors.latency_s)
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
                        kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive

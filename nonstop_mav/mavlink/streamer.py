@@ -70,6 +70,7 @@ class StreamerConfig:
     hold_after_loss_s: float | None = None  # a carrier silent this long after its last message: team safe action (None: never)
     stop_sending: dict[int, float] = field(default_factory=dict)  # fault injection: carrier -> sim time
     load_endpoint: str | None = None  # the load's sensor node, udpout:HOST:PORT (None: no load link)
+    load_latency_s: float = 0.1  # lockstep: the load sensor's latency, for the measurements' deterministic cut-off
 
 
 @dataclass
@@ -147,6 +148,7 @@ class Streamer:
             self.load_sock = UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port))
             self.load_parser = new_parser()
             self._load_half: dict[int, dict] = {}  # time_boot_ms -> the messages of one output so far
+            self._load_pending: list[tuple] = []  # lockstep: measurements received, not yet due
         self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # --- plumbing
@@ -194,8 +196,26 @@ class Streamer:
         if self.load_control is None:
             return
         self.report.load_messages += 1
-        self.load_control.observe(valid_s, np.array([lp.x, lp.y, lp.z]), quat_to_R(np.array([aq.q1, aq.q2, aq.q3, aq.q4])),
-                                  np.array([lp.vx, lp.vy, lp.vz]), np.array([aq.rollspeed, aq.pitchspeed, aq.yawspeed]))
+        m = (valid_s, np.array([lp.x, lp.y, lp.z]), quat_to_R(np.array([aq.q1, aq.q2, aq.q3, aq.q4])),
+             np.array([lp.vx, lp.vy, lp.vz]), np.array([aq.rollspeed, aq.pitchspeed, aq.yawspeed]))
+        if self.cfg.lockstep:
+            self._load_pending.append(m)
+        else:
+            self.load_control.observe(*m)
+
+    def _feed_load_control(self, tick_s: float) -> None:
+        """Lockstep: give the controller, in time order, every measurement the load's node sent
+        before the vehicles' clock reached tick_s - lead (valid that long before, less the
+        sensor's latency and a margin of a few steps). Those are in the load socket once the
+        clock that released the tick was heard, so the moves of a tick do not depend on how the
+        processes were scheduled: the same flight, bit for bit."""
+        self._receive_load()
+        cut = tick_s - self.cfg.lead_s - self.cfg.load_latency_s - 0.05
+        due = sorted((m for m in self._load_pending if m[0] <= cut), key=lambda m: m[0])
+        if due:
+            self._load_pending = [m for m in self._load_pending if m[0] > cut]
+            for m in due:
+                self.load_control.observe(*m)
 
     def _receive(self, timeout_s: float) -> None:
         r, _, _ = select.select(self.socks + ([self.load_sock] if self.load_sock is not None else []), [], [], max(timeout_s, 0.0))
@@ -290,6 +310,8 @@ class Streamer:
         if j not in self._moves:
             if len(self._moves) > 1024:
                 self._moves.clear()
+            if self.cfg.lockstep:
+                self._feed_load_control(self.tick_time(j))
             d, rate = self.load_control.move_and_rate(np.array([self.tick_time(j)]))
             self._moves[j] = (d[0], rate[0])
         return self._moves[j]
