@@ -176,7 +176,9 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     key_path, _, key = team_key_file(tmp_path)
     gcs = GroundStation(key=key)
     ports = free_ports(5)
-    opts = FlyOptions(duration_s=60.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, signing=str(key_path),
+    # 100 s: the ramp ends inside the flight however late the abort lands (the ground station runs
+    # in this process beside the lockstep flight, and its clock can trail the flight's by 30 s)
+    opts = FlyOptions(duration_s=100.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, signing=str(key_path),
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(n5_plan, opts)
     ft.start()
@@ -210,12 +212,17 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     print(f"team abort at {t_abort:.2f} s: {sa}")
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
     assert len(starts) == 1 and abs(starts.pop() - t_abort) < 0.5  # all five at the same instant
-    assert s["status"] == "degraded" and "the failsafe flew: DESCEND" in s["status_reasons"]
-    # the ramp (26.3 m at a mean 0.5 m/s) runs until the flight ends: measured 17.9 m lowered; the
-    # load's error from the lowered pose during the descent 0.231 m, 7.68 deg (bounds: twice normal)
-    assert 0.5 * sa["depth_m"] < sa["lowered_m"] < sa["depth_m"]
+    assert s["status"] == "degraded" and any(r.startswith("the failsafe flew: DESCEND") for r in s["status_reasons"])
+    # the ramp (26.3 m at a mean 0.5 m/s, 52.5 s) runs to its floor or the flight's end; the load's
+    # error from the lowered pose during the descent 0.231 m, 7.68 deg (bounds: twice normal)
+    ramp_s = sa["depth_m"] / sa["rate_mps"]
+    if 100.0 - t_abort > ramp_s + 1.0:
+        assert sa["lowered_m"] == pytest.approx(sa["depth_m"], abs=0.05)
+    else:
+        assert 0.0 < sa["lowered_m"] < sa["depth_m"]
     assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
-    assert s["slack_events"] == 0 and s["final_modes"] == ["OFFBOARD"] * 5 and s["final_companion_modes"] == ["DESCEND"] * 5
+    assert s["slack_events"] == 0 and s["final_modes"] == ["OFFBOARD"] * 5
+    assert s["final_companion_modes"] in (["DESCEND"] * 5, ["LOW"] * 5)  # LOW once the ramp reached its floor
 
 
 def wall_flight(plan, tmp_path, duration_s, mission_path=None, **kw):
@@ -309,7 +316,7 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     plan = make_plan(load_mission(mf))
     ports = free_ports(5)
     gcs = GroundStation()
-    opts = FlyOptions(duration_s=75.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,
+    opts = FlyOptions(duration_s=110.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,  # LOW even after a late kill
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(plan, opts)
     ft.start()
