@@ -158,7 +158,7 @@ def test_the_table_is_held_while_the_load_is_far_off_its_pose(n5):
     # a reading that is not finite (a broken sensor, a corrupt packet) is refused, not learnt
     table = ctl.z_rep.copy()
     ctl.observe(15.1, np.full(3, np.nan), tilt(5.0))
-    ctl.observe(15.2, o.load_pos_ned_m, tilt(5.0) * np.inf)
+    ctl.observe(15.2, o.load_pos_ned_m, np.full((3, 3), np.inf))
     np.testing.assert_array_equal(ctl.z_rep, table)
     assert ctl.summary()["refused"] == 2 and "not finite" in ctl.events[-1][1]
     assert np.all(np.isfinite(ctl.move_along_m(np.array([15.3]))))
