@@ -28,8 +28,8 @@ import numpy as np
 from _args import mission_name, positive
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission, parse_mission
-from nonstop_mav.physics.rotations import quat_to_R, rotation_angle_deg
 from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.sim.metrics import load_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 ROWS = {
@@ -43,8 +43,7 @@ ROWS = {
 def errors(log, orbit, t_from_s: float) -> tuple[float, float, float, float]:
     """Load position and attitude error RMS and max (m, deg) from t_from_s on."""
     sel = log.time_s >= t_from_s
-    pe = np.linalg.norm(log.load_pos_ned_m[sel] - orbit.load_pos_ned_m, axis=1)
-    ae = np.array([rotation_angle_deg(quat_to_R(q), orbit.R_ned_from_frd) for q in log.load_quat_wxyz[sel]])
+    pe, ae = (x[sel] for x in load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd))
     return float(np.sqrt(np.mean(pe**2))), float(pe.max()), float(np.sqrt(np.mean(ae**2))), float(ae.max())
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -43,7 +44,7 @@ WORLDS = {"ideal": {"world": "ideal"}, "calm": {"air": "none"}}  # calm: the rea
 def fixed_table(ctl: LoadController, c: np.ndarray) -> LoadController:
     """A controller that flies the table of coefficients c and never fades (a TargetSource)."""
     f = copy.deepcopy(ctl)
-    f.cfg = LoadControlConfig(**{**f.cfg.__dict__, "stale_s": 1e12})
+    f.cfg = dataclasses.replace(f.cfg, stale_s=1e12)
     f.z_rep = st.table_of(ctl, c)
     f._last_meas_t = 0.0
     return f

@@ -28,8 +28,9 @@ from _args import mission_name, positive
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.mission import load_mission, parse_mission
-from nonstop_mav.physics.rotations import quat_to_R, rotation_angle_deg, rotvec_to_R
+from nonstop_mav.physics.rotations import rotvec_to_R
 from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.sim.metrics import load_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = {"ideal": {"world": "ideal"}, "calm": {"air": "none"}}
@@ -60,16 +61,14 @@ def fly_step(m, orbit, case: str, control: bool, t_step_s: float, duration_s: fl
 
 def goal_errors(log, orbit, ctl, case: str, t_step_s: float):
     """Position (m) and attitude (deg) error from the goal at every logged step (open loop: the
-    goal the loop would have been given)."""
+    goal the loop would have been given, ramped as set_goal ramps it)."""
     shift, rot, _, _ = CASES[case]
-    if ctl is not None and ctl._goal is not None:
-        g = np.array([ctl.goal_pose(t) for t in log.time_s])
-    else:
-        x = np.clip((log.time_s - t_step_s) / 10.0, 0.0, 1.0)
-        g = (0.5 * (1.0 - np.cos(np.pi * x)))[:, None] * np.concatenate([shift, rot])[None]
-    pe = np.linalg.norm(log.load_pos_ned_m - orbit.load_pos_ned_m - g[:, :3], axis=1)
-    ae = np.array([rotation_angle_deg(quat_to_R(q), rotvec_to_R(gi[3:]) @ orbit.R_ned_from_frd) for q, gi in zip(log.load_quat_wxyz, g)])
-    return pe, ae
+    if ctl is None or ctl._goal is None:
+        ctl = LoadController(orbit)
+        if np.any(shift) or np.any(rot):
+            ctl.set_goal(t_step_s, shift, rot, ramp_s=10.0)
+    g = np.array([ctl.goal_pose(t) for t in log.time_s])
+    return load_errors(log, orbit.load_pos_ned_m + g[:, :3], np.array([rotvec_to_R(v) for v in g[:, 3:]]) @ orbit.R_ned_from_frd)
 
 
 def main() -> None:

@@ -20,9 +20,10 @@ from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.paper.periodic import TWO_PI
-from nonstop_mav.physics.rotations import R_to_rotvec, quat_to_R, rotation_angle_deg, rotvec_to_R
+from nonstop_mav.physics.rotations import R_to_rotvec, rotvec_to_R
 from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
+from nonstop_mav.sim.metrics import load_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -172,8 +173,7 @@ def _fly(plan, tmp_path, name, periods, **opts):
 
 
 def _attitude_rms_deg(log, orbit, t_from_s):
-    sel = log.time_s >= t_from_s
-    ae = np.array([rotation_angle_deg(quat_to_R(q), orbit.R_ned_from_frd) for q in log.load_quat_wxyz[sel]])
+    ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)[1][log.time_s >= t_from_s]
     return float(np.sqrt(np.mean(ae**2)))
 
 
@@ -216,9 +216,7 @@ def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, 
 def _goal_errors(log, orbit, ctl):
     """Position (m) and attitude (deg) error of the load from the controller's goal, per step."""
     g = np.array([ctl.goal_pose(t) for t in log.time_s])
-    pe = np.linalg.norm(log.load_pos_ned_m - orbit.load_pos_ned_m - g[:, :3], axis=1)
-    ae = np.array([rotation_angle_deg(quat_to_R(q), rotvec_to_R(gi[3:]) @ orbit.R_ned_from_frd) for q, gi in zip(log.load_quat_wxyz, g)])
-    return pe, ae
+    return load_errors(log, orbit.load_pos_ned_m + g[:, :3], np.array([rotvec_to_R(v) for v in g[:, 3:]]) @ orbit.R_ned_from_frd)
 
 
 def test_a_new_goal_moves_the_held_load_a_metre_and_holds_it_there(n5):

@@ -117,7 +117,7 @@ class LoadController:
         self.measurements = 0
         self.move_max_m = 0.0
         self._paused = False
-        self.rejected = 0  # measurements refused (not finite)
+        self.refused = 0  # measurements refused (not finite)
         self.paused_s = 0.0  # time the learning was held (the load too far off its pose), s
         self._goal: tuple[float, float, np.ndarray, np.ndarray] | None = None  # t0 s, ramp s, shift m, rotvec rad
 
@@ -164,8 +164,8 @@ class LoadController:
         parts = [np.asarray(time_s, float), np.asarray(pos_ned_m, float), np.asarray(R_ned_from_frd, float)]
         parts += [np.asarray(v, float) for v in (vel_ned_mps, omega_ned_rps) if v is not None]
         if not all(np.all(np.isfinite(p)) for p in parts):  # one bad reading must not poison the table
-            self.rejected += 1
-            if self.rejected == 1:
+            self.refused += 1
+            if self.refused == 1:
                 self.events.append((float(time_s) if np.isfinite(time_s) else float("nan"), "a load measurement that is not finite: refused"))
             return
         xi = self.pose_error(pos_ned_m, R_ned_from_frd) - self.goal_pose(time_s)
@@ -203,13 +203,18 @@ class LoadController:
         spec[cfg.harmonics + 1:] = 0.0
         self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
 
-    def _clip(self, z: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """Each move inside its window at its phase: the limit, and the tension range if given."""
+    def _clip(self, z: np.ndarray, s: np.ndarray, tally: int) -> np.ndarray:
+        """Each move inside its window at its phase: the limit, and the tension range if given;
+        the first `tally` rows are counted (the setpoints' own times, not a rate's side samples)."""
         i = self._index(s)
         lo, hi = self._lo[i], self._hi[i]
         lim = np.inf if self.limit_m is None else self.limit_m
-        self.tension_clipped += int(np.sum((z > hi) & (hi < lim)) + np.sum((z < lo) & (lo > -lim)))
-        return np.clip(z, lo, hi)
+        zt, lt, ht = z[:tally], lo[:tally], hi[:tally]
+        self.tension_clipped += int(np.sum((zt > ht) & (ht < lim)) + np.sum((zt < lt) & (lt > -lim)))
+        z = np.clip(z, lo, hi)
+        if tally:
+            self.move_max_m = max(self.move_max_m, float(np.abs(z[:tally]).max()))
+        return z
 
     def _fade(self, time_s: float) -> float:
         """1 while measurements are fresh, falling linearly to 0 over fade_s once they are stale."""
@@ -223,9 +228,10 @@ class LoadController:
             self.events.append((self._last_meas_t + self.cfg.stale_s, "no load measurements: fading back to the open-loop plan"))
         return max(0.0, 1.0 - late / self.cfg.fade_s)
 
-    def move_along_m(self, t_s: np.ndarray, s: np.ndarray | None = None) -> np.ndarray:
+    def move_along_m(self, t_s: np.ndarray, s: np.ndarray | None = None, tally: int | None = None) -> np.ndarray:
         """Each hook's move along its cable at times t_s (T, n), m, the limit held (s: their
-        phases, if the caller has them)."""
+        phases, if the caller has them; tally: how many leading times count in the summary,
+        default all)."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         if s is None:
             s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
@@ -238,22 +244,20 @@ class LoadController:
         z = fade * (self.z_damp[None] + rep)
         if self._goal is not None:  # the tilt's feedforward: what X^+ moves for it
             z = z + self._ramp(t_s)[:, None] * (self._inv[self._index(s)][..., 3:] @ self._goal[3])
-        z = self._clip(z, s)
-        self.move_max_m = max(self.move_max_m, float(np.abs(z).max()))
-        return z
+        return self._clip(z, s, len(t_s) if tally is None else tally)
 
     def summary(self) -> dict:
         """What the controller did: measurements taken, the largest move along a cable (m), its
         limit (m), how long its learning was held (s) and its events (time s, what)."""
         return {"measurements": self.measurements, "move_max_m": self.move_max_m, "limit_m": self.limit_m,
-                "learning_held_s": self.paused_s, "tension_clipped": self.tension_clipped, "refused": self.rejected,
+                "learning_held_s": self.paused_s, "tension_clipped": self.tension_clipped, "refused": self.refused,
                 "events": [{"time_s": t, "event": e} for t, e in self.events]}
 
-    def correction(self, t_s: np.ndarray) -> np.ndarray:
+    def correction(self, t_s: np.ndarray, tally: int | None = None) -> np.ndarray:
         """Every hook's move (T, n, 3), NED m: along its cable, and the goal's shift."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
-        c = self.move_along_m(t_s, s)[..., None] * self._dir[self._index(s)]
+        c = self.move_along_m(t_s, s, tally)[..., None] * self._dir[self._index(s)]
         if self._goal is not None:  # the shift's feedforward: every hook translated with it
             c = c + self._ramp(t_s)[:, None, None] * self._goal[2]
         return c
@@ -262,8 +266,8 @@ class LoadController:
         """Every hook's move (T, n, 3), NED m, and its rate (m/s, a central difference over 2 h_s),
         in one evaluation: what a setpoint adds to the plan's position and velocity."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
-        c = self.correction(np.concatenate([t_s, t_s - h_s, t_s + h_s]))
         T = len(t_s)
+        c = self.correction(np.concatenate([t_s, t_s - h_s, t_s + h_s]), tally=T)
         return c[:T], (c[2 * T:] - c[T:2 * T]) / (2 * h_s)
 
     def targets(self, t_s: np.ndarray):

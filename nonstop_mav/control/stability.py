@@ -82,13 +82,13 @@ def learning_step(ctl: LoadController, times_s: np.ndarray, xi: np.ndarray) -> n
     return coefficients_of(c, c.z_rep)
 
 
-def learning_map(ctl: LoadController, response: Response, times_s: np.ndarray, gain_scale: float = 1.0) -> np.ndarray:
-    """M = I - gain_scale A P (m, m), column by column from the response to unit coefficients.
+def learning_map(ctl: LoadController, response: Response, times_s: np.ndarray) -> np.ndarray:
+    """M = I - A P (m, m), column by column from the response to unit coefficients.
     A is linear in xi, so one pass per coefficient gives A P exactly."""
     m = ctl.orbit.n * (2 * ctl.cfg.harmonics + 1)
     eps = 1e-3  # m: the columns from millimetre moves, well inside the range the controller learns from
     AP = np.stack([-learning_step(ctl, times_s, response(eps * e)) / eps for e in np.eye(m)], axis=1)
-    return np.eye(m) - gain_scale * AP
+    return np.eye(m) - AP
 
 
 def learnable(M: np.ndarray, tol: float = 1e-3) -> tuple[np.ndarray, int]:

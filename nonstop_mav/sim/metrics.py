@@ -18,11 +18,12 @@ def window(log: FlightLog, t_from_s: float, t_to_s: float = np.inf) -> np.ndarra
 
 def load_errors(log: FlightLog, held_pos_ned_m: np.ndarray, held_R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Load position error (m, 3-D) and attitude error (deg, rotation angle) at every step, from
-    the held pose: held_pos_ned_m (3,), or (steps, 3) when the held position moves (a descent)."""
+    the held pose: held_pos_ned_m (3,), or (steps, 3) when the held position moves (a descent);
+    held_R (3, 3), or (steps, 3, 3) when the held attitude turns (a new goal)."""
     pos_err = np.linalg.norm(log.load_pos_ned_m - held_pos_ned_m, axis=1)
     R = np.moveaxis(quat_to_R(log.load_quat_wxyz.T), -1, 0)  # (steps, 3, 3), all at once
     # rotation_angle_deg for every step: trace(R^T held_R) = sum of the elementwise product
-    c = (np.einsum("nij,ij->n", R, held_R) - 1.0) / 2.0
+    c = (np.einsum("nij,nij->n", R, np.broadcast_to(held_R, R.shape)) - 1.0) / 2.0
     return pos_err, np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
