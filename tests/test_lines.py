@@ -396,3 +396,40 @@ def test_the_air_reaches_the_chains_and_the_load_from_either_source():
     steady = fly(w, None, None)
     np.testing.assert_array_equal(fly(np.zeros(3), lambda t: w, w), steady)
     assert np.abs(fly(np.zeros(3), None, None) - steady).max() > 1e-3
+
+
+def test_the_compiled_step_is_the_numpy_arithmetic():
+    """sim.kernels (numba, the flights' default) and the numpy reference fly the same swung team
+    in gusting air (the load's and every carrier's air changing each step, the load's drag on)
+    and tilted, spinning load to round-off: the state and the tensions."""
+    n, S = 5, 8
+    phases = 2 * np.pi * np.arange(n) / n
+    ends, acc = swung_ends(phases)
+    b = 0.6 * np.stack([np.cos(phases), np.sin(phases), 0.2 * np.sin(2 * phases)], -1)
+    lines = LineModel(BRAID, CORD, np.full(n, L_SWUNG), np.full(n, LB_SWUNG), S)
+    attach = np.concatenate([b, np.zeros((n, 3))], -1)
+    load = LoadParams(3.7, np.array([[0.06, 0.01, 0.0], [0.01, 0.07, 0.0], [0.0, 0.0, 0.1]]), drag_area_m2=0.04)
+
+    def gust(t):
+        return np.array([3.0 * np.sin(1.3 * t), 1.0 - np.cos(0.7 * t), 0.4 * np.sin(2.1 * t)])
+
+    def fly(compiled):
+        sim = LoadSim(load, b, CableSpec(np.full(n, L_SWUNG), 5.0, 6.0), DT, lines=lines, load_air=gust, compiled=compiled)
+
+        def states(t):
+            h = ends(t)[1] + attach * [1, 1, 1, 0, 0, 0]
+            return [CarrierState(t, h[i, :3], h[i, 3:], h[i, 3:], V_SWUNG, wind_ned_mps=gust(t) + 0.1 * i) for i in range(n)]
+
+        q = np.array([0.98, 0.1, -0.15, 0.05])
+        sim.start(LoadState(np.array([0.0, 0.0, 1.0]), np.array([0.5, 0.0, 0.0]), q / np.linalg.norm(q), np.array([0.2, -0.1, 0.3])),
+                  0.0, states(0.0), hook_acc_ned_mps2=acc)
+        T = []
+        for k in range(60):
+            T.append(sim.advance(states((k + 1) * DT)).tension_hook_n)
+        return sim.y.copy(), np.array(T), sim.events
+
+    (yc, Tc, ec), (yn, Tn, en) = fly(True), fly(False)
+    assert np.abs(yc[:13] - yn[:13]).max() < 6e-14  # measured 1.9e-14
+    assert np.abs(yc - yn).max() < 1e-11  # measured 3.8e-12 over every node
+    assert np.abs(Tc - Tn).max() < 2e-12 * np.abs(Tn).max()  # measured 8.6e-13 relative
+    assert np.abs(yc[:3] - np.array([0.0, 0.0, 1.0])).max() > 0.5  # measured 0.99 m: the load moved, not a start compared

@@ -31,6 +31,7 @@ from ..physics.rotations import cross, quat_to_R, skew
 from ..planner.stiffness import cable_damping_matrix, cable_stiffness_terms, fastest_rate
 from .cables import cable_tensions
 from .chain import Chain, ChainForces, ChainKernel, balanced_start, chain_forces, fastest_chain_rate
+from .kernels import CompiledLines
 from .rigid import LoadParams, LoadState, load_derivative
 
 
@@ -119,11 +120,14 @@ class LoadSim:
     ground at the load at time t (NED m/s; None: the steady wind_ned_mps), for the load's drag
     and the load end of every chain. The carriers' ends of the chains see
     CarrierState.wind_ned_mps (None: the steady wind). Both airs are taken at the step's ends and
-    interpolated linearly over it (a 60 Hz step resolves any turbulence a line notices)."""
+    interpolated linearly over it (a 60 Hz step resolves any turbulence a line notices).
+
+    compiled: step the lines with sim.kernels (numba: every substep of a step in one call)
+    instead of the numpy arithmetic, which stays as the reference (the two agree to round-off)."""
 
     def __init__(self, load: LoadParams, b_frd_m: np.ndarray, cables: CableSpec, dt_s: float,
                  wind_ned_mps=(0.0, 0.0, 0.0), substeps: int | None = None, lines: LineModel | None = None,
-                 load_air: Callable[[float], np.ndarray] | None = None):
+                 load_air: Callable[[float], np.ndarray] | None = None, compiled: bool = True):
         self.load, self.b = load, np.asarray(b_frd_m, float)
         self.cables = cables
         self.dt_s = float(dt_s)
@@ -139,6 +143,9 @@ class LoadSim:
             self._node_shape = (lines.n, lines.segments, 6)
             self._ones_n = np.ones(lines.n)
             self._pv = np.empty((lines.n, lines.segments + 2, 6))
+        self._compiled = None
+        if lines is not None and compiled:
+            self._compiled = CompiledLines(self._kernel, self.b)
         self.J_inv = load.inertia_inv
         # [b_i]x stacked two ways, so the cross products of the hot path are single matmuls:
         # torque_frd = sum_i b_i x g_i = B_row @ g.ravel(),  omega x b_i = -B_col @ omega.
@@ -146,6 +153,7 @@ class LoadSim:
         self._B_row = np.concatenate(list(bx), axis=1)  # (3, 3n)
         self._B_col = np.concatenate(list(bx), axis=0)  # (3n, 3)
         self._herm = None
+        self._herm_array = None
         self.events = EventCounts(per_cable_slack=np.zeros(len(self.b), int))
         self._taut = None
         self.y = None
@@ -380,6 +388,27 @@ class LoadSim:
         wh1, wl1 = self._hook_winds(new_states), self._load_wind(self.time_s + self.dt_s)
         air0, air1 = 2.0 * self.chain.air_mid(self._w_load, self._w_hook), 2.0 * self.chain.air_mid(wl1, wh1)
         wl0 = self._w_load
+        if self._compiled is not None:
+            if self._herm_array is None:
+                self._herm_array = np.array([[wp + wv for wp, wv in row] for row in self._hermite_weights()], float)
+            self.y = self._compiled.advance(self.y, self._herm_array, p0, v0, p1, v1, air0, air1, wl0, wl1, self.dt_s,
+                                            self.load, self.J_inv)
+        else:
+            self.y = self._numpy_step(p0, v0, p1, v1, air0, air1, wl0, wl1)
+        self.time_s += self.dt_s
+        self._hooks = (p1, v1)
+        self._w_hook, self._w_load = wh1, wl1
+        pv = self._points(self.y, np.concatenate([p1, v1], axis=-1), np.empty_like(self._pv))
+        if self._compiled is not None:
+            F, H, T, taut = self._compiled.forces(pv, air1)
+            self._record(ChainForces(F, None, H, T, taut), new_states)
+        else:
+            F, acc, H, T, taut = self._kernel(pv, air1)
+            self._record(ChainForces(F, acc, H, T[..., 0], taut[..., 0]), new_states)
+        return self._last
+
+    def _numpy_step(self, p0, v0, p1, v1, air0, air1, wl0, wl1) -> np.ndarray:
+        """The load and nodes after one step, by the numpy arithmetic (the compiled path's reference)."""
         steady = np.array_equal(air0, air1) and np.array_equal(wl0, wl1)
         m = self.substeps
         h = self.dt_s / m
@@ -398,14 +427,7 @@ class LoadSim:
             k4 = deriv(y + h * k3, hb, airs[2], winds[2])
             y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
             y[6:10] /= np.sqrt(y[6:10] @ y[6:10])
-        self.y = y
-        self.time_s += self.dt_s
-        self._hooks = (p1, v1)
-        self._w_hook, self._w_load = wh1, wl1
-        pv = self._points(y, np.concatenate([p1, v1], axis=-1), np.empty_like(self._pv))
-        F, acc, H, T, taut = self._kernel(pv, air1)
-        self._record(ChainForces(F, acc, H, T[..., 0], taut[..., 0]), new_states)
-        return self._last
+        return y
 
     @property
     def last(self) -> StepRecord:
