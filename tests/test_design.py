@@ -1,6 +1,7 @@
 """The designer: structured Jacobian, the even-ring closed form, determinism, shipped missions."""
 
 import copy
+import json
 import os
 import subprocess
 import sys
@@ -11,14 +12,17 @@ import pytest
 
 from harness import ideal_mission, ideal_yaml
 
-from nonstop_mav.mission import parse_mission
+from nonstop_mav.errors import InputError
+from nonstop_mav.mission import load_mission, parse_mission
 from nonstop_mav.paper.geometry import gravity_wrench, make_grasp
 from nonstop_mav.paper.linear import ring_attachments
 from nonstop_mav.paper.periodic import TrigSeries
 from nonstop_mav.paper.verify import verify_forces
 from nonstop_mav.planner.constraints import check_orbit
 from nonstop_mav.planner.designer import _rest_lengths, _seeds, _setup, design_fixed_wing, design_paper, make_orbit
+from nonstop_mav.planner import designer
 from nonstop_mav.planner.kinematics import TimeLaw
+from nonstop_mav.planner.lines import with_line_shape
 from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.plan_file import load_plan, save_plan
 from nonstop_mav.planner.problem import DesignProblem
@@ -181,3 +185,38 @@ def test_plans_are_bit_identical_whatever_the_blas_thread_settings():
         assert r.returncode == 0, r.stderr
         hashes.add(r.stdout.strip())
     assert len(hashes) == 1
+
+
+def test_a_plan_file_keeps_its_lines_shape_and_refuses_one_that_does_not_fit(tmp_path, monkeypatch):
+    """A realistic plan's lines are solved once, by the designer: the file keeps the hook offsets'
+    series, and loading it solves the lines once to check it (n5: 0.4 s instead of 4.0 s, the
+    streamer and every campaign run load one) and gives the same orbit bit for bit. Offsets that
+    do not fit the embedded mission's lines are refused with one line; a file without them (as
+    written before) is solved again, to the same orbit."""
+    plan = make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+    assert plan.orbit.line is not None
+    save_plan(plan, tmp_path / "plan.json")
+    data = json.loads((tmp_path / "plan.json").read_text())
+    assert np.array_equal(np.array(data["orbit"]["line_offset_coef_m"]), plan.orbit.line.offset.coef)
+    t = np.linspace(0, plan.orbit.period_s, 41)
+
+    def same(back):
+        a, b = plan.orbit.at_time(t), back.orbit.at_time(t)
+        s = plan.orbit.time_law.phase_of_time(t)
+        return (np.array_equal(a.pos_ned_m, b.pos_ned_m) and np.array_equal(a.acc_ned_mps2, b.acc_ned_mps2)
+                and np.array_equal(plan.orbit.line.hook_force(s), back.orbit.line.hook_force(s))
+                and back.orbit.line.residual_m == plan.orbit.line.residual_m)
+
+    solved = []
+    monkeypatch.setattr(designer, "with_line_shape", lambda *a, **k: solved.append(1) or with_line_shape(*a, **k))
+    assert same(load_plan(tmp_path / "plan.json")) and solved == []  # the stored shape, checked, not solved again
+    bad = json.loads(json.dumps(data))
+    bad["orbit"]["line_offset_coef_m"][1][2][0] += 0.5  # half a metre on one harmonic of carrier 2
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(InputError) as e:
+        load_plan(tmp_path / "bad.json")
+    assert len(e.value.lines) == 1 and "orbit.line_offset_coef_m does not fit" in e.value.lines[0]
+    old = json.loads(json.dumps(data))
+    del old["orbit"]["line_offset_coef_m"], old["orbit"]["line_residual_m"]
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    assert same(load_plan(tmp_path / "old.json")) and solved == [1]

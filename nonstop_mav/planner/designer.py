@@ -41,7 +41,7 @@ from ..physics.constants import GRAVITY_MPS2, isa_density_kgpm3
 from ..physics.line import LineModel, elastic_length_m
 from .constraints import ConstraintReport, check_mission_orbit
 from .kinematics import Orbit, TimeLaw
-from .lines import with_line_shape
+from .lines import with_line_offsets, with_line_shape
 from .problem import DesignProblem
 
 
@@ -70,12 +70,15 @@ def _rest_lengths(m: Mission) -> np.ndarray:
     return np.full(m.n, 0.5 * (lo + hi))
 
 
-def make_orbit(m: Mission, force: TrigSeries, lengths: np.ndarray, time_law: TimeLaw, stretch_planned: bool) -> Orbit:
+def make_orbit(m: Mission, force: TrigSeries, lengths: np.ndarray, time_law: TimeLaw, stretch_planned: bool,
+               line_offset_coef: np.ndarray | None = None) -> Orbit:
     """The Orbit of cable forces `force` on the mission's load, cables and aircraft.
 
     The lines flown are the mission's: rest length `lengths`, or, with cables.rest_length
     'pretensioned' on a plan that ignores stretch, each shortened by T(0) / k so that the
-    planned length carries the planned tension at phase 0.
+    planned length carries the planned tension at phase 0. Their shape is solved
+    (lines.with_line_shape), or taken from line_offset_coef, the series that solution found
+    (a plan file's), which costs one line solve instead of some fifteen.
     """
     lengths = np.asarray(lengths, float)
     k = m.cables.stiffness_n_per_m
@@ -89,7 +92,9 @@ def make_orbit(m: Mission, force: TrigSeries, lengths: np.ndarray, time_law: Tim
         t0 = np.linalg.norm(force(np.array([0.0]))[0], axis=-1)
         orbit = dataclasses.replace(orbit, cables=dataclasses.replace(orbit.cables, rest_length_m=lengths - t0 / k))
     lines = line_model(m, orbit.cables.rest_length_m)
-    return orbit if lines is None else with_line_shape(orbit, lines)
+    if lines is None:
+        return orbit
+    return with_line_shape(orbit, lines) if line_offset_coef is None else with_line_offsets(orbit, lines, line_offset_coef)
 
 
 def line_model(m: Mission, rest_length_m: np.ndarray) -> LineModel | None:

@@ -142,6 +142,19 @@ def with_line_shape(orbit: Orbit, lines: LineModel, max_iterations: int = 8) -> 
     return _shaped(orbit, lines, coef, fit_series(qs.hook_force_ned_n), residual)
 
 
+def with_line_offsets(orbit: Orbit, lines: LineModel, offset_coef: np.ndarray) -> Orbit:
+    """`orbit` with its hooks moved by the given offsets' series (with_line_shape's solution, as a
+    plan file keeps it): the lines solved once at the fit's phases for the hook forces and the
+    residual, where with_line_shape solves them some fifteen times. The same coefficients give
+    the same orbit as with_line_shape did, bit for bit."""
+    coef = np.asarray(offset_coef, float)
+    s = TWO_PI * np.arange(SAMPLES) / SAMPLES
+    u_ned, vel, acc, straight = _line_inputs(_shaped(orbit, lines, coef), s)
+    qs = _solve_lines(orbit, lines, u_ned, vel, acc)
+    residual = float(np.abs(qs.hook_offset_ned_m - straight - TrigSeries(coef)(s)).max())
+    return _shaped(orbit, lines, coef, fit_series(qs.hook_force_ned_n), residual)
+
+
 class PlannedPull:
     """pull(t) -> every carrier's planned line pull at time t, (n, 3) NED, N: the force ON each
     carrier the plan expects (a loaded line's from its shape, a straight one's -T q). What a

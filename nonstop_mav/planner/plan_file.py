@@ -34,17 +34,23 @@ def plan_to_dict(plan: Plan) -> dict:
     designer chose (the lengths it planned with and whether the hooks include the stretch).
     """
     o = plan.orbit
+    orbit = {
+        "force_coef_n": o.force.coef.tolist(),
+        "length_m": o.length_m.tolist(),
+        "stretch_planned": o.stretch_planned,
+        "time_law_coef_s_per_rad": o.time_law.tau.coef.tolist(),
+    }
+    if o.line is not None:
+        # the lines' shape the designer solved (seconds of line solves): loading takes it and
+        # checks it with one solve, which must give its residual again
+        orbit["line_offset_coef_m"] = o.line.offset.coef.tolist()
+        orbit["line_residual_m"] = o.line.residual_m
     return {
         "format": PLAN_FORMAT,
         "version": PLAN_VERSION,
         "method": plan.method,
         "mission": plan.mission.source,
-        "orbit": {
-            "force_coef_n": o.force.coef.tolist(),
-            "length_m": o.length_m.tolist(),
-            "stretch_planned": o.stretch_planned,
-            "time_law_coef_s_per_rad": o.time_law.tau.coef.tolist(),
-        },
+        "orbit": orbit,
         "summary": summary(plan),
     }
 
@@ -101,7 +107,26 @@ def load_plan(path: str | Path) -> Plan:
         raise InputError(f"{path}: orbit.stretch_planned must be true or false")
     if method not in METHODS:
         raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
-    orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch)
+    offsets = None
+    if "line_offset_coef_m" in od:
+        try:
+            offsets = np.array(od["line_offset_coef_m"], dtype=float)
+            stored_residual = float(od["line_residual_m"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise InputError(f"{path}: orbit.line_offset_coef_m / line_residual_m are malformed ({type(e).__name__}: {e})") from None
+        if offsets.ndim != 3 or offsets.shape[1:] != (n, 3) or offsets.shape[0] % 2 != 1 or not np.all(np.isfinite(offsets)) \
+                or np.abs(offsets).max(initial=0.0) > 1e4:
+            raise InputError(f"{path}: orbit.line_offset_coef_m must be finite offsets under 10 km with shape (1 + 2H, {n}, 3), "
+                             f"got {offsets.shape}")
+    orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch, line_offset_coef=offsets)
+    if offsets is not None:
+        if orbit.line is None:
+            raise InputError(f"{path}: orbit.line_offset_coef_m is given but the embedded mission has straight massless lines")
+        # the same coefficients on the same lines give the residual the designer found, to the last
+        # digits; anything else is a plan whose lines or offsets were changed after it was made
+        if not abs(orbit.line.residual_m - stored_residual) <= 1e-9 + 1e-6 * abs(stored_residual):
+            raise InputError(f"{path}: orbit.line_offset_coef_m does not fit the embedded mission's lines (residual "
+                             f"{orbit.line.residual_m:.3g} m, the plan says {stored_residual:.3g} m)")
     summary_ = data.get("summary")
     plan_time = summary_.get("plan_time_s", 0.0) if isinstance(summary_, dict) else 0.0
     try:
