@@ -9,8 +9,9 @@ reference (LoadSim(compiled=False)); tests hold the two within round-off of each
 State layout (as LoadSim's y): [0:13] the load (pos_ned_m, vel_ned_mps, quat_wxyz, omega_frd_rps),
 then the nodes (n cables, S nodes, 6: pos_ned_m, vel_ned_mps) raveled.
 
-Compiled on first use and cached on disk (numba's cache=True, beside this file), so a process
-pays the compilation once per install, a few seconds, and later processes load it.
+Compiled when a LoadSim with lines is built (CompiledLines warms up) and cached on disk (numba's
+cache, beside this file), so the compilation, a few seconds, is paid once per install and later
+processes load it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,17 @@ from numba import njit
 from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3
 
 
-@njit(cache=True)
+def _jit(f):
+    """numba's njit with its on-disk cache; where no cache can be written (a read-only install
+    without a writable home or NUMBA_CACHE_DIR) numba refuses a cached function, and each
+    process compiles its own instead."""
+    try:
+        return njit(cache=True)(f)
+    except RuntimeError:
+        return njit(f)
+
+
+@_jit
 def _quat_R(y, R):
     w, x, yy, z = y[6], y[7], y[8], y[9]
     R[0, 0] = 1 - 2 * (yy * yy + z * z)
@@ -37,7 +48,7 @@ def _quat_R(y, R):
     R[2, 2] = 1 - 2 * (x * x + yy * yy)
 
 
-@njit(cache=True)
+@_jit
 def chain_forces(pv, air2, rest, stiff, stiff_rest, damp, qn8, qt8, inv_m, weight, attach_weight, hook_weight,
                  load_f, acc, hook_f, tension, taut):
     """ChainKernel's arithmetic per segment: pv (n, S + 2, 6) the points, air2 (n, S + 1, 3) twice
@@ -91,7 +102,7 @@ def chain_forces(pv, air2, rest, stiff, stiff_rest, damp, qn8, qt8, inv_m, weigh
             hook_f[i, k] = hook_weight[i, k] - down_prev[k]
 
 
-@njit(cache=True)
+@_jit
 def _deriv(y, hook, air2, wl, b, mass, inertia, J_inv, drag_area, gravity, rest, stiff, stiff_rest, damp, qn8, qt8,
            inv_m, weight, attach_weight, hook_weight, pv, R, load_f, acc, hook_f, tension, taut, out):
     """dy/dt of the load and every node (LoadSim._deriv_lines), into out."""
@@ -157,7 +168,7 @@ def _deriv(y, hook, air2, wl, b, mass, inertia, J_inv, drag_area, gravity, rest,
                 out[base + j * 6 + 3 + k] = acc[i, j, k]
 
 
-@njit(cache=True)
+@_jit
 def advance_lines(y, herm, p0, v0, p1, v1, air0_2, air1_2, wl0, wl1, dt, b, mass, inertia, J_inv, drag_area, gravity,
                   rest, stiff, stiff_rest, damp, qn8, qt8, inv_m, weight, attach_weight, hook_weight):
     """The load and nodes y after one step dt of len(herm) RK4 substeps (LoadSim._advance_lines):
