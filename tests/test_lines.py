@@ -426,9 +426,9 @@ def test_the_compiled_step_is_the_numpy_arithmetic():
         T = []
         for k in range(60):
             T.append(sim.advance(states((k + 1) * DT)).tension_hook_n)
-        return sim.y.copy(), np.array(T), sim.events
+        return sim.y.copy(), np.array(T)
 
-    (yc, Tc, ec), (yn, Tn, en) = fly(True), fly(False)
+    (yc, Tc), (yn, Tn) = fly(True), fly(False)
     assert np.abs(yc[:13] - yn[:13]).max() < 6e-14  # measured 1.9e-14
     assert np.abs(yc - yn).max() < 1e-11  # measured 3.8e-12 over every node
     assert np.abs(Tc - Tn).max() < 2e-12 * np.abs(Tn).max()  # measured 8.6e-13 relative
