@@ -114,10 +114,10 @@ def load_plan(path: str | Path) -> Plan:
             stored_residual = float(od["line_residual_m"])
         except (KeyError, TypeError, ValueError) as e:
             raise InputError(f"{path}: orbit.line_offset_coef_m / line_residual_m are malformed ({type(e).__name__}: {e})") from None
-        if offsets.ndim != 3 or offsets.shape[1:] != (n, 3) or offsets.shape[0] % 2 != 1 or not np.all(np.isfinite(offsets)) \
-                or np.abs(offsets).max(initial=0.0) > 1e4:
-            raise InputError(f"{path}: orbit.line_offset_coef_m must be finite offsets under 10 km with shape (1 + 2H, {n}, 3), "
-                             f"got {offsets.shape}")
+        if offsets.ndim != 3 or offsets.shape[1:] != (n, 3) or offsets.shape[0] % 2 != 1:
+            raise InputError(f"{path}: orbit.line_offset_coef_m must have shape (1 + 2H, {n}, 3), got {offsets.shape}")
+        if not np.all(np.isfinite(offsets)) or np.abs(offsets).max(initial=0.0) > 1e4:
+            raise InputError(f"{path}: orbit.line_offset_coef_m must be finite offsets under 10 km")
     orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch, line_offset_coef=offsets)
     if offsets is not None:
         if orbit.line is None:
