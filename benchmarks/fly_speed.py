@@ -40,11 +40,17 @@ from nonstop_mav.sim.loop import planned_start
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def bare_jsbsim_rtf(seconds: float = 20.0) -> float:
-    """Real-time factor of one bare JSBSim X8 stepped at 120 Hz (no autopilot)."""
+def bare_aircraft() -> JSBSimAircraft:
+    """One X8 at 120 Hz in level flight at 18 m/s, 100 m up, no autopilot, turbulence or load."""
     ac = JSBSimAircraft("skywalker_x8", GeodeticOrigin(47.3977, 8.5456, 488.0), None, 1.0 / 120.0)
     ac.set_state((0.0, 0.0, -100.0), (18.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     ac.set_controls(0.0, 0.0, 0.0, 0.67)
+    return ac
+
+
+def bare_jsbsim_rtf(seconds: float = 20.0) -> float:
+    """Real-time factor of one bare JSBSim X8 stepped at 120 Hz (no autopilot)."""
+    ac = bare_aircraft()
     n = int(seconds * 120)
     t0 = time.perf_counter()
     for _ in range(n):
@@ -59,9 +65,7 @@ def floor_per_carrier_tick(n: int = 20000) -> dict[str, float]:
     its controls and hook force once (the Python binding's property calls), and the two
     datagrams every carrier must pass each tick in lockstep (its setpoint in, its position out),
     each packed and signed by pymavlink, sent and received over 127.0.0.1 UDP, and parsed."""
-    ac = JSBSimAircraft("skywalker_x8", GeodeticOrigin(47.3977, 8.5456, 488.0), None, 1.0 / 120.0)
-    ac.set_state((0.0, 0.0, -100.0), (18.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    ac.set_controls(0.0, 0.0, 0.0, 0.67)
+    ac = bare_aircraft()
 
     def per_call(f, k=n):
         t0 = time.perf_counter()

@@ -429,7 +429,7 @@ def test_the_compiled_step_is_the_numpy_arithmetic():
         return sim.y.copy(), np.array(T)
 
     (yc, Tc), (yn, Tn) = fly(True), fly(False)
-    assert np.abs(yc[:13] - yn[:13]).max() < 6e-14  # measured 1.9e-14
+    assert np.abs(yc[:13] - yn[:13]).max() < 5e-14  # measured 1.9e-14
     assert np.abs(yc - yn).max() < 1e-11  # measured 3.8e-12 over every node
     assert np.abs(Tc - Tn).max() < 2e-12 * np.abs(Tn).max()  # measured 8.6e-13 relative
     assert np.abs(yc[:3] - np.array([0.0, 0.0, 1.0])).max() > 0.5  # measured 0.99 m: the load moved, not a start compared

@@ -326,12 +326,12 @@ def test_the_modelled_delay_margin_separates_converging_from_growing_flights(n5)
     t = st.measurement_times(ctl, 10.0, 0.0)
     late, _ = st.delay_margin_s(ctl, m.load.mass_kg, m.load.inertia_kgm2, t, quasi_static=True, tol_s=0.2)
     print(f"modelled delay margin: {late:.2f} s")
-    assert 1.5 < late < 4.5  # measured 2.27 s
+    assert 1.5 < late < 4.5  # measured 2.19 s
     inside = _delayed_flight(LoadController(plan.orbit, cfg), max(late - 1.5, 0.0), 10)
     outside = _delayed_flight(LoadController(plan.orbit, cfg), late + 1.5, 10)
     print("inside:", np.round(inside, 3), "outside:", np.round(outside, 3))
-    assert inside[-1] < 0.1 * inside[0]
-    assert outside[-1] > outside[3]
+    assert inside[-1] < 0.003 * inside[0]  # measured 0.0013 (1.594 -> 0.002 deg)
+    assert outside[-1] > 1.3 * outside[3]  # measured 1.61 (0.225 -> 0.363 deg, growing)
 
 
 def test_a_closed_loop_lockstep_flight_is_the_same_flight_bit_for_bit(n5, tmp_path):

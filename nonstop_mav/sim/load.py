@@ -220,6 +220,7 @@ class LoadSim:
         self._hooks = (p, v)
         self._w_hook, self._w_load = self._hook_winds(states), self._load_wind(self.time_s)
         air = self.chain.air_mid(self._w_load, self._w_hook)
+        self._air2 = 2.0 * air  # twice the air at every segment, as the step's start takes it
         f, pv = self._balanced(y_load, np.concatenate([p, v], axis=-1), air, hook_acc)
         self.y = np.concatenate([y_load, pv[:, 1:-1].ravel()])
         if self.substeps is None:
@@ -386,7 +387,7 @@ class LoadSim:
         p1 = np.array([s.hook_pos_ned_m for s in new_states], float)
         v1 = np.array([s.hook_vel_ned_mps for s in new_states], float)
         wh1, wl1 = self._hook_winds(new_states), self._load_wind(self.time_s + self.dt_s)
-        air0, air1 = 2.0 * self.chain.air_mid(self._w_load, self._w_hook), 2.0 * self.chain.air_mid(wl1, wh1)
+        air0, air1 = self._air2, 2.0 * self.chain.air_mid(wl1, wh1)
         wl0 = self._w_load
         if self._compiled is not None:
             if self._herm_array is None:
@@ -397,7 +398,7 @@ class LoadSim:
             self.y = self._numpy_step(p0, v0, p1, v1, air0, air1, wl0, wl1)
         self.time_s += self.dt_s
         self._hooks = (p1, v1)
-        self._w_hook, self._w_load = wh1, wl1
+        self._w_hook, self._w_load, self._air2 = wh1, wl1, air1
         pv = self._points(self.y, np.concatenate([p1, v1], axis=-1), np.empty_like(self._pv))
         if self._compiled is not None:
             F, H, T, taut = self._compiled.forces(pv, air1)
