@@ -22,15 +22,15 @@ from . import __version__
 from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
-from .flight.fly import FlyOptions, LinkSpec, failsafe_config, flight_dialect, fly
+from .flight.fly import FlyOptions, LinkSpec, failsafe_config, flight_dialect, flight_duration_s, fly
 from .flight.streamer_process import team_streamer
 from .mavlink.conventions import default_endpoints
 from .mavlink.signing import new_key, read_key, write_key
 from .mavlink.dialects import DIALECTS
 from .mavlink.streamer import StreamerConfig
 from .mission import WORLDS, load_mission, planning_source
-from .planner.plan import make_plan
 from .planner.plan_file import load_plan, save_plan
+from .planner.route import plan_mission
 from .planner.report import format_table, summary
 from .plots import plot_orbit_3d, plot_profiles
 
@@ -79,7 +79,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     made = args.out is not None and not Path(args.out).exists()
     out = _out_dir(args.out)  # before planning: a bad folder fails at once
     with _taken_back_if_empty(out if made else None):
-        plan = make_plan(m, _progress_to_stderr)
+        plan = plan_mission(m, _progress_to_stderr)
     written = []
     if out is not None:
         save_plan(plan, out / "plan.json")
@@ -119,7 +119,7 @@ def _mission_and_plan(args: argparse.Namespace):
         if planning_source(plan.mission.source) != planning_source(m.source):
             raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
         return m, dataclasses.replace(plan, mission=m)  # the mission's own flight section
-    return m, make_plan(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
+    return m, plan_mission(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
 
 
 def _link_spec(args: argparse.Namespace) -> LinkSpec:
@@ -236,7 +236,7 @@ def cmd_stream(args: argparse.Namespace) -> int:
     endpoints = list(m.flight.carriers or default_endpoints(m.n))
     failsafe = failsafe_config(plan)
     cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
-                         speedup=args.speedup, duration_s=float(args.duration or m.flight.duration_s), key=key,
+                         speedup=args.speedup, duration_s=flight_duration_s(plan, args.duration), key=key,
                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, dialect=args.dialect or m.flight.dialect)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:

@@ -239,6 +239,30 @@ class FlightConfig:
 
 
 @dataclass(frozen=True)
+class RouteLeg:
+    """One leg of a route. kind "hold": the load held still for duration_s (or periods of the
+    hold's orbit); kind "move": the load carried by by_ned_m (NED, m) at speed_mps over ground
+    ("max": the fastest the plan can carry it), starting and ending at rest."""
+
+    kind: str
+    duration_s: float | None = None
+    periods: float | None = None
+    by_ned_m: np.ndarray | None = None
+    speed_mps: float | str | None = None
+
+
+@dataclass(frozen=True)
+class RouteConfig:
+    """The load's route (planner.route): legs in order, the load's largest acceleration over
+    ground while the team speeds up or slows down (m/s^2), and the fewest orbit periods a
+    transition between two legs' orbits takes."""
+
+    legs: tuple[RouteLeg, ...]
+    accel_max_mps2: float = 0.1
+    transition_periods_min: float = 2.0
+
+
+@dataclass(frozen=True)
 class Mission:
     name: str
     seed: int
@@ -256,6 +280,7 @@ class Mission:
     air: AirConfig = AirConfig(None, None)  # turbulence and gusts over the steady wind
     load_sensors: LoadSensorConfig = LoadSensorConfig.perfect()  # the load's own pose sensing
     load_control: bool = False  # the team corrects its orbits from the load's measured pose (control.load)
+    route: RouteConfig | None = None  # None: one hold at load.position_ned_m
 
     @property
     def n(self) -> int:
@@ -404,7 +429,7 @@ def parse_mission(data: Any) -> Mission:
     if not isinstance(data, dict):
         raise InputError(f"the mission must be a mapping of keys (name, seed, origin, load, ...), got {_kind(data)}")
     top = r.section(data, "", ("name", "seed", "origin", "load", "cables", "aircraft"),
-                    ("wind", "design", "flight", "world", "sensors", "model_error", "air", "load_sensors", "load_control"))
+                    ("wind", "design", "flight", "world", "sensors", "model_error", "air", "load_sensors", "load_control", "route"))
 
     name = r.string(top, "name", "")
     if name is not None and (name in (".", "..") or any(c in name for c in "/\\\0") or len(name) > 100):
@@ -549,11 +574,58 @@ def parse_mission(data: Any) -> Mission:
     if cables is not None and cables.rest_length == "pretensioned" and design.method != "paper":
         r.err("cables.rest_length", "pretensioned is only for method paper: a fixed-wing plan already places each hook "
                                     "so that its line carries the planned tension")
+    route = _parse_route(r, top["route"]) if "route" in top else None
     if r.errors:
         raise InputError(r.errors)
     return Mission(name=name, seed=int(seed), origin=origin, load=load, cables=cables, aircraft=aircraft,
                    wind_ned_mps=wind, design=design, flight=flight, source=data, world=world, sensors=sensors,
-                   model_error=model_error, air=air, load_sensors=load_sensors or LoadSensorConfig(), load_control=load_control)
+                   model_error=model_error, air=air, load_sensors=load_sensors or LoadSensorConfig(), load_control=load_control,
+                   route=route)
+
+
+def _parse_route(r: _Reader, v: Any) -> RouteConfig | None:
+    """route: {legs: [{hold_s | hold_periods}, {move_by_ned_m, speed_mps}, ...], accel_max_mps2,
+    transition_periods_min}; the last leg a hold, every move a real displacement."""
+    d = r.section(v, "route", ("legs",), ("accel_max_mps2", "transition_periods_min"))
+    if d is None:
+        return None
+    acc = r.number(d, "accel_max_mps2", "route", default=RouteConfig.accel_max_mps2, gt=0, le=5)
+    kmin = r.number(d, "transition_periods_min", "route", default=RouteConfig.transition_periods_min, ge=0.5, le=100)
+    raw = d.get("legs")
+    if not isinstance(raw, list) or not raw:
+        r.err("route.legs", f"must be a non-empty list of legs, got {_kind(raw)}")
+        return None
+    legs = []
+    for i, leg in enumerate(raw):
+        path = f"route.legs[{i}]"
+        if not isinstance(leg, dict):
+            r.err(path, f"must be a mapping (hold_s, hold_periods, or move_by_ned_m with speed_mps), got {_kind(leg)}")
+            continue
+        if "move_by_ned_m" in leg:
+            ld = r.section(leg, path, ("move_by_ned_m", "speed_mps"))
+            by = r.vector(ld.get("move_by_ned_m"), f"{path}.move_by_ned_m")
+            if by is not None and not 1.0 <= np.linalg.norm(by) <= 1e5:
+                r.err(f"{path}.move_by_ned_m", f"must move the load 1 m to 100 km, got {np.linalg.norm(by):.3g} m")
+                by = None
+            sp = ld.get("speed_mps")
+            if sp != "max":
+                sp = r.number(ld, "speed_mps", path, gt=0, le=30)
+            if by is not None and sp is not None:
+                legs.append(RouteLeg("move", by_ned_m=by, speed_mps=sp if sp == "max" else float(sp)))
+        else:
+            ld = r.section(leg, path, (), ("hold_s", "hold_periods"))
+            if ("hold_s" in ld) == ("hold_periods" in ld):
+                r.err(path, "a hold needs exactly one of hold_s or hold_periods (a move: move_by_ned_m and speed_mps)")
+                continue
+            dur = r.number(ld, "hold_s", path, default=None, gt=0, le=86400)
+            per = r.number(ld, "hold_periods", path, default=None, gt=0, le=1000)
+            if dur is not None or per is not None:
+                legs.append(RouteLeg("hold", duration_s=None if dur is None else float(dur), periods=None if per is None else float(per)))
+    if len(legs) == len(raw) and legs[-1].kind != "hold":
+        r.err(f"route.legs[{len(raw) - 1}]", "a route ends with a hold (the team keeps holding the load where it ends)")
+    if r.errors or acc is None or kmin is None:
+        return None
+    return RouteConfig(tuple(legs), float(acc), float(kmin))
 
 
 def in_world(m: Mission, world: str | None) -> Mission:

@@ -33,8 +33,8 @@ from distributed import Client, LocalCluster, as_completed
 from ..errors import InputError
 from ..files import atomic_writer
 from ..mission import load_mission
-from ..planner.plan import make_plan
 from ..planner.plan_file import save_plan
+from ..planner.route import plan_mission
 from ..plots import plot_sweep
 from .runs import FIGURES, run_one, write_row
 from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec
@@ -85,7 +85,7 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
             raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
         if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
-    plan = make_plan(m)
+    plan = plan_mission(m)
     if not plan.feasible:
         raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
     for k in range(runs):  # every draw checked before anything is written or flown

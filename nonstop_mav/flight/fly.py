@@ -29,6 +29,7 @@ formation once the team's safe action has begun (load_reference).
 from __future__ import annotations
 
 import dataclasses
+import math
 import multiprocessing as mp
 import queue
 import sys
@@ -146,11 +147,24 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     get_dialect(d)
     if d != "generic" and opts.carriers != "jsbsim":
         raise InputError(f"{source}: only the jsbsim carriers have an autopilot to fly it (--carriers {opts.carriers})")
+    if m.route is not None and d != "generic":
+        raise InputError(f"{source}: a route is flown by the generic vehicle only (the stacks' adapters hold one orbit)")
     low = STREAM_RATE_MIN_HZ.get(d)
     if low is not None and m.flight.setpoint_rate_hz < low:
         raise InputError(f"flight.setpoint_rate_hz: {source} needs a setpoint stream of at least {low:g} Hz, "
                          f"got {m.flight.setpoint_rate_hz:g}")
     return d
+
+
+def flight_duration_s(plan: Plan, duration_s: float | None) -> float:
+    """How long a flight or stream runs: duration_s (--duration) if given, else the mission's
+    flight.duration_s, which for a route with none written is the route's own length."""
+    if duration_s is not None:
+        return float(duration_s)
+    written = isinstance(plan.mission.source.get("flight"), dict) and "duration_s" in plan.mission.source["flight"]
+    if plan.route is not None and not written:
+        return float(math.ceil(plan.route.duration_s))
+    return float(plan.mission.flight.duration_s)
 
 
 def team_carriers(m: Mission, orbit, kind: str = "jsbsim", wind_ned_mps=None, seed: int | None = None,
@@ -209,15 +223,19 @@ def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, fl
     return observe
 
 
-def load_observer(pub: LoadPublisher, orbit):
-    """An observer that publishes the load's pose and its errors from the held pose whenever
-    the publisher is due (the pose is not converted on the steps in between)."""
+def load_observer(pub: LoadPublisher, plan: Plan):
+    """An observer that publishes the load's pose and its errors from its goal (the held pose,
+    or where the route has it) whenever the publisher is due (the pose is not converted on the
+    steps in between)."""
+    R_goal = plan.orbit.R_ned_from_frd
+
     def observe(rec: StepRecord) -> None:
         if rec.time_s + 1e-9 >= pub.next_s:
             ld = rec.load
             R = quat_to_R(ld.quat_wxyz)
+            goal = plan.load_goal_ned_m(np.array([rec.time_s]))[0]
             pub.publish(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R_to_euler(R),
-                        float(np.linalg.norm(ld.pos_ned_m - orbit.load_pos_ned_m)), rotation_angle_deg(R, orbit.R_ned_from_frd))
+                        float(np.linalg.norm(ld.pos_ned_m - goal)), rotation_angle_deg(R, R_goal))
     return observe
 
 
@@ -299,9 +317,10 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     """Fly a plan over MAVLink; returns the summary (the `fly --json` object)."""
     say = log or (lambda s: print(s, file=sys.stderr, flush=True))
     m = opts.world.mission(plan.mission)  # the world flown: a campaign run's sensors, model error, air
-    orbit = plan.orbit
+    orbit = plan.orbit  # the lines, attachments and start (a route's first hold)
+    flown = plan.targets  # what the team flies: the orbit, or the route
     n = orbit.n
-    duration = float(opts.duration_s if opts.duration_s is not None else m.flight.duration_s)
+    duration = flight_duration_s(plan, opts.duration_s)
     rate = m.flight.setpoint_rate_hz
     if opts.free_ports:
         ports = [0] * n  # bound by the fleet below; the streamer is told the ports it got
@@ -316,7 +335,10 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     # the carriers first: a model JSBSim cannot load stops the flight before anything is written
     seed = m.seed if w.seed is None else int(w.seed)
     dialect = flight_dialect(m, opts)
-    carriers = team_carriers(m, orbit, opts.carriers, wind, seed, dialect)
+    load_control = m.load_control if opts.load_control == "mission" else opts.load_control == "on"
+    if load_control and plan.route is not None:
+        raise InputError("load_control: the load controller corrects one held orbit; a route is flown without it (--load-control off)")
+    carriers = team_carriers(m, flown, opts.carriers, wind, seed, dialect)
     out = Path(opts.out)
     existed = {p.name for p in out.iterdir()} if out.is_dir() else None
     out.mkdir(parents=True, exist_ok=True)
@@ -334,13 +356,12 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
               "NAV_FS_DESCENT": failsafe.descent_m, "NAV_FS_DESC_RATE": failsafe.descent_mps}
     fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
                          speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
-                         plan=orbit, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
+                         plan=flown, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
                          link_down=dict(opts.link_down),
                          connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say)
     if opts.free_ports:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 
-    load_control = m.load_control if opts.load_control == "mission" else opts.load_control == "on"
     node = node_sock = None
     if load_control:  # the load's sensor node on its own link, for the streamer's load controller
         node_sock = UdpSocket(bind=("127.0.0.1", 0))
@@ -359,18 +380,19 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     fleet.controller_alive = proc.is_alive
     load_sim = team_load_sim(m, orbit, fleet.dt_s, w, wind, seed, duration)
     watch = StreamerWatch(proc, fleet, say)
-    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), orbit), watch]
+    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), plan), watch]
     if node is not None:
         observers.append(load_node_observer(LoadSensor(m.load_sensors, seed), node, opts.load_link_down))
     if opts.progress:
-        observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say))
+        observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say,
+                                  goal=None if plan.route is None else (lambda t: plan.load_goal_ned_m(np.array([t]))[0])))
 
     status = None
     flog = None
     never_started = False
     proc.start()
     try:
-        flog = simulate(fleet, load_sim, planned_start(orbit), duration, targets=orbit, observers=tuple(observers))
+        flog = simulate(fleet, load_sim, planned_start(orbit), duration, targets=flown, observers=tuple(observers))
         if flog.interrupted:
             status = "interrupted"
     except FlightAborted as e:
@@ -402,9 +424,27 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
     if opts.products:
-        plot_flight(flog, orbit, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
+        plot_flight(flog, flown, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
                     (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n), load_ref_ned_m=ref)
     return summary
+
+
+def route_figures(plan: Plan, flog: FlightLog, ref: np.ndarray) -> dict:
+    """A route's flight, segment by segment: the load's errors from its moving goal (RMS and
+    largest), and where the flight ended against where the route ends."""
+    pe, ae = load_errors(flog, ref, plan.orbit.R_ned_from_frd)
+    rows = []
+    for sg in plan.route.segments:
+        sel = (flog.time_s >= sg.t0_s) & (flog.time_s < sg.t1_s)
+        if not sel.any():
+            continue
+        rows.append({"kind": sg.kind, "start_s": sg.t0_s, "end_s": sg.t1_s,
+                     "load_position_error_m": {"rms": float(np.sqrt(np.mean(pe[sel] ** 2))), "max": float(pe[sel].max())},
+                     "load_attitude_error_deg": {"rms": float(np.sqrt(np.mean(ae[sel] ** 2))), "max": float(ae[sel].max())}})
+    end = plan.route.segments[-1].x0_ned_m
+    return {"planned_duration_s": plan.route.duration_s, "flown_to_s": float(flog.time_s[-1]),
+            "load_end_ned_m": flog.load_pos_ned_m[-1].tolist(), "route_end_ned_m": end.tolist(),
+            "carried_m": float(np.linalg.norm(flog.load_pos_ned_m[-1] - plan.orbit.load_pos_ned_m)), "segments": rows}
 
 
 def _streamer_report(proc, results) -> dict:
@@ -434,10 +474,11 @@ def load_reference(plan: Plan, flog: FlightLog, failsafe: FailsafeConfig, host_s
         comp = h["companion"]
         t0 = next((t for t, mo in comp["events"] if mo == "DESCEND"), None) if comp else None
         t0s.append(t0 if t0 is not None else srep.get("safe_action_s"))
+    goal = None if plan.route is None else plan.load_goal_ned_m(flog.time_s)  # a route's goal moves
     if all(t is None or t >= flog.time_s[-1] for t in t0s):
-        return None, None
+        return goal, None
     d = sum(descent_m(flog.time_s, t0, failsafe.descent_m, failsafe.descent_mps)[0] for t0 in t0s if t0 is not None) / len(t0s)
-    ref = np.tile(plan.orbit.load_pos_ned_m, (len(d), 1))
+    ref = plan.load_goal_ned_m(flog.time_s)
     ref[:, 2] += d
     return ref, min(t for t in t0s if t is not None)
 
@@ -506,13 +547,13 @@ def _world_flown(m: Mission, orbit) -> dict:
 def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rate, opts, out, key_source, failsafe,
              ref, t_safe) -> dict:
     """The `fly --json` object; ref, t_safe: load_reference's (where the load is meant to be)."""
-    orbit = plan.orbit
+    orbit = plan.targets
     met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
     whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
-    check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf)
+    check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf, ref)
     verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref, check)
     safe_action = None
-    if ref is not None:
+    if t_safe is not None:
         pe, ae = load_errors(flog, ref, orbit.R_ned_from_frd)
         during = flog.time_s >= t_safe
         safe_action = {"start_s": t_safe, "depth_m": failsafe.descent_m, "rate_mps": failsafe.descent_mps,
@@ -575,6 +616,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "refused": refused,
         "parameters_set": params_set,
         "plan_check": check,
+        "route": None if plan.route is None else route_figures(plan, flog, ref),
         "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
                      "safe_action": safe_action,
                      "events": [[h["sysid"], e] for h in host_stats if h["companion"] for e in h["companion"]["events"]],

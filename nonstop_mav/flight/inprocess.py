@@ -27,12 +27,15 @@ from .fly import team_carriers, team_load_sim
 
 def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: TargetSource | None = None,
                    controller: LoadController | None = None, on_step: Callable[[StepRecord, LoadSim], None] | None = None,
-                   seed: int | None = None, setpoint_period_s: float = 0.1) -> FlightLog:
+                   seed: int | None = None, setpoint_period_s: float = 0.1, kind: str = "jsbsim", route=None) -> FlightLog:
     """Fly `orbit` for duration_s from its planned start: the carriers after `targets` (default
     the controller, else the orbit), the controller (if any) observing the load's sensor, and
-    on_step(record, load_sim) after every step (scripted events: a new goal, a heavier load)."""
+    on_step(record, load_sim) after every step (scripted events: a new goal, a heavier load);
+    kind: the carriers (carriers.factory.CARRIER_KINDS; "kinematic" tracks perfectly); route: the
+    planner.route.RoutePlan flown instead of the orbit (its first hold)."""
+    plan = orbit if route is None else route
     seed = m.seed if seed is None else seed
-    fleet = LocalFleet(team_carriers(m, orbit, seed=seed), targets or controller or orbit)
+    fleet = LocalFleet(team_carriers(m, plan, kind, seed=seed), targets or controller or plan)
     fleet.BLOCK = max(1, int(round(setpoint_period_s / fleet.dt_s)))
     load_sim = team_load_sim(m, orbit, fleet.dt_s, seed=seed, duration_s=duration_s)
     observers = []
@@ -49,4 +52,4 @@ def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: Targ
                 controller.observe(r.valid_s, r.pos_ned_m, r.R_ned_from_frd, r.vel_ned_mps, quat_to_R(ld.quat_wxyz) @ ld.omega_frd_rps)
 
         observers.append(observe)
-    return simulate(fleet, load_sim, planned_start(orbit), duration_s, targets=orbit, observers=tuple(observers))
+    return simulate(fleet, load_sim, planned_start(orbit), duration_s, targets=plan, observers=tuple(observers))

@@ -20,15 +20,16 @@ from ..sim.log import FlightLog
 from ..sim.metrics import load_errors, tracking_figures, window
 
 
-def plan_check(plan: Plan, log: FlightLog, t_to_s: float = np.inf) -> dict:
+def plan_check(plan: Plan, log: FlightLog, t_to_s: float = np.inf, load_ref_ned_m=None) -> dict:
     """{"kept": bool, "broken": [lines], "tracking": measured budget figures, "budget": the
-    mission's, "flown"/"promised": the figures compared}; judged over [one period, t_to_s)."""
-    m, o = plan.mission, plan.orbit
+    mission's, "flown"/"promised": the figures compared}; judged over [one period, t_to_s), the
+    load against load_ref_ned_m (steps, 3) where given (a route's goal), else its held pose."""
+    m, o = plan.mission, plan.targets
     ac, ex = m.aircraft, plan.report.extremes
     budget = dataclasses.asdict(m.design.tracking_budget)
     sel = window(log, o.period_s, t_to_s)
     track = tracking_figures(log, o, o.period_s, t_to_s)
-    pe, ae = load_errors(log, o.load_pos_ned_m, o.R_ned_from_frd)
+    pe, ae = load_errors(log, o.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m, o.R_ned_from_frd)
     flown = {"tension_n": {"min": float(log.tension_n[sel].min()), "max": float(log.tension_n[sel].max())},
              "airspeed_mps": {"min": float(log.airspeed_mps[sel].min()), "max": float(log.airspeed_mps[sel].max())},
              "bank_deg_max": float(np.degrees(np.abs(log.roll_rad[sel])).max()),

@@ -55,14 +55,14 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
     has a load link (its moves held inside the plan's tracking budget along each cable)."""
     safe = None
     if failsafe is not None:
-        def safe(t0, orbit=plan.orbit, fs=failsafe):
+        def safe(t0, orbit=plan.targets, fs=failsafe):
             return LoweredTargets(orbit, t0, fs.descent_m, fs.descent_mps)
     control = None
     if cfg.load_endpoint is not None:
         ac = plan.mission.aircraft
         control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m,
                                  tension_range_n=(ac.tension_min_n, ac.tension_max_n))
-    return Streamer(plan.orbit, plan.mission.origin, cfg, log=log, safe_action=safe, load_control=control,
+    return Streamer(plan.targets, plan.mission.origin, cfg, log=log, safe_action=safe, load_control=control,
                     stack=stack_adapters(plan, cfg.dialect))
 
 

@@ -37,7 +37,7 @@ from ..paper.linear import PAPER_PERIOD_S, paper_A
 from ..paper.periodic import TWO_PI, TrigSeries
 from ..paper.verify import force_series
 from ..physics.cable import CableSpec
-from ..physics.constants import GRAVITY_MPS2, isa_density_kgpm3
+from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2, isa_density_kgpm3
 from ..physics.line import LineModel, elastic_length_m
 from .constraints import ConstraintReport, check_mission_orbit
 from .kinematics import Orbit, TimeLaw
@@ -56,11 +56,22 @@ class Design:
     info: dict = field(default_factory=dict)
 
 
+def held_wrench(m: Mission) -> np.ndarray:
+    """The wrench (6,) the cables must exert on the held load, load frame: gravity's, and the
+    drag of the mission's wind on a load with a drag area (acting at its centre of mass, as the
+    simulator's load has it: C_D A at sea-level density)."""
+    w = gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
+    wind = np.asarray(m.wind_ned_mps, float)
+    drag_ned = 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * m.load.drag_area_m2 * np.linalg.norm(wind) * wind
+    w[:3] -= m.load.R_ned_from_frd.T @ drag_ned
+    return w
+
+
 def _setup(m: Mission) -> tuple[Grasp, np.ndarray]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", Lemma1Warning)
         grasp = make_grasp(m.load.attachments_frd_m)
-    return grasp, gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
+    return grasp, held_wrench(m)
 
 
 def _rest_lengths(m: Mission) -> np.ndarray:

@@ -129,6 +129,8 @@ def team_kinematics(
     carrier_mass_kg: float,
     line_offset: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     hook_force_ned_n: np.ndarray | None = None,
+    load_vel_ned_mps: np.ndarray | None = None,
+    load_acc_ned_mps2: np.ndarray | None = None,
 ) -> TeamKinematics:
     """Kinematics from cable forces u (..., n, 3) and their phase derivatives du, ddu.
 
@@ -139,6 +141,8 @@ def team_kinematics(
     line_offset: for lines with weight and drag, where the hook sits off the straight line
     (NED, m) and its first two phase derivatives, each (..., n, 3); hook_force_ned_n: the
     force the line then exerts ON each carrier (..., n, 3). None: straight massless lines.
+    load_vel_ned_mps, load_acc_ned_mps2: the load's own motion over ground (..., 1, 3) when it is
+    carried (planner.route); None: held still.
     """
     T = np.linalg.norm(u, axis=-1)
     q = u / T[..., None]
@@ -168,6 +172,10 @@ def team_kinematics(
         pos = pos + d0
         vel = vel + d1 * w
         acc = acc + d2 * w**2 + d1 * (w * dw)
+    if load_vel_ned_mps is not None:
+        vel = vel + load_vel_ned_mps
+    if load_acc_ned_mps2 is not None:
+        acc = acc + load_acc_ned_mps2
 
     air = vel - wind_ned_mps
     V = np.linalg.norm(air, axis=-1)

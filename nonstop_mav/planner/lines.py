@@ -169,6 +169,8 @@ class PlannedPull:
         self._f = np.zeros((orbit.n, 3))
 
     def __call__(self, t_s: float) -> np.ndarray:
+        if t_s != self._t and hasattr(self.orbit, "pull_ned_n"):  # a route (planner.route) knows its own
+            self._f, self._t = self.orbit.pull_ned_n(t_s), t_s
         if t_s != self._t:
             o = self.orbit
             s = o.time_law.phase_of_time(np.array([float(t_s)]))

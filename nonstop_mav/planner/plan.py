@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from ..mission import Mission
-from ..paper.geometry import Lemma1Warning, gravity_wrench, make_grasp
+from ..paper.geometry import Lemma1Warning, make_grasp
 from ..paper.verify import Problem1Report, verify_forces
 from .constraints import ConstraintReport, check_mission_orbit
-from .designer import Design, design
+from .designer import Design, design, held_wrench
 from .kinematics import Orbit
 from .stiffness import Sensitivity, pose_sensitivity
 
@@ -26,10 +29,24 @@ class Plan:
     sensitivity: Sensitivity
     plan_time_s: float = 0.0
     info: dict | None = None
+    route: Any = None  # planner.route.RoutePlan when the mission has a route (orbit: its first hold)
 
     @property
     def feasible(self) -> bool:
-        return self.report.feasible and self.problem1.solves(wrench_rtol=1e-9)
+        ok = self.report.feasible and self.problem1.solves(wrench_rtol=1e-9)
+        return ok and (self.route is None or self.route.feasible)
+
+    @property
+    def targets(self):
+        """What the team flies (a TargetSource with the Orbit's reading side): the route, or the orbit."""
+        return self.orbit if self.route is None else self.route
+
+    def load_goal_ned_m(self, t_s: np.ndarray) -> np.ndarray:
+        """Where the load is meant to be at times t_s (T, 3), NED m."""
+        t = np.asarray(t_s, float)
+        if self.route is None:
+            return np.tile(self.orbit.load_pos_ned_m, (len(t), 1))
+        return self.route.load_goal_ned_m(t)
 
 
 def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport | None = None,
@@ -39,7 +56,7 @@ def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", Lemma1Warning)
         grasp = make_grasp(m.load.attachments_frd_m)
-    w = gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
+    w = held_wrench(m)
     if report is None:
         report = check_mission_orbit(orbit, m)
     p1 = verify_forces(grasp, w, orbit.force)

@@ -8,7 +8,9 @@ stiffness and damping are the embedded mission's (one place for them).
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +23,7 @@ from .designer import make_orbit
 from .kinematics import TimeLaw
 from .plan import Plan, checked_plan
 from .report import summary
+from .route import build_route, leg_mission, leg_velocity
 
 PLAN_FORMAT = "nonstop-mav-plan"
 PLAN_VERSION = 2
@@ -33,7 +36,21 @@ def plan_to_dict(plan: Plan) -> dict:
     The cable stiffness and damping are the embedded mission's; the orbit section holds what the
     designer chose (the lengths it planned with and whether the hooks include the stretch).
     """
-    o = plan.orbit
+    out = {
+        "format": PLAN_FORMAT,
+        "version": PLAN_VERSION,
+        "method": plan.method,
+        "mission": plan.mission.source,
+        "orbit": _orbit_dict(plan.orbit),
+    }
+    if plan.route is not None:
+        # each carrying leg's orbit, planned in its moving frame (route.leg_mission), with its speed
+        out["route"] = {"speed_mps": list(plan.route.leg_speed_mps), "orbits": [_orbit_dict(p.orbit) for p in plan.route.legs[1:]]}
+    out["summary"] = summary(plan)
+    return out
+
+
+def _orbit_dict(o) -> dict:
     orbit = {
         "force_coef_n": o.force.coef.tolist(),
         "length_m": o.length_m.tolist(),
@@ -45,14 +62,7 @@ def plan_to_dict(plan: Plan) -> dict:
         # checks it with one solve, which must give its residual again
         orbit["line_offset_coef_m"] = o.line.offset.coef.tolist()
         orbit["line_residual_m"] = o.line.residual_m
-    return {
-        "format": PLAN_FORMAT,
-        "version": PLAN_VERSION,
-        "method": plan.method,
-        "mission": plan.mission.source,
-        "orbit": orbit,
-        "summary": summary(plan),
-    }
+    return orbit
 
 
 def save_plan(plan: Plan, path: str | Path) -> None:
@@ -84,52 +94,84 @@ def load_plan(path: str | Path) -> Plan:
     except KeyError:
         raise InputError(f"{path}: plan has no mission") from None
     try:
-        od = data["orbit"]
+        method = str(data["method"])
+    except KeyError:
+        raise InputError(f"{path}: plan has no method") from None
+    if method not in METHODS:
+        raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
+    summary_ = data.get("summary")
+    plan_time = summary_.get("plan_time_s", 0.0) if isinstance(summary_, dict) else 0.0
+    plan_time = float(plan_time) if isinstance(plan_time, (int, float)) else 0.0
+    plan = _read_plan(path, m, data.get("orbit"), "orbit", method, plan_time)
+    if m.route is None:
+        if "route" in data:
+            raise InputError(f"{path}: the plan has a route section but its mission has no route")
+        return plan
+    rd = data.get("route")
+    try:
+        speeds = [float(v) for v in rd["speed_mps"]]
+        orbits = list(rd["orbits"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(f"{path}: route section is malformed ({type(e).__name__}: {e})") from None
+    moves = [leg for leg in m.route.legs if leg.kind == "move"]
+    if len(speeds) != len(moves) or len(orbits) != len(moves):
+        raise InputError(f"{path}: route has {len(speeds)} speeds and {len(orbits)} orbits for {len(moves)} carrying legs")
+    legs = [plan]
+    for j, (leg, v, od) in enumerate(zip(moves, speeds, orbits)):
+        if not (math.isfinite(v) and 0 < v <= 30) or (leg.speed_mps != "max" and v != leg.speed_mps):
+            raise InputError(f"{path}: route.speed_mps[{j}] is {v!r}, the mission's leg says {leg.speed_mps!r}")
+        lm = leg_mission(m, leg_velocity(leg, v), plan.orbit.length_m)
+        legs.append(_read_plan(path, lm, od, f"route.orbits[{j}]", method, 0.0))
+    try:
+        r = build_route(m, legs, speeds)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
+        raise InputError(f"{path}: the route cannot be checked ({type(e).__name__}: {e})") from None
+    return dataclasses.replace(plan, route=r)
+
+
+def _read_plan(path: Path, m, od, where: str, method: str, plan_time: float) -> Plan:
+    """One orbit section read back and checked as a plan of mission m."""
+    try:
         coef = np.array(od["force_coef_n"], dtype=float)
         lengths = np.array(od["length_m"], dtype=float)
         tau = np.array(od["time_law_coef_s_per_rad"], dtype=float)
         stretch = od["stretch_planned"]
-        method = str(data["method"])
     except (KeyError, TypeError, ValueError) as e:
-        raise InputError(f"{path}: orbit section is malformed ({type(e).__name__}: {e})") from None
+        raise InputError(f"{path}: {where} section is malformed ({type(e).__name__}: {e})") from None
     n = m.n
     if coef.ndim != 3 or coef.shape[1:] != (n, 3) or coef.shape[0] % 2 != 1 or not np.all(np.isfinite(coef)):
-        raise InputError(f"{path}: orbit.force_coef_n must be finite with shape (1 + 2H, {n}, 3), got {coef.shape}")
+        raise InputError(f"{path}: {where}.force_coef_n must be finite with shape (1 + 2H, {n}, 3), got {coef.shape}")
     if np.abs(coef).max() > FORCE_MAX_N:
-        raise InputError(f"{path}: orbit.force_coef_n holds forces beyond {FORCE_MAX_N:g} N")
+        raise InputError(f"{path}: {where}.force_coef_n holds forces beyond {FORCE_MAX_N:g} N")
     if lengths.shape != (n,) or not np.all(np.isfinite(lengths)) or not np.all((lengths > 0) & (lengths <= 1e4)):
-        raise InputError(f"{path}: orbit.length_m must be {n} lengths in (0, 10 km]")
+        raise InputError(f"{path}: {where}.length_m must be {n} lengths in (0, 10 km]")
     if tau.ndim != 1 or tau.shape[0] % 2 != 1 or not np.all(np.isfinite(tau)) or tau[0] <= 0:
-        raise InputError(f"{path}: orbit.time_law_coef_s_per_rad is malformed")
+        raise InputError(f"{path}: {where}.time_law_coef_s_per_rad is malformed")
     if certified_min(lambda s_: TrigSeries(tau)(s_)).lower_bound[0] <= 0:
-        raise InputError(f"{path}: orbit.time_law_coef_s_per_rad: dt/ds must stay > 0 over the whole orbit (time would run backwards)")
+        raise InputError(f"{path}: {where}.time_law_coef_s_per_rad: dt/ds must stay > 0 over the whole orbit (time would run backwards)")
     if not isinstance(stretch, bool):
-        raise InputError(f"{path}: orbit.stretch_planned must be true or false")
-    if method not in METHODS:
-        raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"{path}: {where}.stretch_planned must be true or false")
     offsets = None
     if "line_offset_coef_m" in od:
         try:
             offsets = np.array(od["line_offset_coef_m"], dtype=float)
             stored_residual = float(od["line_residual_m"])
         except (KeyError, TypeError, ValueError) as e:
-            raise InputError(f"{path}: orbit.line_offset_coef_m / line_residual_m are malformed ({type(e).__name__}: {e})") from None
+            raise InputError(f"{path}: {where}.line_offset_coef_m / line_residual_m are malformed ({type(e).__name__}: {e})") from None
         if offsets.ndim != 3 or offsets.shape[1:] != (n, 3) or offsets.shape[0] % 2 != 1:
-            raise InputError(f"{path}: orbit.line_offset_coef_m must have shape (1 + 2H, {n}, 3), got {offsets.shape}")
+            raise InputError(f"{path}: {where}.line_offset_coef_m must have shape (1 + 2H, {n}, 3), got {offsets.shape}")
         if not np.all(np.isfinite(offsets)) or np.abs(offsets).max(initial=0.0) > 1e4:
-            raise InputError(f"{path}: orbit.line_offset_coef_m must be finite offsets under 10 km")
+            raise InputError(f"{path}: {where}.line_offset_coef_m must be finite offsets under 10 km")
     orbit = make_orbit(m, TrigSeries(coef), lengths, TimeLaw(TrigSeries(tau)), stretch_planned=stretch, line_offset_coef=offsets)
     if offsets is not None:
         if orbit.line is None:
-            raise InputError(f"{path}: orbit.line_offset_coef_m is given but the embedded mission has straight massless lines")
+            raise InputError(f"{path}: {where}.line_offset_coef_m is given but the embedded mission has straight massless lines")
         # the same coefficients on the same lines give the residual the designer found, to the last
         # digits; anything else is a plan whose lines or offsets were changed after it was made
         if not abs(orbit.line.residual_m - stored_residual) <= 1e-9 + 1e-6 * abs(stored_residual):
-            raise InputError(f"{path}: orbit.line_offset_coef_m does not fit the embedded mission's lines (residual "
+            raise InputError(f"{path}: {where}.line_offset_coef_m does not fit the embedded mission's lines (residual "
                              f"{orbit.line.residual_m:.3g} m, the plan says {stored_residual:.3g} m)")
-    summary_ = data.get("summary")
-    plan_time = summary_.get("plan_time_s", 0.0) if isinstance(summary_, dict) else 0.0
     try:
-        return checked_plan(m, method, orbit, plan_time_s=float(plan_time) if isinstance(plan_time, (int, float)) else 0.0)
+        return checked_plan(m, method, orbit, plan_time_s=plan_time)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
         raise InputError(f"{path}: the orbit cannot be checked ({type(e).__name__}: {e})") from None

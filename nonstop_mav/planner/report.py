@@ -67,7 +67,8 @@ def summary(plan: Plan) -> dict:
         },
         "binding": {"constraint": name, "carrier": carrier, "margin": margin, "unit": UNITS[name], "normalized": norm,
                     "phase_deg": float(np.degrees(phase))},
-        "violations": r.violations(),
+        "violations": r.violations() + ([] if plan.route is None else plan.route.violations()),
+        "route": None if plan.route is None else plan.route.summary(),
         "advice": advice(plan),
         "plan_time_s": plan.plan_time_s,
         "carriers": carriers,
@@ -130,13 +131,36 @@ def format_table(plan: Plan) -> str:
         f"binding constraint: {b['constraint']} on carrier {b['carrier']}, margin {b['margin']:.3g} {b['unit']} "
         f"({100 * b['normalized']:.1f} % of its limit) at phase {b['phase_deg']:.0f} deg",
     ]
+    if sm["route"] is not None:
+        lines += _route_lines(sm["route"])
     if sm["feasible"]:
-        lines.append("FLYABLE: every margin is positive over the whole orbit")
+        lines.append("FLYABLE: every margin is positive over the whole orbit" + ("" if sm["route"] is None else
+                     ", every carrying leg's orbit and every transition"))
     else:
         lines.append("NOT FLYABLE:")
         lines += [f"  {v}" for v in sm["violations"]] or ["  the paper's conditions fail (see wrench residual, bearing rate)"]
         lines += [f"  advice: {a}" for a in sm["advice"]]
     return "\n".join(lines)
+
+
+def _route_lines(rs: dict) -> list[str]:
+    """The route's part of the table: one line per segment with its binding margin."""
+    out = [f"route: {rs['duration_s']:.1f} s to the last hold, load acceleration at most {rs['accel_max_mps2']:g} m/s^2"]
+    for sg in rs["segments"]:
+        head = f"  {sg['start_s']:7.1f} - {sg['end_s']:7.1f} s  {sg['kind']:<10}"
+        if sg["kind"] == "hold":
+            out.append(f"{head} at {', '.join(f'{x:.1f}' for x in sg['from_ned_m'])} m NED")
+        elif sg["kind"] == "cruise":
+            b = sg["binding"]
+            out.append(f"{head} {sg['speed_mps']:.2f} m/s over ground, airspeed {sg['airspeed_mps']['min']:.2f} - "
+                       f"{sg['airspeed_mps']['max']:.2f} m/s, period {sg['period_s']:.2f} s, binding {b['constraint']} "
+                       f"(carrier {b['carrier']}, {b['margin']:.3g} {UNITS[b['constraint']]}){'' if sg['feasible'] else ' -- REFUSED'}")
+        else:
+            b = sg["binding"]
+            out.append(f"{head} over {sg['span_periods']:.2f} periods and {sg['distance_m']:.1f} m, load acceleration "
+                       f"{sg['load_accel_max_mps2']:.3f} m/s^2, binding {b['constraint']} {b['margin']:.3g} {UNITS[b['constraint']]} "
+                       f"at {b['at_s']:.1f} s{'' if sg['feasible'] else ' -- VIOLATED'}")
+    return out
 
 
 def advice(plan: Plan) -> list[str]:

@@ -91,8 +91,9 @@ class Progress:
     """An observer that prints one line every `every_s` simulated seconds: time, real-time
     factor, the smallest airspeed margin so far, the load's errors and the carriers' modes."""
 
-    def __init__(self, orbit: Orbit, airspeed_min_mps: float, every_s: float = 5.0, say=None):
-        self.orbit, self.vmin, self.every_s = orbit, airspeed_min_mps, every_s
+    def __init__(self, orbit: Orbit, airspeed_min_mps: float, every_s: float = 5.0, say=None, goal=None):
+        """goal(t) -> (3,): where the load should be at t (NED m; None: the orbit's held position)."""
+        self.orbit, self.vmin, self.every_s, self.goal = orbit, airspeed_min_mps, every_s, goal
         self.say = say or (lambda s: print(s, file=sys.stderr, flush=True))
         self.next_s = every_s
         self.margin = np.inf
@@ -106,7 +107,8 @@ class Progress:
             return
         self.next_s += self.every_s
         ld = rec.load
-        pos_err = float(np.linalg.norm(ld.pos_ned_m - self.orbit.load_pos_ned_m))
+        goal = self.orbit.load_pos_ned_m if self.goal is None else self.goal(rec.time_s)
+        pos_err = float(np.linalg.norm(ld.pos_ned_m - goal))
         att_err = rotation_angle_deg(quat_to_R(ld.quat_wxyz), self.orbit.R_ned_from_frd)
         rtf = rec.time_s / (time.perf_counter() - self.t0_wall)
         self.say(f"t = {rec.time_s:7.1f} s  {rtf:6.1f}x real time  airspeed margin {self.margin:5.2f} m/s  "

@@ -1,0 +1,171 @@
+"""Routes: the load carried between holds (planner/route.py).
+
+The physics is checked from outside the construction: the targets' velocity and acceleration
+against finite differences of their positions over the whole route (the quadrature of the
+transitions and the phase-time map included), the load flown by perfect trackers through the
+load simulator against its moving goal, the transition check against a transition that breaks a
+limit only in its middle, and the whole chain over MAVLink.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from nonstop_mav.errors import InputError
+from nonstop_mav.flight.inprocess import fly_in_process
+from nonstop_mav.mission import parse_mission
+from nonstop_mav.planner.plan_file import load_plan, save_plan
+from nonstop_mav.planner.route import Segment, _with_nodes, check_transition, plan_mission, smoothstep
+from nonstop_mav.sim.metrics import load_errors
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def short_route(world="ideal", **route):
+    """n5 with a short route: hold one period, carry 150 m north at 3 m/s, hold one period."""
+    src = yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text())
+    src["world"] = world
+    src["route"] = {"accel_max_mps2": 0.2, "transition_periods_min": 2,
+                    "legs": [{"hold_periods": 1}, {"move_by_ned_m": [150, 0, 0], "speed_mps": 3}, {"hold_periods": 1}], **route}
+    return src
+
+
+@pytest.fixture(scope="module")
+def route_plan():
+    return plan_mission(parse_mission(short_route()))
+
+
+def test_the_smoothstep_and_its_derivatives():
+    x = np.linspace(0.0, 1.0, 20001)
+    s, d1, d2, d3 = smoothstep(x)
+    h = x[1] - x[0]
+    assert np.abs(np.gradient(s, h)[1:-1] - d1[1:-1]).max() < 1e-6
+    assert np.abs(np.gradient(d1, h)[1:-1] - d2[1:-1]).max() < 1e-5
+    assert np.abs(np.gradient(d2, h)[1:-1] - d3[1:-1]).max() < 1e-4
+    assert s[0] == 0.0 and abs(s[-1] - 1.0) < 1e-14 and np.all(np.diff(s) > -1e-13)  # monotone to round-off
+    for d in (d1, d2, d3):  # the carriers' accelerations stay continuous where a transition begins and ends
+        assert d[0] == 0.0 and abs(d[-1]) < 1e-12
+    assert d1.max() == pytest.approx(35 / 16)
+
+
+def test_the_route_is_planned_flyable_and_its_targets_are_consistent(route_plan):
+    r = route_plan.route
+    assert route_plan.feasible and [sg.kind for sg in r.segments] == ["hold", "transition", "cruise", "transition", "hold"]
+    # every transition keeps the acceleration limit and every margin over its whole span
+    for tr in r.transitions:
+        assert tr.feasible and tr.accel_max_mps2 <= 0.2 and tr.span_periods > 2.0 - 1e-12
+    # the load ends where the leg takes it, and cruises at the leg's speed
+    t = np.linspace(0.0, r.duration_s + 5.0, 40001)
+    goal = route_plan.load_goal_ned_m(t)
+    assert np.abs(goal[-1] - [150.0, 0.0, -40.0]).max() < 1e-6
+    cr = r.segments[2]
+    tc = np.linspace(cr.t0_s, cr.t1_s, 50)
+    dt = 1e-4
+    v = (route_plan.load_goal_ned_m(tc + dt) - route_plan.load_goal_ned_m(tc - dt)) / (2 * dt)
+    assert np.abs(v - [3.0, 0.0, 0.0]).max() < 1e-6
+    # velocity and acceleration are the derivatives of the positions, across every segment boundary
+    pos, vel, acc = r.targets(t)
+    h = t[1] - t[0]
+    fd_v = (pos[2:] - pos[:-2]) / (2 * h)
+    fd_a = (vel[2:] - vel[:-2]) / (2 * h)
+    assert np.abs(fd_v - vel[1:-1]).max() < 1.2e-5  # measured 5.4e-6 m/s at h = 3.3 ms (second order in h: 5.0e-7 at 1 ms)
+    assert np.abs(fd_a - acc[1:-1]).max() < 6e-6  # measured 3e-6 m/s^2 (2.7e-7 at 1 ms)
+    # no jump where one segment hands over to the next
+    for sg in r.segments[1:]:
+        p2, v2, a2 = r.targets(np.array([sg.t0_s - 1e-7, sg.t0_s + 1e-7]))
+        assert np.abs(p2[1] - p2[0]).max() < 1e-4 and np.abs(v2[1] - v2[0]).max() < 1e-4 and np.abs(a2[1] - a2[0]).max() < 1e-4
+
+
+def test_perfect_trackers_carry_the_load_along_its_moving_goal(route_plan):
+    """Kinematic carriers fly the route exactly, and the simulator integrates the load under the
+    cables they pull: the load follows its moving goal, and while it cruises it answers the
+    carrying orbit as that orbit held still in its own wind (the frame moving with the load is
+    as good as the ground's: Galilean invariance, which the planner relies on)."""
+    m = route_plan.mission
+    r = route_plan.route
+    log = fly_in_process(m, route_plan.orbit, r.duration_s, route=r, kind="kinematic")
+    goal = route_plan.load_goal_ned_m(log.time_s)
+    pe, ae = load_errors(log, goal, route_plan.orbit.R_ned_from_frd)
+    cr = r.segments[2]
+    during = (log.time_s >= cr.t0_s) & (log.time_s < cr.t1_s)
+    rms_moving = float(np.sqrt(np.mean(pe[during] ** 2)))
+    leg = r.legs[1]
+    still = fly_in_process(leg.mission, leg.orbit, 3 * leg.orbit.period_s, kind="kinematic")
+    pe_s, _ = load_errors(still, leg.orbit.load_pos_ned_m, leg.orbit.R_ned_from_frd)
+    rms_still = float(np.sqrt(np.mean(pe_s[still.time_s > leg.orbit.period_s] ** 2)))
+    print(f"load {pe.max():.4f} m, {ae.max():.3f} deg at most; cruising {rms_moving:.4f} m RMS, the leg's orbit held still {rms_still:.4f} m")
+    assert pe.max() < 0.08 and ae.max() < 2.5  # measured 0.052 m, 1.57 deg (the carrying orbit's own response)
+    assert 0.7 < rms_moving / rms_still < 1.4  # measured 0.032 m against 0.031 m
+    assert np.linalg.norm(log.load_pos_ned_m[-1] - [150.0, 0.0, -40.0]) < 0.03  # measured 0.005 m
+
+
+def test_a_transition_that_breaks_a_limit_only_midway_is_caught(route_plan):
+    """Squeezed into a quarter of a period, the speed-up asks the load for more than the carriers
+    can give in its middle; both ends (the planned orbits) stay flyable."""
+    r = route_plan.route
+    m = route_plan.mission
+    up = r.segments[1]
+    fast = _with_nodes(Segment("transition", up.s0, up.s0 + 0.5 * np.pi, up.t0_s, up.t0_s, up.x0_ned_m, up.a, up.v_a, up.b, up.v_b))
+    rep = check_transition(fast, 0, r.grasp, m)
+    assert r.legs[0].feasible and r.legs[1].feasible
+    assert not rep.feasible
+    bad = [k for k, v in rep.lower_bound.items() if v <= 0]
+    assert all(fast.t0_s + 0.5 < rep.at_s[k] < fast.t1_s - 0.5 for k in bad), (bad, rep.at_s, fast.t0_s, fast.t1_s)
+    assert any("transition 0" in v for v in rep.violations())
+    assert check_transition(up, 0, r.grasp, m).feasible  # the planned one, over two periods, keeps them all
+
+
+def test_a_route_plan_file_reads_back_bit_for_bit(route_plan, tmp_path):
+    save_plan(route_plan, tmp_path / "plan.json")
+    back = load_plan(tmp_path / "plan.json")
+    t = np.linspace(0.0, route_plan.route.duration_s, 777)
+    for a, b in zip(route_plan.route.targets(t), back.route.targets(t)):
+        assert np.array_equal(a, b)
+    assert back.feasible and json.loads((tmp_path / "plan.json").read_text())["summary"]["route"]["feasible"]
+
+
+@pytest.mark.parametrize("legs, says", [
+    ([{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 0]}], "route.legs[1].speed_mps: missing"),
+    ([{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 0], "speed_mps": 3}], "route.legs[1]: a route ends with a hold"),
+    ([{"hold_s": 5, "hold_periods": 1}], "route.legs[0]: a hold needs exactly one of hold_s or hold_periods"),
+    ([{"hold_periods": 1}, {"move_by_ned_m": [0, 0, 0.1], "speed_mps": 3}, {"hold_s": 3}], "route.legs[1].move_by_ned_m: must move"),
+    ([{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 0], "speed_mps": "fast"}, {"hold_s": 3}], "route.legs[1].speed_mps: must be a number"),
+])
+def test_a_bad_route_is_one_line_naming_the_field(legs, says):
+    src = short_route()
+    src["route"]["legs"] = legs
+    with pytest.raises(InputError) as e:
+        parse_mission(src)
+    assert any(says in line for line in e.value.lines), e.value.lines
+
+
+def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
+    src = short_route(legs=[{"hold_periods": 1}, {"move_by_ned_m": [40, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
+    with pytest.raises(InputError, match=r"route.legs\[1\]: 40 m is too short .*the ramps alone cover 1\d\d m"):
+        plan_mission(parse_mission(src))
+
+
+def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path):
+    """The whole chain: plan, plan file, streamer process, bridges, JSBSim X8s, the load carried."""
+    src = short_route()
+    src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{15801 + i}" for i in range(5)], "gcs": None}
+    path = tmp_path / "route.yaml"
+    path.write_text(yaml.safe_dump(src))
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--lockstep", "--json", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    sm = json.loads(p.stdout)
+    rt = sm["route"]
+    print(sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"])
+    assert sm["status"] == "ok", sm["status_reasons"]
+    assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
+    assert abs(rt["carried_m"] - 150.0) < 0.5
+    assert sm["load_position_error_m"]["rms"] < 0.3
