@@ -18,6 +18,8 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
@@ -30,9 +32,9 @@ from .mavlink.dialects import DIALECTS
 from .mavlink.streamer import StreamerConfig
 from .mission import WORLDS, load_mission, planning_source
 from .planner.plan_file import load_plan, save_plan
-from .planner.route import plan_mission
+from .planner.route import plan_mission, route_margins
 from .planner.report import format_table, summary
-from .plots import plot_orbit_3d, plot_profiles
+from .plots import plot_orbit_3d, plot_profiles, plot_route_3d, plot_route_margins
 
 
 def json_safe(obj):
@@ -86,6 +88,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
         plot_orbit_3d(plan.orbit, out / "orbits_3d.png", f"{m.name}: {plan.method} plan")
         plot_profiles(plan.orbit, m, out / "profiles.png", f"{m.name}: {plan.method} plan, period {plan.orbit.period_s:.1f} s")
         written = ["plan.json", "orbits_3d.png", "profiles.png"]
+        if plan.route is not None:
+            t = np.arange(0.0, plan.route.duration_s, 0.5)
+            plot_route_3d(plan.route, out / "route_3d.png", f"{m.name}: the route, {plan.route.duration_s:.0f} s")
+            plot_route_margins(plan.route, route_margins(plan.route, t), t, out / "route_margins.png",
+                               f"{m.name}: margins along the route (inside the tracking budget)")
+            written += ["route_3d.png", "route_margins.png"]
     if args.json:
         print(json.dumps(json_safe(summary(plan))))
     else:

@@ -157,3 +157,61 @@ def plot_sweep(rows: list[dict], factors: list[str], path: Path, title: str = ""
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_route_3d(route, path: Path, title: str = "", log: FlightLog | None = None) -> None:
+    """3D view (north, east, up) of a route (planner.route.RoutePlan): the load's goal and every
+    carrier's planned path over the whole route, the segments' starts marked; with `log`, the
+    load's flown path too."""
+    t = np.arange(0.0, route.duration_s, 0.25)
+    kin, x, _, _ = route.at_route_phase(route.phase_of_time(t))
+    fig = plt.figure(figsize=(10, 7))
+    ax = fig.add_subplot(projection="3d")
+    colors = plt.cm.tab10(np.arange(route.n) % 10)
+    for i in range(route.n):
+        p = kin.pos_ned_m[:, i]
+        ax.plot(p[:, 1], p[:, 0], -p[:, 2], color=colors[i], lw=0.6, alpha=0.8, label=f"carrier {i}")
+    ax.plot(x[:, 1], x[:, 0], -x[:, 2], "k", lw=2.0, label="load goal")
+    if log is not None:
+        lp = log.load_pos_ned_m
+        ax.plot(lp[:, 1], lp[:, 0], -lp[:, 2], color="tab:red", lw=1.0, ls="--", label="load flown")
+    for sg in route.segments:
+        c = sg.x0_ned_m
+        ax.scatter([c[1]], [c[0]], [-c[2]], color="k", s=15)
+        ax.text(c[1], c[0], -c[2] + 3.0, sg.kind, fontsize=7)
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_zlabel("height above ground [m]")
+    # equal horizontal scale: the route is long and narrow
+    lo, hi = np.min(kin.pos_ned_m[..., :2], axis=(0, 1)), np.max(kin.pos_ned_m[..., :2], axis=(0, 1))
+    half = 0.5 * float(np.max(hi - lo))
+    mid = 0.5 * (lo + hi)
+    ax.set_xlim(mid[1] - half, mid[1] + half)
+    ax.set_ylim(mid[0] - half, mid[0] + half)
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_route_margins(route, margins: dict[str, np.ndarray], t_s: np.ndarray, path: Path, title: str = "") -> None:
+    """Each constraint's worst normalised margin over the team along a route (planner.route.
+    route_margins at times t_s), the segments shaded: where in the route a limit comes close."""
+    fig, ax = plt.subplots(figsize=(11, 5))
+    shade = {"hold": "0.93", "transition": "#fde9c9", "cruise": "#dceefb"}
+    for sg in route.segments:
+        ax.axvspan(sg.t0_s, min(sg.t1_s, t_s[-1]), color=shade[sg.kind], lw=0)
+        ax.text(sg.t0_s + 1.0, 1.02, sg.kind, transform=ax.get_xaxis_transform(), fontsize=8)
+    order = sorted(margins, key=lambda k: float(np.min(margins[k])))
+    for k in order[:8]:  # the eight closest to their limits; the rest have room to spare
+        ax.plot(t_s, margins[k], lw=1.0, label=f"{k} (min {float(np.min(margins[k])):+.3f})")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylim(min(-0.05, float(min(np.min(margins[k]) for k in order)) - 0.05), 1.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("margin / limit (worst carrier)")
+    ax.set_title(title, pad=18)
+    ax.legend(loc="upper right", fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

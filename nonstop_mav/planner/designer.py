@@ -223,8 +223,25 @@ def _seeds(p: DesignProblem, lengths: np.ndarray) -> list[tuple[str, np.ndarray,
     return out
 
 
+def warm_start(p: DesignProblem, orbit: Orbit) -> np.ndarray:
+    """The parameters x of `orbit` in problem p (its null-space part, lengths and time law; the
+    harmonics padded or cut to p's): a start next to a known solution, so that the search stays
+    on the family it belongs to (a route's carrying leg from its hold)."""
+    N = p.grasp.N
+    coef = orbit.force.coef.reshape(orbit.force.coef.shape[0], -1) @ N  # lambda's coefficients
+    lam = np.zeros((1 + 2 * p.H, N.shape[1]))
+    k = min(lam.shape[0], coef.shape[0])
+    lam[:k] = coef[:k]
+    tau = orbit.time_law.tau.coef
+    tau_h = np.zeros(2 * p.M)
+    Mw = min(p.M, (tau.shape[0] - 1) // 2)
+    tau_h[:Mw] = tau[1 : 1 + 2 * Mw : 2] / tau[0]
+    tau_h[p.M : p.M + Mw] = tau[2 : 2 + 2 * Mw : 2] / tau[0]
+    return p.pack(lam, orbit.length_m, float(tau[0]), tau_h)
+
+
 def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12, scout_iter: int = 20,
-                      max_iter: int = 150, scouts: int = 5, finalists: int = 2, progress=None) -> Design:
+                      max_iter: int = 150, scouts: int = 5, finalists: int = 2, progress=None, warm: Orbit | None = None) -> Design:
     """Search the admissible orbits for the plan with the best worst normalised margin.
 
     Every seed is scored; up to `scouts` of them (the best of each family first, since a start
@@ -232,6 +249,7 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     grid, and the best `finalists` of those are run to convergence on the full grid. The
     certified check of the result (check_orbit) is the verdict. Deterministic: no clocks, no
     shared state. progress(str), if given, hears of each round with the lines in the loop.
+    warm: search from this orbit alone (warm_start) instead of the seed families.
     """
     t0 = time.perf_counter()
     grasp, w = _setup(m)
@@ -241,9 +259,13 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     scout = DesignProblem(m, grasp, w, H, M, scout_samples)
     lengths = _rest_lengths(m)
     cands = []
-    for name, lam, tau0 in _seeds(p, lengths):
+    seeds = _seeds(p, lengths) if warm is None else []
+    for name, lam, tau0 in seeds:
         x = p.pack(lam, lengths, tau0, np.zeros(2 * M))
         cands.append((float(scout.worst(x)[0]), name, x))
+    if warm is not None:
+        x = warm_start(p, warm)
+        cands.append((float(scout.worst(x)[0]), "warm start", x))
     order = sorted(range(len(cands)), key=lambda i: -cands[i][0])
     picked, families = [], set()
     for i in order:
@@ -265,7 +287,8 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
 
     scouted = []
     for i in picked[:scouts]:
-        x, score, ratio = run(scout, cands[i][2], scout_iter)
+        # a warm start goes straight to the full search: scouting on a coarse grid could wander off
+        x, score, ratio = (cands[i][2], cands[i][0], 0.0) if warm is not None else run(scout, cands[i][2], scout_iter)
         scouted.append((_rank(score, ratio), i, x))
     scouted.sort(key=lambda c: -c[0])
     tried = []
@@ -410,8 +433,8 @@ STALL_GAIN = 2e-4
 """SLSQP stops when the worst normalised margin gained less than STALL_GAIN in STALL_ITERS iterations."""
 
 
-def design(m: Mission, progress=None) -> Design:
-    """Plan a mission with its design.method (progress: see design_fixed_wing)."""
+def design(m: Mission, progress=None, warm: Orbit | None = None) -> Design:
+    """Plan a mission with its design.method (progress, warm: see design_fixed_wing)."""
     if m.design.method == "paper":
         return design_paper(m)
-    return design_fixed_wing(m, progress=progress)
+    return design_fixed_wing(m, progress=progress, warm=warm)

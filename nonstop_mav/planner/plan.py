@@ -64,8 +64,8 @@ def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport
     return Plan(m, method, orbit, report, p1, sens, plan_time_s, info)
 
 
-def make_plan(m: Mission, progress=None) -> Plan:
+def make_plan(m: Mission, progress=None, warm: Orbit | None = None) -> Plan:
     """Design the mission's orbit with its method and check it (progress(str): long searches'
-    news, see designer.design_fixed_wing)."""
-    d: Design = design(m, progress)
+    news; warm: search next to this orbit; see designer.design_fixed_wing)."""
+    d: Design = design(m, progress, warm)
     return checked_plan(m, d.method, d.orbit, d.report, d.plan_time_s, d.info)

@@ -263,6 +263,37 @@ class TransitionReport:
                 for k in CONSTRAINTS if self.lower_bound[k] <= 0]
 
 
+def _load_model(orbit: Orbit, m: Mission) -> LoadModel:
+    return LoadModel.of(orbit, m.load, m.design.tilt_sensitivity_max_deg_per_m, m.design.tracking_budget, m.flight.safety)
+
+
+def _budgeted_channels(kin: TeamKinematics, m: Mission, lm: LoadModel) -> dict[str, np.ndarray]:
+    """Every margin channel at each sample (name -> (T, channels)), the tracking budget's share
+    taken off the BUDGETED ones: what a periodic orbit's check bounds, at points of a route."""
+    ch = margin_channels(kin, m.aircraft, lm)
+    dec, _ = budget_decrements(kin, lm, ch)
+    out = {}
+    for name in CONSTRAINTS:
+        g = ch[name]
+        if name in BUDGETED:
+            d = dec[name]
+            if g.shape[-1] == 2 * d.shape[-1]:  # tension at both ends of each line: the worse
+                g = np.minimum(g[..., : d.shape[-1]], g[..., d.shape[-1]:])
+            g = g - d
+        out[name] = g
+    return out
+
+
+def route_margins(route: "RoutePlan", t_s: np.ndarray) -> dict[str, np.ndarray]:
+    """Each constraint's worst normalised margin over the team at times t_s (name -> (T,)),
+    inside the tracking budget: the route's margins over time (plots)."""
+    m = route.mission
+    lm = _load_model(route.hold, m)
+    chans = _budgeted_channels(route.at_time(np.asarray(t_s, float)), m, lm)
+    sc = scales(m.aircraft, lm)
+    return {k: v.min(axis=-1) / sc[k] for k, v in chans.items()}
+
+
 def check_transition(seg: Segment, index: int, grasp: Grasp, m: Mission) -> TransitionReport:
     """Every margin of the mission over the whole transition, inside the tracking budget: on a
     grid of CHECK_PER_PERIOD points per period of phase, each margin's bound is its grid minimum
@@ -271,18 +302,12 @@ def check_transition(seg: Segment, index: int, grasp: Grasp, m: Mission) -> Tran
     k = max(16, int(math.ceil(span / (2 * np.pi) * CHECK_PER_PERIOD)))
     s = np.linspace(seg.s0, seg.s1, k + 1)
     kin, x, v, _ = segment_kinematics(seg, s, grasp, m)
-    lm = LoadModel.of(seg.a, m.load, m.design.tilt_sensitivity_max_deg_per_m, m.design.tracking_budget, m.flight.safety)
-    ch = margin_channels(kin, m.aircraft, lm)
-    dec, _ = budget_decrements(kin, lm, ch)
+    lm = _load_model(seg.a, m)
+    chans = _budgeted_channels(kin, m, lm)
     t, _ = _transition_time_pos(seg, s)
     margin, lower, at = {}, {}, {}
     for name in CONSTRAINTS:
-        g = ch[name]
-        if name in BUDGETED:
-            d = dec[name]
-            if g.shape[-1] != d.shape[-1]:
-                g = np.minimum(g[..., : d.shape[-1]], g[..., d.shape[-1]:]) if g.shape[-1] == 2 * d.shape[-1] else g
-            g = g - d
+        g = chans[name]
         worst = g.min(axis=-1)
         j = int(np.argmin(worst))
         step = 0.5 * float(np.abs(np.diff(g, axis=0)).max())
@@ -518,22 +543,54 @@ def build_route(m: Mission, legs: list[Plan], speeds: list[float]) -> RoutePlan:
     return RoutePlan(m, tuple(legs), tuple(speeds), tuple(segs), reports, grasp)
 
 
-def _cruise_plan(m: Mission, leg: RouteLeg, speed: float, lengths: np.ndarray, progress=None) -> Plan:
-    return make_plan(leg_mission(m, leg_velocity(leg, speed), lengths), progress)
+CONTINUATION_STEP_MPS = 1.0
+"""A carrying leg's orbit is found by continuation from the hold: planned at speeds this far
+apart, each search starting from the last orbit (designer.warm_start), so that it stays on the
+hold's family and the transition between them deforms one solution a little instead of
+crossing between families (whose blend can stop a carrier)."""
 
 
-def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, hi_mps: float, progress=None,
+def _cruise_plan(m: Mission, leg: RouteLeg, speed: float, lengths: np.ndarray, warm: Orbit, progress=None) -> Plan:
+    """The carrying orbit at `speed` along the leg, by continuation from the orbit `warm` (the
+    hold's, at speed 0)."""
+    steps = max(1, int(math.ceil(speed / CONTINUATION_STEP_MPS - 1e-9)))
+    p = None
+    for j in range(1, steps + 1):
+        v = speed if j == steps else speed * j / steps
+        p = make_plan(leg_mission(m, leg_velocity(leg, v), lengths), None, warm)
+        warm = p.orbit
+        if progress is not None:
+            progress(f"route: carrying at {v:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+    return p
+
+
+def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mps: float, progress=None,
               tol_mps: float = 0.1) -> tuple[float, Plan | None, list[tuple[float, bool]]]:
-    """The highest ground speed along the leg whose carrying plan is flyable, by bisection on
-    [0, hi_mps] to tol_mps: (speed, its plan, every (speed, flyable) tried)."""
+    """The highest ground speed along the leg whose carrying orbit is flyable: by continuation
+    from the hold's orbit `warm` in CONTINUATION_STEP_MPS steps up to hi_mps until one is
+    refused, then by bisection between the last flyable speed and it (each search starting from
+    the last flyable orbit) to tol_mps. (speed, its plan or None, every (speed, flyable) tried)."""
     lo, best, tried = 0.0, None, []
-    hi = hi_mps
+    hi = None
+    v = CONTINUATION_STEP_MPS
+    while v <= hi_mps + 1e-9:
+        p = make_plan(leg_mission(m, leg_velocity(leg, v), lengths), None, warm if best is None else best.orbit)
+        tried.append((v, p.feasible))
+        if progress is not None:
+            progress(f"route: carrying at {v:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+        if not p.feasible:
+            hi = v
+            break
+        lo, best = v, p
+        v += CONTINUATION_STEP_MPS
+    if hi is None:
+        return lo, best, tried
     while hi - lo > tol_mps:
         mid = 0.5 * (lo + hi)
-        p = _cruise_plan(m, leg, mid, lengths)
+        p = make_plan(leg_mission(m, leg_velocity(leg, mid), lengths), None, warm if best is None else best.orbit)
         tried.append((mid, p.feasible))
-        if progress:
-            progress(f"route: {mid:.2f} m/s {'flyable' if p.feasible else 'refused'}")
+        if progress is not None:
+            progress(f"route: carrying at {mid:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
         if p.feasible:
             lo, best = mid, p
         else:
@@ -561,13 +618,13 @@ def plan_route(m: Mission, progress=None) -> RoutePlan:
         if leg.kind != "move":
             continue
         if leg.speed_mps == "max":
-            speed, p, _ = max_speed(m, leg, lengths, m.aircraft.airspeed_max_mps, progress)
+            speed, p, _ = max_speed(m, leg, lengths, hold.orbit, m.aircraft.airspeed_max_mps, progress)
             if p is None:
                 raise InputError("route: no carrying speed is flyable along the leg (the hold's plan alone may be)")
         else:
             speed = float(leg.speed_mps)
             key = tuple(leg_velocity(leg, speed))
-            p = made.get(key) or _cruise_plan(m, leg, speed, lengths, progress)
+            p = made.get(key) or _cruise_plan(m, leg, speed, lengths, hold.orbit, progress)
         made[tuple(leg_velocity(leg, speed))] = p
         legs.append(p)
         speeds.append(speed)

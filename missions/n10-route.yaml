@@ -1,0 +1,68 @@
+# Ten Skywalker X8 carriers hold a 4 kg load on a 1.2 m attachment ring (the paper's n = 10
+# case: cables attached uniformly around the centre of mass, in its horizontal plane), 40 m
+# above the ground. Cables have a compliant section (5 N/m) like missions/n5.yaml.
+name: n10-route
+seed: 10
+origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
+load:
+  mass_kg: 4.0
+  inertia_kgm2: [1.5, 1.5, 2.9]
+  position_ned_m: [0, 0, -40]
+  attitude_rpy_deg: [0, 0, 0]
+  attachments_frd_m:
+    - [1.2, 0.0, 0.0]
+    - [0.970820, 0.705342, 0.0]
+    - [0.370820, 1.141268, 0.0]
+    - [-0.370820, 1.141268, 0.0]
+    - [-0.970820, 0.705342, 0.0]
+    - [-1.2, 0.0, 0.0]
+    - [-0.970820, -0.705342, 0.0]
+    - [-0.370820, -1.141268, 0.0]
+    - [0.370820, -1.141268, 0.0]
+    - [0.970820, -0.705342, 0.0]
+cables:
+  length_m: {min: 60, max: 120}
+  stiffness_n_per_m: 5
+  damping_ns_per_m: 1.5
+  # The line itself (the realistic world; `world: ideal` flies straight massless lines): these
+  # are the defaults, written out. 0.3 mm UHMWPE braid with a shock-cord elastic at the load,
+  # cut per cable to give stiffness_n_per_m (mission.DEFAULT_LINE says why this line).
+  line: {diameter_m: 0.0003, mass_kg_per_m: 5.5e-5, axial_stiffness_n: 2900, axial_damping_ns: 1.8,
+         cd_normal: 1.1, cd_tangential: 0.01}
+  elastic: {stiffness_length_n: 25, damping_length_ns: 7, mass_kg_per_m: 0.007, diameter_m: 0.003}
+aircraft:
+  model: skywalker_x8
+  airspeed_min_mps: 14
+  airspeed_max_mps: 25
+  bank_max_deg: 35
+  flight_path_angle_max_deg: 10
+  tension_max_n: 14
+  tension_min_n: 2
+  separation_min_m: 10
+  altitude_min_agl_m: 30
+wind: {ned_mps: [0, 0, 0]}
+design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 20}
+flight: {setpoint_rate_hz: 50}
+# The simulated world (the defaults, written out): RTK GNSS, IMU, baro, pitot, magnetometer and a
+# tow-hook load cell through each autopilot's estimator; each autopilot's airframe model off the
+# plant by a seeded few percent; light Dryden turbulence. `world: ideal` (or `fly --world ideal`)
+# gives the laboratory world for comparison.
+world: realistic
+sensors: rtk
+model_error: {mass_sigma_frac: 0.02, lift_slope_sigma_frac: 0.04, drag_sigma_frac: 0.08, thrust_sigma_frac: 0.05}
+air: {turbulence: {model: dryden, severity: light}}
+# The closed-loop load controller (control/load.py; `fly --load-control on`): the team corrects
+# its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its own link
+# (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default). Off by default: it
+# holds the load to 0.2 deg where the error repeats every orbit, not yet in turbulence.
+load_control: off
+# The route (planner/route.py), as missions/n5-route.yaml: hold two periods, carry the load 500 m
+# north at 3 m/s over ground, hold two periods there; flight.duration_s is not given, so a flight
+# lasts the route's own length.
+route:
+  accel_max_mps2: 0.1
+  transition_periods_min: 2
+  legs:
+    - {hold_periods: 2}
+    - {move_by_ned_m: [500, 0, 0], speed_mps: 3}
+    - {hold_periods: 2}
