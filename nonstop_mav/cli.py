@@ -149,7 +149,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     signing = args.signing or m.flight.signing
     if signing not in ("auto", "off"):
         read_key(signing)  # a bad key file fails before anything is written
-    opts_check = FlyOptions(carriers=args.carriers, dialect=args.dialect or "mission")
+    opts_check = FlyOptions(carriers=args.carriers, dialect=args.dialect or "mission", load_control=args.load_control or "mission")
     flight_dialect(m, opts_check)  # a dialect these carriers or this stream cannot fly fails before anything is written
     out_arg = args.out or str(Path("out") / m.name)
     made = not Path(out_arg).exists()

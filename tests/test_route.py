@@ -169,3 +169,13 @@ def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path):
     assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
     assert abs(rt["carried_m"] - 150.0) < 0.5
     assert sm["load_position_error_m"]["rms"] < 0.3
+
+
+@pytest.mark.parametrize("flag, says", [(["--dialect", "px4"], "--dialect px4: a route is flown by the generic vehicle only"),
+                                        (["--load-control", "on"], "--load-control on: the load controller corrects one held orbit")])
+def test_what_cannot_fly_a_route_is_refused_before_anything_is_written(tmp_path, flag, says):
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(ROOT / "missions" / "n5-route.yaml"), *flag, "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and says in p.stderr and "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert not out.exists()

@@ -141,7 +141,8 @@ more (its offboard 'proof of life'); ArduPlane's attitude targets lapse after GU
 
 def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     """The dialect a flight flies (--dialect, else flight.dialect), checked against its carriers
-    and setpoint rate: InputError naming the option or field otherwise."""
+    and setpoint rate, and a route against what flies one (the generic vehicle, no load
+    controller): InputError naming the option or field otherwise."""
     d = m.flight.dialect if opts.dialect == "mission" else opts.dialect
     source = f"--dialect {d}" if opts.dialect != "mission" else f"flight.dialect: {d}"
     get_dialect(d)
@@ -149,6 +150,9 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
         raise InputError(f"{source}: only the jsbsim carriers have an autopilot to fly it (--carriers {opts.carriers})")
     if m.route is not None and d != "generic":
         raise InputError(f"{source}: a route is flown by the generic vehicle only (the stacks' adapters hold one orbit)")
+    if m.route is not None and (m.load_control if opts.load_control == "mission" else opts.load_control == "on"):
+        which = "load_control: on" if opts.load_control == "mission" else "--load-control on"
+        raise InputError(f"{which}: the load controller corrects one held orbit; a route is flown without it")
     low = STREAM_RATE_MIN_HZ.get(d)
     if low is not None and m.flight.setpoint_rate_hz < low:
         raise InputError(f"flight.setpoint_rate_hz: {source} needs a setpoint stream of at least {low:g} Hz, "
@@ -336,8 +340,6 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     seed = m.seed if w.seed is None else int(w.seed)
     dialect = flight_dialect(m, opts)
     load_control = m.load_control if opts.load_control == "mission" else opts.load_control == "on"
-    if load_control and plan.route is not None:
-        raise InputError("load_control: the load controller corrects one held orbit; a route is flown without it (--load-control off)")
     carriers = team_carriers(m, flown, opts.carriers, wind, seed, dialect)
     out = Path(opts.out)
     existed = {p.name for p in out.iterdir()} if out.is_dir() else None

@@ -45,7 +45,8 @@ def plan_to_dict(plan: Plan) -> dict:
     }
     if plan.route is not None:
         # each carrying leg's orbit, planned in its moving frame (route.leg_mission), with its speed
-        out["route"] = {"speed_mps": list(plan.route.leg_speed_mps), "orbits": [_orbit_dict(p.orbit) for p in plan.route.legs[1:]]}
+        out["route"] = {"speed_mps": list(plan.route.leg_speed_mps), "orbits": [_orbit_dict(p.orbit) for p in plan.route.legs[1:]],
+                        "max_speeds": list(plan.route.max_speeds)}  # how each speed "max" was found, for the summary
     out["summary"] = summary(plan)
     return out
 
@@ -126,7 +127,13 @@ def load_plan(path: str | Path) -> Plan:
         r = build_route(m, legs, speeds)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
         raise InputError(f"{path}: the route cannot be checked ({type(e).__name__}: {e})") from None
-    return dataclasses.replace(plan, route=r)
+    found = rd.get("max_speeds", [])
+    ok = isinstance(found, list) and all(
+        isinstance(x, dict) and isinstance(x.get("leg"), int) and isinstance(x.get("limited_by"), str)
+        and all(isinstance(x.get(k), (int, float)) and math.isfinite(x[k]) for k in ("speed_mps", "ramp_limit_mps")) for x in found)
+    if not ok:
+        raise InputError(f"{path}: route.max_speeds is malformed")
+    return dataclasses.replace(plan, route=dataclasses.replace(r, max_speeds=tuple(found)))
 
 
 def _read_plan(path: Path, m, od, where: str, method: str, plan_time: float) -> Plan:

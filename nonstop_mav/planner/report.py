@@ -146,6 +146,8 @@ def format_table(plan: Plan) -> str:
 def _route_lines(rs: dict) -> list[str]:
     """The route's part of the table: one line per segment with its binding margin."""
     out = [f"route: {rs['duration_s']:.1f} s to the last hold, load acceleration at most {rs['accel_max_mps2']:g} m/s^2"]
+    out += [f"  leg {x['leg']}: speed max is {x['speed_mps']:.2f} m/s, limited by {x['limited_by']} (the ramps allow "
+            f"{x['ramp_limit_mps']:.2f} m/s)" for x in rs.get("max_speeds", [])]
     for sg in rs["segments"]:
         head = f"  {sg['start_s']:7.1f} - {sg['end_s']:7.1f} s  {sg['kind']:<10}"
         if sg["kind"] == "hold":

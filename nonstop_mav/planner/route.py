@@ -331,6 +331,7 @@ class RoutePlan:
     segments: tuple[Segment, ...]
     transitions: tuple[TransitionReport, ...]
     grasp: Grasp
+    max_speeds: tuple = ()  # for legs of speed "max": {leg, speed_mps, limited_by, ramp_limit_mps}
 
     # Flown like an orbit: what the simulator, metrics and plots read of one is the hold's (the
     # lines, attachments, attitude, start; the period the judging windows are measured in).
@@ -470,7 +471,7 @@ class RoutePlan:
                            binding={"constraint": p.report.worst[0], "carrier": p.report.worst[1], "margin": p.report.worst[2]})
             segs.append(row)
         return {"feasible": bool(self.feasible), "duration_s": self.duration_s, "accel_max_mps2": self.mission.route.accel_max_mps2,
-                "segments": segs, "violations": self.violations()}
+                "max_speeds": list(self.max_speeds), "segments": segs, "violations": self.violations()}
 
     def load_goal_ned_m(self, t_s: np.ndarray) -> np.ndarray:
         """Where the load should be at times t_s (T, 3), NED m."""
@@ -572,7 +573,7 @@ def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mp
     the last flyable orbit) to tol_mps. (speed, its plan or None, every (speed, flyable) tried)."""
     lo, best, tried = 0.0, None, []
     hi = None
-    v = CONTINUATION_STEP_MPS
+    v = min(CONTINUATION_STEP_MPS, hi_mps)
     while v <= hi_mps + 1e-9:
         p = make_plan(leg_mission(m, leg_velocity(leg, v), lengths), None, warm if best is None else best.orbit)
         tried.append((v, p.feasible))
@@ -582,7 +583,7 @@ def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mp
             hi = v
             break
         lo, best = v, p
-        v += CONTINUATION_STEP_MPS
+        v = hi_mps if lo < hi_mps - tol_mps and lo + CONTINUATION_STEP_MPS > hi_mps else v + CONTINUATION_STEP_MPS
     if hi is None:
         return lo, best, tried
     while hi - lo > tol_mps:
@@ -606,21 +607,39 @@ def plan_mission(m: Mission, progress=None) -> Plan:
     return dataclasses.replace(r.legs[0], route=r)
 
 
+def ramp_limited_speed_mps(m: Mission, distance_m: float, period_s: float) -> float:
+    """The fastest a leg of distance_m can be flown at all with its two ramps (each at least
+    transition_periods_min periods of about period_s and no harder than accel_max_mps2, covering
+    about half its duration at the leg's speed): the largest v with
+    v max(K P, SIGMA_PEAK_SLOPE v / a) <= distance_m."""
+    rc = m.route
+    kp = rc.transition_periods_min * period_s
+    v_time = distance_m / kp  # the ramps' fewest periods bind
+    if SIGMA_PEAK_SLOPE * v_time / rc.accel_max_mps2 <= kp:
+        return v_time
+    return math.sqrt(rc.accel_max_mps2 * distance_m / SIGMA_PEAK_SLOPE)  # the acceleration limit binds
+
+
 def plan_route(m: Mission, progress=None) -> RoutePlan:
     """Plan every leg of m.route (the hold, then one carrying plan per move speed, all on the
-    hold's rest lengths) and join them. A move leg's speed "max" is the bisected fastest
-    flyable speed along it (max_speed)."""
+    hold's rest lengths) and join them. A move leg's speed "max" is the fastest flyable speed
+    along it (max_speed), below what its length allows for the ramps (ramp_limited_speed_mps,
+    less 5 %: the ramps also cruise a little, at phases the estimate does not know)."""
     hold = make_plan(m, progress)
     lengths = hold.orbit.length_m
     legs, speeds, made = [hold], [], {}
-
-    for leg in m.route.legs:
+    max_legs = []
+    for i, leg in enumerate(m.route.legs):
         if leg.kind != "move":
             continue
         if leg.speed_mps == "max":
-            speed, p, _ = max_speed(m, leg, lengths, hold.orbit, m.aircraft.airspeed_max_mps, progress)
+            fit = 0.95 * ramp_limited_speed_mps(m, float(np.linalg.norm(leg.by_ned_m)), hold.orbit.period_s)
+            hi = min(m.aircraft.airspeed_max_mps, fit)
+            speed, p, _ = max_speed(m, leg, lengths, hold.orbit, hi, progress)
             if p is None:
-                raise InputError("route: no carrying speed is flyable along the leg (the hold's plan alone may be)")
+                raise InputError(f"route.legs[{i}]: no carrying speed up to {hi:.2f} m/s is flyable along the leg")
+            max_legs.append({"leg": i, "speed_mps": speed, "limited_by": "the leg's length for its ramps" if speed >= hi - 0.1 else "the plan's limits",
+                             "ramp_limit_mps": fit})
         else:
             speed = float(leg.speed_mps)
             key = tuple(leg_velocity(leg, speed))
@@ -628,4 +647,5 @@ def plan_route(m: Mission, progress=None) -> RoutePlan:
         made[tuple(leg_velocity(leg, speed))] = p
         legs.append(p)
         speeds.append(speed)
-    return build_route(m, legs, speeds)
+    r = build_route(m, legs, speeds)
+    return dataclasses.replace(r, max_speeds=tuple(max_legs))
