@@ -213,7 +213,8 @@ def _seeds(p: DesignProblem, lengths: np.ndarray) -> list[tuple[str, np.ndarray,
 
 
 def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12, scout_iter: int = 20,
-                      max_iter: int = 150, scouts: int = 5, finalists: int = 2, progress=None) -> Design:
+                      max_iter: int = 150, scouts: int = 5, finalists: int = 2, line_rounds: int | None = None,
+                      progress=None) -> Design:
     """Search the admissible orbits for the plan with the best worst normalised margin.
 
     Every seed is scored; up to `scouts` of them (the best of each family first, since a start
@@ -221,6 +222,9 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     grid, and the best `finalists` of those are run to convergence on the full grid. The
     certified check of the result (check_orbit) is the verdict. Deterministic: no clocks, no
     shared state. progress(str), if given, hears of each round with the lines in the loop.
+    line_rounds caps those rounds (None: LINE_ROUNDS; 0: the straight-line search shaped and
+    checked alone, which the advice search uses: a plan flyable so is the full designer's too,
+    since the rounds only run when it is not).
     """
     t0 = time.perf_counter()
     grasp, w = _setup(m)
@@ -281,7 +285,8 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
     lp = DesignProblem(m, grasp, w, H, M, LINE_SAMPLES)
     radius = LINE_TRUST_RADIUS
     misses = 0  # rounds in a row without a gain: after LINE_MISSES the region is too small to matter
-    while orbit.line is not None and not report.feasible and len(rounds) < LINE_ROUNDS and misses < LINE_MISSES:
+    cap = LINE_ROUNDS if line_rounds is None else line_rounds
+    while orbit.line is not None and not report.feasible and len(rounds) < cap and misses < LINE_MISSES:
         lp.line_correction = _line_correction(orbit, lp.s)
         lp.trust = (x, radius)
         x_new, _, _ = run(lp, x, max_iter)
@@ -296,7 +301,7 @@ def design_fixed_wing(m: Mission, *, samples: int = 24, scout_samples: int = 12,
         radius *= 1.5 if gained else 0.4
         misses = 0 if gained else misses + 1
     if rounds and not report.feasible and progress is not None:
-        why = "no gain in the last rounds" if misses >= LINE_MISSES else f"the cap of {LINE_ROUNDS} rounds"
+        why = "no gain in the last rounds" if misses >= LINE_MISSES else f"the cap of {cap} rounds"
         progress(f"lines in the loop: no flyable plan after {len(rounds)} rounds ({why}); best margin {report.worst[3]:+.3f}")
     info = {"harmonics": H, "time_law_harmonics": M, "start": best[1], "starts": tried, "samples": samples,
             "line_rounds": rounds}
