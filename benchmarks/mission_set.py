@@ -52,7 +52,7 @@ def main() -> None:
                 for v in sm["violations"][:3]:
                     print(f"    {v}")
                 for v in sm["advice"]:
-                    print(f"    advice: {v}")
+                    print(f"    advice: {v['note']}")
                 continue
             dur = a.periods * plan.orbit.period_s
             w0 = time.perf_counter()

@@ -29,6 +29,7 @@ from .mavlink.signing import new_key, read_key, write_key
 from .mavlink.dialects import DIALECTS
 from .mavlink.streamer import StreamerConfig
 from .mission import WORLDS, load_mission, planning_source
+from .planner.advice import search_advice
 from .planner.plan import make_plan
 from .planner.plan_file import load_plan, save_plan
 from .planner.report import format_table, summary
@@ -80,6 +81,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)  # before planning: a bad folder fails at once
     with _taken_back_if_empty(out if made else None):
         plan = make_plan(m, _progress_to_stderr)
+        searched = search_advice(plan, _progress_to_stderr) if args.advise and not plan.feasible else None
     written = []
     if out is not None:
         save_plan(plan, out / "plan.json")
@@ -87,9 +89,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         plot_profiles(plan.orbit, m, out / "profiles.png", f"{m.name}: {plan.method} plan, period {plan.orbit.period_s:.1f} s")
         written = ["plan.json", "orbits_3d.png", "profiles.png"]
     if args.json:
-        print(json.dumps(json_safe(summary(plan))))
+        print(json.dumps(json_safe(summary(plan, searched))))
     else:
-        print(format_table(plan))
+        print(format_table(plan, searched))
         if written:
             print(f"wrote {', '.join(str(out / w) for w in written)}")
     return 0 if plan.feasible else 1
@@ -304,6 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("mission", help="mission file (YAML)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--out", metavar="DIR", help="write plan.json and PNG plots into DIR")
+    p.add_argument("--advise", action="store_true",
+                   help="for a refused plan, search for the nearest change of the mission that makes it flyable (tens of plans; progress on stderr)")
     p.add_argument("--world", choices=WORLDS, help="the simulated world: realistic (sensors and estimator, model error, turbulence, lines with weight and drag) or ideal (the laboratory world, for comparison); default: the mission's world key, realistic")
     p.set_defaults(func=cmd_plan)
     f = sub.add_parser("fly", help="plan (or load a plan) and fly it in simulation over MAVLink")

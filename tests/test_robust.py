@@ -141,7 +141,7 @@ def test_the_issues_stiff_12_ring_is_refused_with_advice():
     # a 0.26 m error along a 200 N/m line is 52 N on its own; with the other carriers' errors
     # through the load, measured 104.07 N
     assert sm["inside_budget"]["tension_change_n_max"] > 80.0
-    (adv,) = [a for a in sm["advice"] if "elastic element" in a]
+    (adv,) = [a["note"] for a in sm["advice"] if "elastic element" in a["note"]]
     k_max = float(adv.split("at most ")[1].split(" N/m")[0])
     assert 12.0 <= k_max <= 25.0  # measured 17.3 N/m; missions/set/ring12-soft.yaml (5 N/m) is flyable
 

@@ -6,12 +6,16 @@ import dataclasses
 
 import numpy as np
 
+from .advice import Advice
 from .constraints import CONSTRAINTS, UNITS
 from .plan import Plan
 
 
-def summary(plan: Plan) -> dict:
-    """The plan as one JSON-ready dict (the `plan --json` output)."""
+def summary(plan: Plan, searched: Advice | None = None) -> dict:
+    """The plan as one JSON-ready dict (the `plan --json` output). advice: for a refused plan,
+    the search's suggestions (`searched`, from advice.search_advice: `plan --advise`) and the
+    qualitative hints, each {field, from, to, relative_change, flyable_margin, note} (a hint
+    has only its note)."""
     r, ex = plan.report, plan.report.extremes
     vmin, vmax = float(ex["airspeed_min_mps"].min()), float(ex["airspeed_max_mps"].max())
     name, carrier, margin, norm, phase = r.worst
@@ -68,7 +72,9 @@ def summary(plan: Plan) -> dict:
         "binding": {"constraint": name, "carrier": carrier, "margin": margin, "unit": UNITS[name], "normalized": norm,
                     "phase_deg": float(np.degrees(phase))},
         "violations": r.violations(),
-        "advice": advice(plan),
+        "advice": ([] if searched is None or plan.feasible else searched.as_dicts()) + [
+            {"field": None, "from": None, "to": None, "relative_change": None, "flyable_margin": None, "note": a} for a in advice(plan)],
+        **({} if searched is None or plan.feasible else {"advice_search": {"plans": searched.plans, "time_s": searched.time_s}}),
         "plan_time_s": plan.plan_time_s,
         "carriers": carriers,
     }
@@ -88,9 +94,9 @@ def _lines(plan: Plan) -> dict | None:
             "design_rounds": len((plan.info or {}).get("line_rounds", []))}
 
 
-def format_table(plan: Plan) -> str:
-    """The readable report `nonstop-mav plan` prints."""
-    sm = summary(plan)
+def format_table(plan: Plan, searched: Advice | None = None) -> str:
+    """The readable report `nonstop-mav plan` prints (searched: the advice search's result, see summary)."""
+    sm = summary(plan, searched)
     lines = [f"mission {sm['mission']}: method {sm['method']}, {sm['n']} carriers, period {sm['period_s']:.2f} s, "
              f"planned in {sm['plan_time_s']:.2f} s"]
     hdr = f"{'carrier':>7} {'airspeed [m/s]':>15} {'bank':>6} {'fpa':>5} {'tension [N]':>12} {'cable [m]':>10} {'closest':>14} {'tilt':>8}"
@@ -135,7 +141,10 @@ def format_table(plan: Plan) -> str:
     else:
         lines.append("NOT FLYABLE:")
         lines += [f"  {v}" for v in sm["violations"]] or ["  the paper's conditions fail (see wrench residual, bearing rate)"]
-        lines += [f"  advice: {a}" for a in sm["advice"]]
+        lines += [f"  advice: {a}" for a in ([] if searched is None else searched.lines())]
+        lines += [f"  advice: {a['note']}" for a in sm["advice"] if a["field"] is None]
+        if searched is None:
+            lines.append("  (`nonstop-mav plan --advise` searches for the nearest change that makes it flyable: some tens of plans)")
     return "\n".join(lines)
 
 
