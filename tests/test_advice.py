@@ -1,0 +1,106 @@
+"""The designer's advice (planner/advice.py, `plan --advise`) is honest: the four missions issue
+13 names as refused are refused, and the change the search found for each, applied to the
+mission file, makes `plan` say flyable."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from nonstop_mav.mission import load_mission, parse_mission
+from nonstop_mav.planner.advice import _knobs, search_advice
+from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.report import format_table, summary
+
+ROOT = Path(__file__).resolve().parents[1]
+RING8 = ROOT / "missions" / "set" / "ring8-stiff.yaml"
+
+
+def edited(path: Path, keys: tuple[str, ...], value):
+    """The mission of `path` with one YAML number changed, as a user would edit the file."""
+    d = yaml.safe_load(path.read_text())
+    e = copy.deepcopy(d)
+    node = e
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+    return parse_mission(e)
+
+
+@pytest.fixture(scope="module")
+def ring8_stiffness_advice():
+    """The search on the cheapest refused case (ring8-stiff plans in 2 s), stiffness alone."""
+    plan = make_plan(load_mission(RING8))
+    return plan, search_advice(plan, only=("cables.stiffness_n_per_m",))
+
+
+def test_the_search_finds_a_line_that_flies_the_stiff_ring(ring8_stiffness_advice):
+    plan, adv = ring8_stiffness_advice
+    assert not plan.feasible
+    (s,) = adv.suggestions
+    print(adv.lines())
+    assert s.field == "cables.stiffness_n_per_m" and s.from_value == 200.0
+    assert 5.0 <= s.to_value <= 20.0  # measured 10 N/m (11.5 refused, 10.5 flyable; rounded out to 10)
+    assert 0.0 < s.flyable_margin < 0.1  # measured +0.032 of its limit
+    assert adv.plans <= 16  # measured 11 plans: ladder 100 .. 6.25, 3 bisections, the rounding, 2 stiffer
+    # honest: the mission file with that one number changed is flyable
+    p = make_plan(edited(RING8, ("cables", "stiffness_n_per_m"), s.to_value))
+    assert p.feasible and p.report.worst[3] == pytest.approx(s.flyable_margin, abs=1e-12)
+    # stiffer lines do not help: that direction is reported with its reason, not as advice
+    assert [u.field for u in adv.unreachable] == []
+
+
+def test_the_advice_reaches_the_table_and_the_json(ring8_stiffness_advice):
+    plan, adv = ring8_stiffness_advice
+    sm = summary(plan, adv)
+    first = sm["advice"][0]
+    assert set(first) >= {"field", "from", "to", "relative_change", "flyable_margin", "note"}
+    assert first["field"] == "cables.stiffness_n_per_m" and first["from"] == 200.0 and first["to"] == adv.suggestions[0].to_value
+    assert first["relative_change"] == pytest.approx(first["to"] / 200.0 - 1.0)
+    assert any(a["field"] is None and "elastic element" in a["note"] for a in sm["advice"])  # the hints stay
+    table = format_table(plan, adv)
+    assert f"advice: cables.stiffness_n_per_m: 200 -> {adv.suggestions[0].to_value:.4g}" in table
+    assert "plan then flyable with margin" in table
+    assert "--advise" in format_table(plan)  # without the search the table says how to get it
+
+
+def test_knobs_that_do_not_apply_are_said_so():
+    """A rectangle is not a ring: the number of carriers is not searched, and the table says why."""
+    _, skipped = _knobs(load_mission(ROOT / "missions" / "advice" / "rect4.yaml"))
+    assert [f for f, _ in skipped] == ["number of carriers"]
+    knobs, skipped = _knobs(load_mission(RING8))
+    assert skipped == [] and {k.ladder for k in knobs if k.path == "number of carriers"} == {(9.0, 10.0, 11.0), (7.0, 6.0)}
+
+
+# The four refused missions of issue 13, the change the full search (`plan --advise`) found for
+# each, and the margin its confirmed plan had (measured, see README): applied to the file, flyable.
+CASES = [
+    # ring8-stiff: 200 N/m lines; tension_max binding (-5.28 of its limit): the budget's 0.26 m
+    # along a cable is 78 N on such a line. Advice: 200 -> 10 N/m (11.5 refused)
+    ("set/ring8-stiff.yaml", ("tension_max", "tension_min"), ("cables", "stiffness_n_per_m"), 10.0, 0.032),
+    # ring6 in 4.5 m/s: the load's slowest mode too slow (-0.20), separation short by 1.6 m.
+    # Advice, nearest first: 7 carriers on the same ring (+0.163), 4 N/m (+0.115), 1.67 kg, 210 m
+    ("advice/ring6-wind45.yaml", ("load_stability",), ("load", "attachments_frd_m"),
+     [[round(1.2 * math.cos(2 * math.pi * i / 7), 6), round(1.2 * math.sin(2 * math.pi * i / 7), 6), 0.0] for i in range(7)], 0.163),
+    # rect4: 1.6 m x 0.8 m; separation binding (-0.91), the airspeed floor short by 8.8 m/s.
+    # Advice: 5 -> 3.54 N/m (3.5 refused: the designer's verdict is not monotone, see README)
+    ("advice/rect4.yaml", ("separation",), ("cables", "stiffness_n_per_m"), 3.54, 0.028),
+    # rand3: braking binding (-0.53), the airspeed floor short by 7.0 m/s. Only much longer
+    # lines reach it (the ideal world's massless lines): 120 -> 800 m (744 refused, -0.018; 783 flyable, +0.005)
+    ("advice/rand3.yaml", ("braking",), ("cables", "length_m", "max"), 800.0, 0.016),
+]
+
+
+@pytest.mark.parametrize("path,binding,keys,value,margin", CASES, ids=[c[0] for c in CASES])
+def test_the_recorded_advice_makes_the_refused_mission_flyable(path, binding, keys, value, margin):
+    m = load_mission(ROOT / "missions" / path)
+    refused = make_plan(m)
+    assert not refused.feasible and refused.report.worst[0] in binding
+    p = make_plan(edited(ROOT / "missions" / path, keys, value))
+    print(path, refused.report.worst, p.report.worst)
+    assert p.feasible
+    assert 0.5 * margin < p.report.worst[3] < 2.0 * margin
