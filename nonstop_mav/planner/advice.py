@@ -24,7 +24,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -78,12 +78,10 @@ class Advice:
     plans: int
     time_s: float
     start_margin: float
-    notes: list[str] = field(default_factory=list)
 
     def lines(self) -> list[str]:
         out = [s.line() for s in self.suggestions] + [s.line() for s in self.unreachable]
         out += [f"{f}: not tried: {why}" for f, why in self.skipped]
-        out += self.notes
         out.append(f"(the advice search: {self.plans} plans in {self.time_s:.0f} s; each change alone, the others as in the mission)")
         return out
 
@@ -114,12 +112,6 @@ class _Knob:
     set: object  # (source dict, value) -> None, in place
     scale: str
     note: str = ""
-
-
-def _get(d: dict, path: tuple[str, ...]):
-    for k in path:
-        d = d[k]
-    return d
 
 
 def _put(d: dict, path: tuple[str, ...], v) -> None:
@@ -331,17 +323,20 @@ def search_advice(plan: Plan, progress=None, only: tuple[str, ...] | None = None
     def confirmed(kn: _Knob, v: float, p: Plan) -> Plan:
         return p if m.cables.line is None and m.design.method != "paper" else trial(kn, v, full=True)[0]
 
-    found: dict[str, Suggestion] = {}
+    found: dict[tuple[str, str], Suggestion] = {}
     unreachable: dict[tuple[str, str], Suggestion] = {}
     for kn in knobs:
         fail, best, best_at, falling, prev = kn.value, start, kn.value, 0, start
-        hit, stop, steps = None, "", 0
+        hit, stop, steps, tried = None, "", 0, []
         used0 = count[0]
         for v in map(_three, kn.ladder):
+            if v == _three(kn.value):
+                continue  # the mission's own value (a range that starts at its end)
             p, err = trial(kn, v)
             if p is None:
                 stop = f"the file cannot take {_fmt(v)}: {err}"
                 break
+            tried.append(v)
             w = float(p.report.worst[3])
             if p.feasible:
                 hit = (v, p)
@@ -357,13 +352,12 @@ def search_advice(plan: Plan, progress=None, only: tuple[str, ...] | None = None
             if steps >= STALL_STEPS and best - start < STALL_SHARE * abs(start):
                 stop = f"{steps} steps closed under {100 * STALL_SHARE:g} % of the gap to flyable"
                 break
-        tried_to = fail if hit is None else hit[0]
         if hit is None:
-            rng = f"{_fmt(kn.value)} to {_fmt(tried_to)}"
             why = f" ({stop})" if stop else ""
             s = Suggestion(kn.path, kn.value, None, None, None, None,
-                           f"no change {kn.direction} from {rng} makes it flyable{why}; best worst margin {best:+.3f} "
-                           f"(at {_fmt(best_at)}; the mission's own {start:+.3f})", best, count[0] - used0)
+                           f"none of {', '.join(_fmt(v) for v in tried) or 'the values'} ({kn.direction} from {_fmt(kn.value)}) "
+                           f"makes it flyable{why}; best worst margin {best:+.3f} (at {_fmt(best_at)}; the mission's own {start:+.3f})",
+                           best, count[0] - used0)
             unreachable[(kn.path, kn.direction)] = s
             continue
         ok, ok_plan = hit
@@ -390,8 +384,7 @@ def search_advice(plan: Plan, progress=None, only: tuple[str, ...] | None = None
             continue
         s = Suggestion(kn.path, kn.value, final, final / kn.value - 1.0, float(final_plan.report.worst[3]),
                        final_plan.report.worst[0], kn.note, max(best, float(final_plan.report.worst[3])), count[0] - used0)
-        if kn.path not in found or s.size < found[kn.path].size:
-            found[kn.path] = s
+        found[(kn.path, kn.direction)] = s
     sugg = sorted(found.values(), key=lambda s: (s.size, s.field))
-    unr = [s for (f, _), s in unreachable.items() if f not in found]
+    unr = [s for (f, _), s in unreachable.items() if not any(f == g for g, _ in found)]
     return Advice(sugg, unr, skipped, count[0], time.perf_counter() - t0, start)
