@@ -50,7 +50,7 @@ def test_the_search_finds_a_line_that_flies_the_stiff_ring(ring8_stiffness_advic
     # honest: the mission file with that one number changed is flyable
     p = make_plan(edited(RING8, ("cables", "stiffness_n_per_m"), s.to_value))
     assert p.feasible and p.report.worst[3] == pytest.approx(s.flyable_margin, abs=1e-12)
-    # stiffer lines do not help: that direction is reported with its reason, not as advice
+    # the stiffer direction (refused at 400 and 800 N/m, then stopped) is dropped once the field has advice
     assert [u.field for u in adv.unreachable] == []
 
 
