@@ -153,8 +153,10 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
 
 
 def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path):
-    """The whole chain: plan, plan file, streamer process, bridges, JSBSim X8s, the load carried."""
-    src = short_route()
+    """The whole chain: plan, plan file, streamer process, bridges, JSBSim X8s, the load carried
+    (100 m, one-period transitions: the shortest route that has every kind of segment)."""
+    src = short_route(accel_max_mps2=0.3, transition_periods_min=1,
+                      legs=[{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
     src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{15801 + i}" for i in range(5)], "gcs": None}
     path = tmp_path / "route.yaml"
     path.write_text(yaml.safe_dump(src))
@@ -167,8 +169,8 @@ def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path):
     print(sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"])
     assert sm["status"] == "ok", sm["status_reasons"]
     assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
-    assert abs(rt["carried_m"] - 150.0) < 0.5
-    assert sm["load_position_error_m"]["rms"] < 0.3
+    assert abs(rt["carried_m"] - 100.0) < 0.35  # measured 99.96 m; the load's own error at any instant reached 0.30 m
+    assert sm["load_position_error_m"]["rms"] < 0.3  # measured 0.156 m against the moving goal
 
 
 @pytest.mark.parametrize("flag, says", [(["--dialect", "px4"], "--dialect px4: a route is flown by the generic vehicle only"),
