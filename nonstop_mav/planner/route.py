@@ -103,8 +103,8 @@ class _Blend:
         sg, s1, s2, s3 = smoothstep(x)
         self.sigma, self.d1, self.d2, self.d3 = sg, s1 / span, s2 / span**2, s3 / span**3
         ta, tb = seg.a.time_law.tau, seg.b.time_law.tau
-        a0, a1, a2 = (ta(s, k)[...] for k in range(3))
-        b0, b1, b2 = (tb(s, k)[...] for k in range(3))
+        a0, a1, a2 = (ta(s, k) for k in range(3))
+        b0, b1, b2 = (tb(s, k) for k in range(3))
         self.tau = a0 + sg * (b0 - a0)
         self.tau1 = a1 + sg * (b1 - a1) + self.d1 * (b0 - a0)
         self.tau2 = a2 + sg * (b2 - a2) + 2.0 * self.d1 * (b1 - a1) + self.d2 * (b0 - a0)
