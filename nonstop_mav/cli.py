@@ -79,6 +79,9 @@ def _progress_to_stderr(line: str) -> None:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     m = load_mission(args.mission, args.world)
+    if args.advise and m.route is not None:  # the search replans the hold alone: its verdict is not the route's
+        raise InputError("--advise: searches a mission's hold, not its route (accel_max_mps2, transition_periods_min and "
+                         "the legs' speeds are not searched yet): plan the mission without its route to advise its hold")
     made = args.out is not None and not Path(args.out).exists()
     out = _out_dir(args.out)  # before planning: a bad folder fails at once
     with _taken_back_if_empty(out if made else None):
@@ -281,9 +284,19 @@ def format_flight(s: dict) -> str:
         f" (requested {s['setpoint_rate_hz']['requested']:g})",
         f"  link losses {len(s['link_losses'])}; refused {sum(s['refused'].values())} packets; final modes {', '.join(s['final_modes'])}",
         *_promise_lines(s.get("plan_check")),
+        *_route_flown_lines(s.get("route")),
         f"  wrote {', '.join(s['files'].values())}",
     ]
     return "\n".join(lines)
+
+
+def _route_flown_lines(rt: dict | None) -> list[str]:
+    """A route's flight in one line: how far the load was carried, and whether the route was flown to its end."""
+    if rt is None:
+        return []
+    end = "to its end" if rt["flown_to_s"] >= rt["planned_duration_s"] else (
+        f"CUT SHORT at {rt['flown_to_s']:.1f} s of its {rt['planned_duration_s']:.1f} s")
+    return [f"  route flown {end}: the load carried {rt['carried_m']:.1f} m of the route's {rt['route_length_m']:.1f} m"]
 
 
 def _promise_lines(pc: dict | None) -> list[str]:

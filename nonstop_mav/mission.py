@@ -607,6 +607,11 @@ def _parse_route(r: _Reader, v: Any) -> RouteConfig | None:
             if by is not None and not 1.0 <= np.linalg.norm(by) <= 1e5:
                 r.err(f"{path}.move_by_ned_m", f"must move the load 1 m to 100 km, got {np.linalg.norm(by):.3g} m")
                 by = None
+            elif by is not None and by[2] != 0.0:
+                # the legs' orbits are planned and checked (altitude, ground) at the load's own height
+                r.err(f"{path}.move_by_ned_m", f"a leg keeps the load's height (down must be 0, got {by[2]:g} m): "
+                                               "climbing and descending legs are not planned yet")
+                by = None
             sp = ld.get("speed_mps")
             if sp != "max":
                 sp = r.number(ld, "speed_mps", path, gt=0, le=30)

@@ -137,6 +137,7 @@ def test_a_route_plan_file_reads_back_bit_for_bit(route_plan, tmp_path):
     ([{"hold_s": 5, "hold_periods": 1}], "route.legs[0]: a hold needs exactly one of hold_s or hold_periods"),
     ([{"hold_periods": 1}, {"move_by_ned_m": [0, 0, 0.1], "speed_mps": 3}, {"hold_s": 3}], "route.legs[1].move_by_ned_m: must move"),
     ([{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 0], "speed_mps": "fast"}, {"hold_s": 3}], "route.legs[1].speed_mps: must be a number"),
+    ([{"hold_periods": 1}, {"move_by_ned_m": [100, 0, 45], "speed_mps": 3}, {"hold_s": 3}], "route.legs[1].move_by_ned_m: a leg keeps the load's height"),
 ])
 def test_a_bad_route_is_one_line_naming_the_field(legs, says):
     src = short_route()
@@ -181,3 +182,30 @@ def test_what_cannot_fly_a_route_is_refused_before_anything_is_written(tmp_path,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and says in p.stderr and "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_speed_beyond_the_team_is_one_line_not_a_search_through_every_speed():
+    src = short_route(legs=[{"hold_periods": 1}, {"move_by_ned_m": [3000, 0, 0], "speed_mps": 8}, {"hold_periods": 1}])
+    with pytest.raises(InputError, match=r"route.legs\[1\].speed_mps: 8 m/s is beyond this team: no carrying orbit flies from 4.00 m/s on"):
+        plan_mission(parse_mission(src))
+
+
+def test_a_route_plan_file_without_its_route_is_refused_in_one_line(route_plan, tmp_path):
+    save_plan(route_plan, tmp_path / "plan.json")
+    d = json.loads((tmp_path / "plan.json").read_text())
+    for edit, says in ((lambda d: d.pop("route"), "the plan has no route section"),
+                       (lambda d: d["route"].update(speed_mps=["3"]), "route.speed_mps must be a list of numbers"),
+                       (lambda d: d["route"].pop("orbits"), "route.orbits must be a list")):
+        bad = json.loads(json.dumps(d))
+        edit(bad)
+        (tmp_path / "bad.json").write_text(json.dumps(bad))
+        with pytest.raises(InputError, match=says):
+            load_plan(tmp_path / "bad.json")
+
+
+def test_advice_is_not_offered_for_a_route_it_would_not_judge(tmp_path):
+    """The advice search replans the hold alone: on a route mission its 'flyable' would not be the route's."""
+    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "plan", str(ROOT / "missions" / "n5-route.yaml"), "--advise", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "--advise: searches a mission's hold, not its route" in p.stderr and "Traceback" not in p.stderr
+    assert not (tmp_path / "o").exists()

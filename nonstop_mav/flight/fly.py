@@ -446,7 +446,8 @@ def route_figures(plan: Plan, flog: FlightLog, ref: np.ndarray) -> dict:
     end = plan.route.segments[-1].x0_ned_m
     return {"planned_duration_s": plan.route.duration_s, "flown_to_s": float(flog.time_s[-1]),
             "load_end_ned_m": flog.load_pos_ned_m[-1].tolist(), "route_end_ned_m": end.tolist(),
-            "carried_m": float(np.linalg.norm(flog.load_pos_ned_m[-1] - plan.orbit.load_pos_ned_m)), "segments": rows}
+            "carried_m": float(np.linalg.norm(flog.load_pos_ned_m[-1] - plan.orbit.load_pos_ned_m)),
+            "route_length_m": float(np.linalg.norm(end - plan.orbit.load_pos_ned_m)), "segments": rows}
 
 
 def _streamer_report(proc, results) -> dict:

@@ -109,11 +109,14 @@ def load_plan(path: str | Path) -> Plan:
             raise InputError(f"{path}: the plan has a route section but its mission has no route")
         return plan
     rd = data.get("route")
-    try:
-        speeds = [float(v) for v in rd["speed_mps"]]
-        orbits = list(rd["orbits"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise InputError(f"{path}: route section is malformed ({type(e).__name__}: {e})") from None
+    if not isinstance(rd, dict):
+        raise InputError(f"{path}: the mission has a route but the plan has no route section")
+    speeds, orbits = rd.get("speed_mps"), rd.get("orbits")
+    if not isinstance(speeds, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in speeds):
+        raise InputError(f"{path}: route.speed_mps must be a list of numbers (m/s)")
+    if not isinstance(orbits, list):
+        raise InputError(f"{path}: route.orbits must be a list of orbit sections")
+    speeds = [float(v) for v in speeds]
     moves = [leg for leg in m.route.legs if leg.kind == "move"]
     if len(speeds) != len(moves) or len(orbits) != len(moves):
         raise InputError(f"{path}: route has {len(speeds)} speeds and {len(orbits)} orbits for {len(moves)} carrying legs")

@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..mission import Mission, RouteLeg
 from ..paper.geometry import Grasp
 from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2
-from .constraints import BUDGETED, CONSTRAINTS, LoadModel, budget_decrements, margin_channels, scales
+from .constraints import BUDGETED, CONSTRAINTS, UNITS, LoadModel, budget_decrements, margin_channels, scales
 from .designer import _setup
 from .kinematics import DOWN, Orbit, TeamKinematics, team_kinematics
 from .plan import Plan, make_plan
@@ -49,6 +49,7 @@ SIGMA_PEAK_SLOPE = 35.0 / 16.0
 """max d sigma / dx of the septic smoothstep (at x = 1/2): the peak acceleration of a ramp is this
 times |dv| / duration."""
 NODES_PER_PERIOD = 64  # quadrature nodes over a transition, per 2 pi of phase
+MAX_ROUTE_S = 86400.0  # a flight's longest (fly --duration, flight.duration_s)
 CHECK_PER_PERIOD = 256  # grid points of a transition's check, per 2 pi of phase
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
@@ -259,8 +260,16 @@ class TransitionReport:
         return all(v > 0 for v in self.lower_bound.values())
 
     def violations(self) -> list[str]:
-        return [f"transition {self.index}: {k} violated by {-self.margin[k]:.3g} at t = {self.at_s[k]:.1f} s"
-                for k in CONSTRAINTS if self.lower_bound[k] <= 0]
+        out = []
+        for k in CONSTRAINTS:
+            if self.lower_bound[k] > 0:
+                continue
+            if self.margin[k] <= 0:
+                out.append(f"transition {self.index}: {k} violated by {-self.margin[k]:.3g} {UNITS[k]} at t = {self.at_s[k]:.1f} s")
+            else:  # the grid's own minimum is positive, but too close to the limit to be sure between points
+                out.append(f"transition {self.index}: {k} within {self.margin[k]:.3g} {UNITS[k]} of its limit at t = {self.at_s[k]:.1f} s, "
+                           f"too close to certify between the check's points (bound {self.lower_bound[k]:.3g})")
+        return out
 
 
 def _load_model(orbit: Orbit, m: Mission) -> LoadModel:
@@ -551,9 +560,10 @@ hold's family and the transition between them deforms one solution a little inst
 crossing between families (whose blend can stop a carrier)."""
 
 
-def _cruise_plan(m: Mission, leg: RouteLeg, speed: float, lengths: np.ndarray, warm: Orbit, progress=None) -> Plan:
-    """The carrying orbit at `speed` along the leg, by continuation from the orbit `warm` (the
-    hold's, at speed 0)."""
+def _cruise_plan(m: Mission, i: int, leg: RouteLeg, speed: float, lengths: np.ndarray, warm: Orbit, progress=None) -> Plan:
+    """The carrying orbit at `speed` along leg i, by continuation from the orbit `warm` (the
+    hold's, at speed 0); InputError at the first speed on the way that no orbit flies (the ones
+    beyond it would start from a refused orbit: far off, and slow to plan)."""
     steps = max(1, int(math.ceil(speed / CONTINUATION_STEP_MPS - 1e-9)))
     p = None
     for j in range(1, steps + 1):
@@ -562,6 +572,10 @@ def _cruise_plan(m: Mission, leg: RouteLeg, speed: float, lengths: np.ndarray, w
         warm = p.orbit
         if progress is not None:
             progress(f"route: carrying at {v:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+        if not p.feasible and j < steps:
+            raise InputError(f"route.legs[{i}].speed_mps: {speed:g} m/s is beyond this team: no carrying orbit flies from "
+                             f"{v:.2f} m/s on ({p.report.violations()[0] if p.report.violations() else p.report.worst[0]}); "
+                             "speed_mps: max finds the fastest")
     return p
 
 
@@ -643,9 +657,11 @@ def plan_route(m: Mission, progress=None) -> RoutePlan:
         else:
             speed = float(leg.speed_mps)
             key = tuple(leg_velocity(leg, speed))
-            p = made.get(key) or _cruise_plan(m, leg, speed, lengths, hold.orbit, progress)
+            p = made.get(key) or _cruise_plan(m, i, leg, speed, lengths, hold.orbit, progress)
         made[tuple(leg_velocity(leg, speed))] = p
         legs.append(p)
         speeds.append(speed)
     r = build_route(m, legs, speeds)
+    if r.duration_s > MAX_ROUTE_S:
+        raise InputError(f"route: the legs take {r.duration_s:.0f} s, beyond the {MAX_ROUTE_S:g} s a flight may last (a faster speed_mps?)")
     return dataclasses.replace(r, max_speeds=tuple(max_legs))
