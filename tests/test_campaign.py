@@ -26,7 +26,6 @@ from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission
-from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 N5_FILE = ROOT / "missions" / "n5.yaml"
@@ -107,7 +106,7 @@ def test_each_run_draws_its_own_world_and_the_same_one_every_time(N5):
     assert a.world.load_mass_kg is None  # not a factor: the truth is the mission's
 
 
-def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them():
+def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them(n5_realistic_plan):
     """The realistic world's factors: every sensor error figure and model-error sigma scaled, the
     rest of the suite as it was; the turbulence at the drawn intensity in the mission's model.
     Flown for 8 s with the same seed: moderate turbulence shakes the carriers off their paths
@@ -127,7 +126,7 @@ def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them():
     assert calm.world.air.turbulence is None
     t = moderate.world.air.turbulence
     assert (t.model, t.severity, t.wind_at_20ft_mps) == ("dryden", "moderate", 15.43)
-    plan = make_plan(m)
+    plan = n5_realistic_plan  # make_plan(m), planned once for the session
     out = {}
     for name, d in (("calm", calm), ("moderate", moderate)):
         world = dataclasses.replace(d.world, seed=m.seed)  # the same noise and model error draws in both

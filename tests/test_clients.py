@@ -15,18 +15,17 @@ from mavsdk.plugins.telemetry import FlightMode, Telemetry
 
 from nonstop_mav.flight.fly import FlyOptions
 from nonstop_mav.physics.geodesy import geodetic_to_ned
-from nonstop_mav.planner.plan import make_plan
 
 from attacks import FlightThread
-from harness import free_ports, ideal_mission
+from harness import free_ports
 from test_links import MavProxy, team_key_file
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def n5_plan():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5_plan(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def _flight(plan, tmp_path, dialect: str, duration_s: float, gcs_port: int, **kw):

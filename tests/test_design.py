@@ -13,7 +13,7 @@ import pytest
 from harness import ideal_mission, ideal_yaml
 
 from nonstop_mav.errors import InputError
-from nonstop_mav.mission import load_mission, parse_mission
+from nonstop_mav.mission import parse_mission
 from nonstop_mav.paper.geometry import gravity_wrench, make_grasp
 from nonstop_mav.paper.linear import ring_attachments
 from nonstop_mav.paper.periodic import TrigSeries
@@ -114,8 +114,8 @@ def test_even_ring_closed_form_and_the_designer_is_at_least_as_good():
 
 
 @pytest.fixture(scope="module")
-def n5_plan():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5_plan(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def test_n5_is_flyable_and_the_paper_method_is_not(n5_plan):
@@ -187,13 +187,13 @@ def test_plans_are_bit_identical_whatever_the_blas_thread_settings():
     assert len(hashes) == 1
 
 
-def test_a_plan_file_keeps_its_lines_shape_and_refuses_one_that_does_not_fit(tmp_path, monkeypatch):
+def test_a_plan_file_keeps_its_lines_shape_and_refuses_one_that_does_not_fit(tmp_path, monkeypatch, n5_realistic_plan):
     """A realistic plan's lines are solved once, by the designer: the file keeps the hook offsets'
     series, and loading it solves the lines once to check it (n5: 0.4 s instead of 4.0 s, the
     streamer and every campaign run load one) and gives the same orbit bit for bit. Offsets that
     do not fit the embedded mission's lines are refused with one line; a file without them (as
     written before) is solved again, to the same orbit."""
-    plan = make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+    plan = n5_realistic_plan
     assert plan.orbit.line is not None
     save_plan(plan, tmp_path / "plan.json")
     data = json.loads((tmp_path / "plan.json").read_text())

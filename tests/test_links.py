@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import yaml
 from attacks import FlightThread, GroundStation, RecordingRelay, command_long, every_attack, mutations, udp_ports
-from harness import free_ports, ideal_mission, ideal_yaml
+from harness import free_ports, ideal_yaml
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, LinkSpec, fly
@@ -51,8 +51,8 @@ NORMAL_M, NORMAL_DEG = 0.193, 8.15  # n5 after the first period (measured; the b
 
 
 @pytest.fixture(scope="module")
-def n5_plan():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5_plan(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def team_key_file(tmp_path) -> tuple[Path, str, bytes]:

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness import ideal_mission
 
 from nonstop_mav.carriers.sensing import LoadSensorConfig
 from nonstop_mav.control import stability as st
@@ -21,7 +20,6 @@ from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.physics.rotations import R_to_rotvec, rotvec_to_R
-from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
 from nonstop_mav.sim.metrics import load_errors
 
@@ -40,9 +38,8 @@ def test_R_to_rotvec_inverts_rotvec_to_R():
 
 
 @pytest.fixture(scope="module")
-def n5():
-    m = ideal_mission(ROOT / "missions" / "n5.yaml")
-    return m, make_plan(m)
+def n5(n5_ideal_plan):
+    return n5_ideal_plan.mission, n5_ideal_plan
 
 
 def _plant_X(ctl: LoadController) -> np.ndarray:

@@ -13,10 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import fly_target, ideal_mission
+from harness import fly_target
 
 from nonstop_mav.carriers.factory import make_carriers
-from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,9 +33,9 @@ def planned_target(orbit, i):
 
 
 @pytest.fixture(scope="module")
-def runs():
-    m = ideal_mission(ROOT / "missions" / "n5.yaml")
-    orbit = make_plan(m).orbit
+def runs(n5_ideal_plan):
+    m = n5_ideal_plan.mission
+    orbit = n5_ideal_plan.orbit
     out = []
     for i in range(m.n):
         car = make_carriers("jsbsim", 1, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)[0]

@@ -27,8 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def n5():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def balance(orbit, mass_kg, hooks):

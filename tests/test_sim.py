@@ -153,9 +153,10 @@ def test_a_light_wide_load_stays_stable_at_the_auto_step():
     assert late[1].min() == 0.0  # one substep: the same load goes unstable and its lines slacken
 
 
-def fly_mission(m, kind, periods, substeps=2):
-    """Plan a mission and fly it in process (carriers of `kind`, setpoints straight from the plan)."""
-    plan = make_plan(m)
+def fly_mission(m, kind, periods, substeps=2, plan=None):
+    """Plan a mission (unless its plan is given) and fly it in process (carriers of `kind`,
+    setpoints straight from the plan)."""
+    plan = make_plan(m) if plan is None else plan
     o = plan.orbit
     fleet = LocalFleet(make_carriers(kind, m.n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps), o)
     log = simulate_orbit(o, LoadParams.of(m.load), fleet, periods * o.period_s, substeps=substeps)
@@ -256,9 +257,9 @@ def test_fixed_wing_load_step_converges():
 
 
 @pytest.fixture(scope="module")
-def n5_jsbsim():
-    m = ideal_mission(ROOT / "missions" / "n5.yaml")
-    plan, log, met = fly_mission(m, "jsbsim", 5)
+def n5_jsbsim(n5_ideal_plan):
+    m = n5_ideal_plan.mission
+    plan, log, met = fly_mission(m, "jsbsim", 5, plan=n5_ideal_plan)
     return m, plan, log, met
 
 

@@ -23,7 +23,6 @@ from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
 from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser, px4_main_sub
-from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.planner.plan import make_plan
 
@@ -61,8 +60,8 @@ class GroundStation(threading.Thread):
 
 
 @pytest.fixture(scope="module")
-def n5_plan():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5_plan(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
@@ -135,12 +134,12 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
 
 
-def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_estimate(tmp_path):
+def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_estimate(tmp_path, n5_realistic_plan):
     """missions/n5.yaml as shipped (the realistic world: sensors and estimator, model error,
     light turbulence, lines with weight and drag) for one period in lockstep with a ground
     station: the load is held, and what the vehicles report (.tlog LOCAL_POSITION_NED) is each
     autopilot's estimate, which flight.csv keeps beside the truth."""
-    plan = make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+    plan = n5_realistic_plan
     assert plan.mission.world == "realistic" and plan.orbit.line is not None and plan.feasible
     *carrier_ports, gcs_port = free_ports(6)
     s = fly(plan, FlyOptions(duration_s=plan.orbit.period_s, lockstep=True, gcs=f"udpout:127.0.0.1:{gcs_port}", out=tmp_path,

@@ -19,6 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module", params=["n5", "n10"])
 def plan(request):
+    if request.param == "n5":
+        return request.getfixturevalue("n5_ideal_plan")  # planned once for the session
     return make_plan(ideal_mission(ROOT / "missions" / f"{request.param}.yaml"))
 
 

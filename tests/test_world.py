@@ -29,9 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def n5():
-    m = load_mission(ROOT / "missions" / "n5.yaml")
-    return m, make_plan(m)
+def n5(n5_realistic_plan):
+    return n5_realistic_plan.mission, n5_realistic_plan
 
 
 def test_the_default_world_is_the_realistic_one_and_ideal_strips_it(n5):
