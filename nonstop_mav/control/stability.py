@@ -68,11 +68,45 @@ def measurement_times(ctl: LoadController, rate_hz: float, t0_s: float) -> np.nd
     return t0_s + np.arange(int(round(ctl.orbit.period_s * rate_hz))) / rate_hz
 
 
-def learning_step(ctl: LoadController, times_s: np.ndarray, xi: np.ndarray) -> np.ndarray:
+class _MemoTimeLaw:
+    """A time law that remembers s(t) per single time: the learning map replays one period of
+    the same measurement times once per coefficient, and s(t) (Newton's method, twice per
+    measurement) was most of its cost. The same numbers, computed once (each call gets a copy);
+    everything else is the law's own."""
+
+    def __init__(self, law):
+        self._law, self._memo = law, {}
+
+    def phase_of_time(self, t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, float)
+        if t.shape != (1,):
+            return self._law.phase_of_time(t)
+        key = t.tobytes()
+        s = self._memo.get(key)
+        if s is None:
+            s = self._memo[key] = self._law.phase_of_time(t)
+        return s.copy()
+
+    def __getattr__(self, name: str):
+        return getattr(self._law, name)
+
+
+class _MemoOrbit:
+    """The orbit, its time law remembering s(t) (_MemoTimeLaw); everything else the orbit's own."""
+
+    def __init__(self, orbit: Orbit):
+        self._orbit, self.time_law = orbit, _MemoTimeLaw(orbit.time_law)
+
+    def __getattr__(self, name: str):
+        return getattr(self._orbit, name)
+
+
+def learning_step(ctl: LoadController, times_s: np.ndarray, xi: np.ndarray, _orbit=None) -> np.ndarray:
     """A(xi): the coefficient change the controller makes over one period of measurements of
     pose errors xi (T, 6) at times_s, starting from an empty table (the change does not depend
-    on the table it starts from)."""
-    c = copy.deepcopy(ctl)
+    on the table it starts from). _orbit: the controller's orbit as the copy should see it
+    (learning_map's memo of s(t); the orbit is never changed by the controller)."""
+    c = copy.deepcopy(ctl) if _orbit is None else copy.deepcopy(ctl, {id(ctl.orbit): _orbit})
     c.z_rep[:] = 0.0
     c._last_meas_t = float(times_s[0] - (times_s[1] - times_s[0]))
     o = c.orbit
@@ -87,7 +121,8 @@ def learning_map(ctl: LoadController, response: Response, times_s: np.ndarray) -
     A is linear in xi, so one pass per coefficient gives A P exactly."""
     m = ctl.orbit.n * (2 * ctl.cfg.harmonics + 1)
     eps = 1e-3  # m: the columns from millimetre moves, well inside the range the controller learns from
-    AP = np.stack([-learning_step(ctl, times_s, response(eps * e)) / eps for e in np.eye(m)], axis=1)
+    memo = _MemoOrbit(ctl.orbit)
+    AP = np.stack([-learning_step(ctl, times_s, response(eps * e), memo) / eps for e in np.eye(m)], axis=1)
     return np.eye(m) - AP
 
 
