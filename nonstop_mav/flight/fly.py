@@ -405,7 +405,9 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     finally:
         wall_total = time.perf_counter() - (fleet.wall_start or time.perf_counter())
         stop.set()
-        srep = _streamer_report(proc, results)
+        # nothing flew: no report is used, and a streamer still waiting for heartbeats would keep
+        # this run its whole wait (an unflyable campaign run took 17 s more)
+        srep = _streamer_report(proc, results, wait_s=0.0 if never_started else 15.0)
         host_stats = fleet.finish()
         if node_sock is not None:
             node_sock.close()
@@ -447,9 +449,10 @@ def route_figures(plan: Plan, flog: FlightLog, ref: np.ndarray) -> dict:
             "carried_m": float(np.linalg.norm(flog.load_pos_ned_m[-1] - plan.orbit.load_pos_ned_m)), "segments": rows}
 
 
-def _streamer_report(proc, results) -> dict:
-    """The streamer's report, waiting only while it is alive to send one; then it is stopped."""
-    deadline = time.perf_counter() + 15.0
+def _streamer_report(proc, results, wait_s: float = 15.0) -> dict:
+    """The streamer's report, waiting (up to wait_s) only while it is alive to send one; then it
+    is stopped."""
+    deadline = time.perf_counter() + wait_s
     rep = None
     while rep is None and time.perf_counter() < deadline:
         try:
@@ -457,7 +460,7 @@ def _streamer_report(proc, results) -> dict:
         except queue.Empty:
             if not proc.is_alive():
                 break
-    proc.join(timeout=2.0)
+    proc.join(timeout=min(2.0, wait_s))
     if proc.is_alive():
         proc.terminate()
         proc.join(timeout=2.0)
