@@ -3,9 +3,9 @@
 Every carrier of missions/n5.yaml in turn, alone (no load), flies its planned orbit with the
 planned cable force applied at its hook: the planned tension, pulling towards its attachment
 point on the held load. Setpoints at the mission's 50 Hz, autopilot at the flight rate.
-Three periods each, judged after the first: the error is periodic from the second period on
-(measured over six periods, the worst RMS, max and along-track RMS are those of periods 2-3
-within a millimetre).
+Two periods each, judged over the second: the error is periodic from the second period on
+(measured over six periods, the worst RMS, max and along-track RMS of periods 2-6 are those of
+period 2 within 9 mm).
 """
 
 from pathlib import Path
@@ -40,8 +40,8 @@ def runs(n5_ideal_plan):
     for i in range(m.n):
         car = make_carriers("jsbsim", 1, model=m.aircraft.model, origin=m.origin, wind_ned_mps=m.wind_ned_mps)[0]
         target, pull = planned_target(orbit, i)
-        r = fly_target(car, target, 3 * orbit.period_s, pull, setpoint_period_s=1.0 / m.flight.setpoint_rate_hz)
-        out.append(r.stats(orbit.period_s, 3 * orbit.period_s))
+        r = fly_target(car, target, 2 * orbit.period_s, pull, setpoint_period_s=1.0 / m.flight.setpoint_rate_hz)
+        out.append(r.stats(orbit.period_s, 2 * orbit.period_s))
     return m, out
 
 
@@ -53,5 +53,5 @@ def test_every_n5_carrier_tracks_its_planned_orbit_under_the_planned_pull(runs):
     rms = max(s["rms_m"] for s in stats)
     mx = max(s["max_m"] for s in stats)
     along = max(s["along_rms_m"] for s in stats)
-    assert rms <= 0.37 and mx <= 0.58 and along <= 0.26, stats  # measured worst 0.184, 0.292 and 0.131 m (0.185, 0.292, 0.131 over six periods)
+    assert rms <= 0.37 and mx <= 0.58 and along <= 0.26, stats  # measured worst 0.183, 0.283 and 0.130 m (0.185, 0.292, 0.131 over periods 2-6)
     assert min(s["airspeed_min_mps"] for s in stats) >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s
