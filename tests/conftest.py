@@ -28,6 +28,12 @@ def n5_ideal_plan():
 
 
 @pytest.fixture(scope="session")
+def n10_ideal_plan():
+    """missions/n10.yaml planned once in the laboratory world."""
+    return make_plan(ideal_mission(N5_FILE.with_name("n10.yaml")))
+
+
+@pytest.fixture(scope="session")
 def n5_realistic_plan():
     """missions/n5.yaml as shipped (the realistic world, lines solved by the designer), planned
     once for the whole session."""

@@ -238,11 +238,11 @@ def test_medium_lines_in_wind_keep_the_plans_promise():
     assert check["tracking"]["bank_deg"] < 3.5  # the budget; measured 2.73 deg
 
 
-def test_fixed_wing_load_step_converges():
+def test_fixed_wing_load_step_converges(n10_ideal_plan):
     """Halving the step (carriers and load) changes the flown load pose by nothing that matters:
     the load (n10 on kinematic carriers, 0.36 mm of excursion) moves the same to 1e-9 m."""
-    m = ideal_mission(ROOT / "missions" / "n10.yaml")
-    plan = make_plan(m)
+    plan = n10_ideal_plan
+    m = plan.mission
     res = []
     for dt in (1 / 120, 1 / 240):
         fleet = LocalFleet(make_carriers("kinematic", m.n, model=m.aircraft.model, origin=m.origin, dt_s=dt), plan.orbit)

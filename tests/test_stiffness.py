@@ -9,9 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import ideal_mission
-
-from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.stiffness import error_wrench, load_stiffness, static_wrench, tilt_sensitivity_deg_per_m
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,9 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module", params=["n5", "n10"])
 def plan(request):
-    if request.param == "n5":
-        return request.getfixturevalue("n5_ideal_plan")  # planned once for the session
-    return make_plan(ideal_mission(ROOT / "missions" / f"{request.param}.yaml"))
+    return request.getfixturevalue(f"{request.param}_ideal_plan")  # planned once for the session
 
 
 @pytest.mark.parametrize("s", [0.0, 1.3, 4.0])
