@@ -212,7 +212,7 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
     out = tmp_path / "store"
-    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json"]
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json"]
     p = subprocess.Popen(list(map(str, args)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline and len(list(out.glob("runs/*.json"))) < 2:
@@ -221,13 +221,13 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, stderr[-2000:]
     first = _rows(out)
-    assert 2 <= len(first) < 6
+    assert 2 <= len(first) < 4  # interrupted as the second run is stored: the third is in flight
     s1 = json.loads(stdout)
     assert s1["status"] == "interrupted" and s1["stored"] == len(first)
-    r = _sweep([N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json", "--quiet"])
+    r = _sweep([N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json", "--quiet"])
     assert r.returncode == 0, r.stderr[-2000:]
     s2 = json.loads(r.stdout)
-    assert s2["stored"] == 6 and s2["flown_now"] == 6 - len(first)
+    assert s2["stored"] == 4 and s2["flown_now"] == 4 - len(first)
     again = _rows(out)
     for k, row in first.items():  # what was stored stays, untouched
         assert again[k] == row
