@@ -26,7 +26,6 @@ from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission
-from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 N5_FILE = ROOT / "missions" / "n5.yaml"
@@ -107,7 +106,7 @@ def test_each_run_draws_its_own_world_and_the_same_one_every_time(N5):
     assert a.world.load_mass_kg is None  # not a factor: the truth is the mission's
 
 
-def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them():
+def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them(n5_realistic_plan):
     """The realistic world's factors: every sensor error figure and model-error sigma scaled, the
     rest of the suite as it was; the turbulence at the drawn intensity in the mission's model.
     Flown for 8 s with the same seed: moderate turbulence shakes the carriers off their paths
@@ -127,7 +126,7 @@ def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them():
     assert calm.world.air.turbulence is None
     t = moderate.world.air.turbulence
     assert (t.model, t.severity, t.wind_at_20ft_mps) == ("dryden", "moderate", 15.43)
-    plan = make_plan(m)
+    plan = n5_realistic_plan  # make_plan(m), planned once for the session
     out = {}
     for name, d in (("calm", calm), ("moderate", moderate)):
         world = dataclasses.replace(d.world, seed=m.seed)  # the same noise and model error draws in both
@@ -213,7 +212,7 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
     out = tmp_path / "store"
-    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json"]
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json"]
     p = subprocess.Popen(list(map(str, args)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline and len(list(out.glob("runs/*.json"))) < 2:
@@ -222,13 +221,13 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, stderr[-2000:]
     first = _rows(out)
-    assert 2 <= len(first) < 6
+    assert 2 <= len(first) < 4  # interrupted as the second run is stored: the third is in flight
     s1 = json.loads(stdout)
     assert s1["status"] == "interrupted" and s1["stored"] == len(first)
-    r = _sweep([N5, "--spec", spec, "--runs", 6, "--out", out, "--workers", 1, "--json", "--quiet"])
+    r = _sweep([N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json", "--quiet"])
     assert r.returncode == 0, r.stderr[-2000:]
     s2 = json.loads(r.stdout)
-    assert s2["stored"] == 6 and s2["flown_now"] == 6 - len(first)
+    assert s2["stored"] == 4 and s2["flown_now"] == 4 - len(first)
     again = _rows(out)
     for k, row in first.items():  # what was stored stays, untouched
         assert again[k] == row

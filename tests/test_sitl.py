@@ -23,7 +23,6 @@ from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mavlink.bridge import Outlet, UdpSocket, VehicleBridge
 from nonstop_mav.mavlink.conventions import MODE_MANUAL, MODE_OFFBOARD, mavlink2, new_parser, px4_main_sub
-from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin, geodetic_to_ned
 from nonstop_mav.planner.plan import make_plan
 
@@ -61,8 +60,8 @@ class GroundStation(threading.Thread):
 
 
 @pytest.fixture(scope="module")
-def n5_plan():
-    return make_plan(ideal_mission(ROOT / "missions" / "n5.yaml"))
+def n5_plan(n5_ideal_plan):
+    return n5_ideal_plan
 
 
 def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
@@ -135,12 +134,12 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
 
 
-def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_estimate(tmp_path):
+def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_estimate(tmp_path, n5_realistic_plan):
     """missions/n5.yaml as shipped (the realistic world: sensors and estimator, model error,
     light turbulence, lines with weight and drag) for one period in lockstep with a ground
     station: the load is held, and what the vehicles report (.tlog LOCAL_POSITION_NED) is each
     autopilot's estimate, which flight.csv keeps beside the truth."""
-    plan = make_plan(load_mission(ROOT / "missions" / "n5.yaml"))
+    plan = n5_realistic_plan
     assert plan.mission.world == "realistic" and plan.orbit.line is not None and plan.feasible
     *carrier_ports, gcs_port = free_ports(6)
     s = fly(plan, FlyOptions(duration_s=plan.orbit.period_s, lockstep=True, gcs=f"udpout:127.0.0.1:{gcs_port}", out=tmp_path,
@@ -170,15 +169,17 @@ def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_
 
 
 def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):
-    """`fly missions/paper-n5.yaml --carriers ideal --lockstep`: the paper's own setup streamed at
-    50 Hz over real sockets holds the load within its 2 cm and 1 deg, no slack."""
+    """`fly missions/paper-n5.yaml --carriers ideal --lockstep --duration 31.4`: the paper's own
+    setup streamed at 50 Hz over real sockets holds the load within its 2 cm and 1 deg, no slack.
+    Five of the mission's ten periods: the largest errors after the first period are reached
+    within them (in process, paper-n5 flown 5 and 10 periods: 6.81 mm and 0.252 deg both)."""
     plan = make_plan(ideal_mission(ROOT / "missions" / "paper-n5.yaml"))
-    opts = FlyOptions(lockstep=True, carriers="ideal", gcs=None, out=tmp_path, progress=False,
+    opts = FlyOptions(duration_s=5 * plan.orbit.period_s, lockstep=True, carriers="ideal", gcs=None, out=tmp_path, progress=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in free_ports(5)])
     s = fly(plan, opts)
     print(f"paper-n5 over MAVLink, ideal carriers: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"slack {s['slack_events']}, {s['real_time_factor']:.1f}x real time")
-    assert s["status"] == "ok" and s["sim_time_s"] >= 10 * plan.orbit.period_s - 0.01
+    assert s["status"] == "ok" and s["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
     assert s["load_position_error_m"]["max"] < 0.014  # measured 7.09 mm (the paper's bound: 2 cm)
     assert s["load_attitude_error_deg"]["max"] < 0.54  # measured 0.269 deg (the paper's bound: 1 deg)
     assert s["slack_events"] == 0
