@@ -100,10 +100,12 @@ def test_perfect_trackers_carry_the_load_along_its_moving_goal(route_plan):
     still = fly_in_process(leg.mission, leg.orbit, 3 * leg.orbit.period_s, kind="kinematic")
     pe_s, _ = load_errors(still, leg.orbit.load_pos_ned_m, leg.orbit.R_ned_from_frd)
     rms_still = float(np.sqrt(np.mean(pe_s[still.time_s > leg.orbit.period_s] ** 2)))
-    print(f"load {pe.max():.4f} m, {ae.max():.3f} deg at most; cruising {rms_moving:.4f} m RMS, the leg's orbit held still {rms_still:.4f} m")
+    end_m = float(np.linalg.norm(log.load_pos_ned_m[-1] - [150.0, 0.0, -40.0]))
+    print(f"load {pe.max():.4f} m, {ae.max():.3f} deg at most; cruising {rms_moving:.4f} m RMS, the leg's orbit held still "
+          f"{rms_still:.4f} m; {end_m:.4f} m from the route's end")
     assert pe.max() < 0.08 and ae.max() < 2.5  # measured 0.052 m, 1.57 deg (the carrying orbit's own response)
     assert 0.7 < rms_moving / rms_still < 1.4  # measured 0.032 m against 0.031 m
-    assert np.linalg.norm(log.load_pos_ned_m[-1] - [150.0, 0.0, -40.0]) < 0.03  # measured 0.005 m
+    assert end_m < 0.01  # measured 0.0054 m
 
 
 def test_a_transition_that_breaks_a_limit_only_midway_is_caught(route_plan):

@@ -182,6 +182,30 @@ def budget_decrements(kin: TeamKinematics, load: LoadModel, nominal: dict[str, n
             "load_shift": resp.shift_rss_m[..., None]}, resp
 
 
+def per_carrier(nominal: np.ndarray, decrement: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A BUDGETED margin and its budget decrement (budget_decrements), both as (..., n): the
+    tension's two ends (2n channels) as the worse of them, the load's one channel for every carrier."""
+    if nominal.shape[-1] == 2 * n:
+        nominal = np.minimum(nominal[..., :n], nominal[..., n:])
+    if nominal.shape[-1] == 1:
+        nominal, decrement = np.repeat(nominal, n, axis=-1), np.repeat(decrement, n, axis=-1)
+    return nominal, decrement
+
+
+def budgeted_channels(kin: TeamKinematics, ac: AircraftConfig, load: LoadModel) -> dict[str, np.ndarray]:
+    """Every margin channel at sampled points that need not be periodic (a route's transitions):
+    name -> (..., channels), the tracking budget's decrement taken off the BUDGETED ones
+    (per carrier, see per_carrier)."""
+    ch = margin_channels(kin, ac, load)
+    dec, _ = budget_decrements(kin, load, ch)
+    n = kin.tension_n.shape[-1]
+    out = dict(ch)
+    for name in BUDGETED:
+        nominal, dn = per_carrier(ch[name], dec[name], n)
+        out[name] = nominal - dn
+    return out
+
+
 def _owner(name: str, n: int) -> np.ndarray:
     """Which carrier each channel of a constraint belongs to (pairs: both, see per_carrier)."""
     if name in ("bank", "flight_path_angle", "tension_min", "tension_max"):
@@ -285,11 +309,7 @@ def check_orbit(orbit: Orbit, ac: AircraftConfig, load: LoadConfig, tilt_max_deg
     ch = margin_channels(kin, ac, lm)
     dec, resp = budget_decrements(kin, lm, ch)
     for name in BUDGETED:
-        nominal, dn = ch[name], dec[name]  # (S, n), (S, 2n) (tension at both ends) or (S, 1)
-        if nominal.shape[-1] == 2 * n:
-            nominal = np.minimum(nominal[..., :n], nominal[..., n:])
-        if nominal.shape[-1] == 1:
-            nominal, dn = np.repeat(nominal, n, axis=-1), np.repeat(dn, n, axis=-1)
+        nominal, dn = per_carrier(ch[name], dec[name], n)
         per = nominal - dn
         j = np.argmin(per, axis=0)
         margin[name] = per[j, np.arange(n)]

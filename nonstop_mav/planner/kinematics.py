@@ -285,6 +285,15 @@ class Orbit:
         k = self.at_time(np.asarray(t_s, float))
         return k.pos_ned_m, k.vel_ned_mps, k.acc_ned_mps2
 
+    def pull_at_phase(self, s: np.ndarray) -> np.ndarray:
+        """The lines' planned pull ON each carrier at phases s (..., n, 3), NED, N: a loaded line's
+        from its shape, a straight massless one's minus the force it puts on the load (-T q)."""
+        return self.line.hook_force(s) if self.line is not None else -(self.force(s) @ self.R_ned_from_frd.T)
+
+    def pull_ned_n(self, t_s: float) -> np.ndarray:
+        """pull_at_phase at time t_s: (n, 3)."""
+        return self.pull_at_phase(self.time_law.phase_of_time(np.array([float(t_s)])))[0]
+
     def attachment_ned_m(self) -> np.ndarray:
         """World positions (n, 3) of the attachment points with the load at its held pose."""
         return self.load_pos_ned_m + self.b_frd_m @ self.R_ned_from_frd.T

@@ -169,14 +169,8 @@ class PlannedPull:
         self._f = np.zeros((orbit.n, 3))
 
     def __call__(self, t_s: float) -> np.ndarray:
-        if t_s != self._t and hasattr(self.orbit, "pull_ned_n"):  # a route (planner.route) knows its own
+        if t_s != self._t:  # an Orbit's, or a route's (planner.route), pull_ned_n
             self._f, self._t = self.orbit.pull_ned_n(t_s), t_s
-        if t_s != self._t:
-            o = self.orbit
-            s = o.time_law.phase_of_time(np.array([float(t_s)]))
-            # a straight massless line pulls its carrier with minus the force it puts on the load
-            self._f = o.line.hook_force(s)[0] if o.line is not None else -(o.force(s)[0] @ o.R_ned_from_frd.T)
-            self._t = t_s
         return self._f
 
     def of(self, i: int):

@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..mission import Mission, RouteLeg
 from ..paper.geometry import Grasp
 from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2
-from .constraints import BUDGETED, CONSTRAINTS, UNITS, LoadModel, budget_decrements, margin_channels, scales
+from .constraints import CONSTRAINTS, UNITS, LoadModel, budgeted_channels, scales
 from .designer import _setup
 from .kinematics import DOWN, Orbit, TeamKinematics, team_kinematics
 from .plan import Plan, make_plan
@@ -149,11 +149,6 @@ def _shifted(kin: TeamKinematics, dpos: np.ndarray, vel: np.ndarray) -> TeamKine
     return dataclasses.replace(kin, pos_ned_m=kin.pos_ned_m + dpos[..., None, :], vel_ned_mps=kin.vel_ned_mps + vel[..., None, :])
 
 
-def _orbit_pull(o: Orbit, s: np.ndarray) -> np.ndarray:
-    """The planned line pull ON each carrier (..., n, 3) NED, N (a straight line's -T q)."""
-    return o.line.hook_force(s) if o.line is not None else -(o.force(s) @ o.R_ned_from_frd.T)
-
-
 def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
                        ) -> tuple[TeamKinematics, np.ndarray, np.ndarray, np.ndarray]:
     """(team kinematics over ground, load position (..., 3), load velocity (..., 3), the lines'
@@ -164,7 +159,7 @@ def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
         x = seg.x0_ned_m + (t - seg.t0_s)[..., None] * seg.v_a
         kin = seg.a.at_phase(s)  # in the moving frame: its air is the orbit's own wind
         v = np.broadcast_to(seg.v_a, x.shape)
-        return _shifted(kin, x - seg.a.load_pos_ned_m, v), x, v, _orbit_pull(seg.a, s)
+        return _shifted(kin, x - seg.a.load_pos_ned_m, v), x, v, seg.a.pull_at_phase(s)
     a, b = seg.a, seg.b
     bl = _Blend(seg, s)
     _, x = _transition_time_pos(seg, s)
@@ -276,29 +271,12 @@ def _load_model(orbit: Orbit, m: Mission) -> LoadModel:
     return LoadModel.of(orbit, m.load, m.design.tilt_sensitivity_max_deg_per_m, m.design.tracking_budget, m.flight.safety)
 
 
-def _budgeted_channels(kin: TeamKinematics, m: Mission, lm: LoadModel) -> dict[str, np.ndarray]:
-    """Every margin channel at each sample (name -> (T, channels)), the tracking budget's share
-    taken off the BUDGETED ones: what a periodic orbit's check bounds, at points of a route."""
-    ch = margin_channels(kin, m.aircraft, lm)
-    dec, _ = budget_decrements(kin, lm, ch)
-    out = {}
-    for name in CONSTRAINTS:
-        g = ch[name]
-        if name in BUDGETED:
-            d = dec[name]
-            if g.shape[-1] == 2 * d.shape[-1]:  # tension at both ends of each line: the worse
-                g = np.minimum(g[..., : d.shape[-1]], g[..., d.shape[-1]:])
-            g = g - d
-        out[name] = g
-    return out
-
-
 def route_margins(route: "RoutePlan", t_s: np.ndarray) -> dict[str, np.ndarray]:
     """Each constraint's worst normalised margin over the team at times t_s (name -> (T,)),
     inside the tracking budget: the route's margins over time (plots)."""
     m = route.mission
     lm = _load_model(route.hold, m)
-    chans = _budgeted_channels(route.at_time(np.asarray(t_s, float)), m, lm)
+    chans = budgeted_channels(route.at_time(np.asarray(t_s, float)), m.aircraft, lm)
     sc = scales(m.aircraft, lm)
     return {k: v.min(axis=-1) / sc[k] for k, v in chans.items()}
 
@@ -312,7 +290,7 @@ def check_transition(seg: Segment, index: int, grasp: Grasp, m: Mission) -> Tran
     s = np.linspace(seg.s0, seg.s1, k + 1)
     kin, x, v, _ = segment_kinematics(seg, s, grasp, m)
     lm = _load_model(seg.a, m)
-    chans = _budgeted_channels(kin, m, lm)
+    chans = budgeted_channels(kin, m.aircraft, lm)
     t, _ = _transition_time_pos(seg, s)
     margin, lower, at = {}, {}, {}
     for name in CONSTRAINTS:
@@ -536,17 +514,18 @@ def build_route(m: Mission, legs: list[Plan], speeds: list[float]) -> RoutePlan:
         up = _transition(hold, zero, cruise, v, s, t, x, m)
         goal = x + np.asarray(leg.by_ned_m, float)
         d_total = float(np.linalg.norm(leg.by_ned_m))
-        down = _transition(cruise, v, hold, zero, 0.0, 0.0, zero, m)  # its distance, first from phase 0
+        d_up = float(np.linalg.norm(up.nodes_x_ned_m[-1] - x))
+        d_down = float(np.linalg.norm(_transition(cruise, v, hold, zero, 0.0, 0.0, zero, m).nodes_x_ned_m[-1]))  # first from phase 0
         for _ in range(30):  # the ramp down's distance depends a little on the phase it starts at
-            rest = d_total - float(np.linalg.norm(up.nodes_x_ned_m[-1] - x)) - float(np.linalg.norm(down.nodes_x_ned_m[-1] - down.x0_ned_m))
-            if abs(float(np.linalg.norm(down.nodes_x_ned_m[-1] - goal))) < 1e-9:
-                break
+            rest = d_total - d_up - d_down
             if rest < 0:
                 raise InputError(f"route.legs[{i}]: {d_total:g} m is too short to speed up to {speed:.2f} m/s and stop again "
                                  f"(the ramps alone cover {d_total - rest:.0f} m at accel_max_mps2 {m.route.accel_max_mps2:g})")
             cr = _orbit_segment("cruise", cruise, v, up.s1, up.t1_s, up.nodes_x_ned_m[-1], rest / speed)
-            xc = cr.x0_ned_m + v * (cr.t1_s - cr.t0_s)
-            down = _transition(cruise, v, hold, zero, cr.s1, cr.t1_s, xc, m)
+            down = _transition(cruise, v, hold, zero, cr.s1, cr.t1_s, cr.x0_ned_m + v * (cr.t1_s - cr.t0_s), m)
+            if float(np.linalg.norm(down.nodes_x_ned_m[-1] - goal)) < 1e-9:
+                break
+            d_down = float(np.linalg.norm(down.nodes_x_ned_m[-1] - down.x0_ned_m))
         segs += [up, cr, down]
         s, t, x = down.s1, down.t1_s, down.nodes_x_ned_m[-1]  # within 1e-9 m of the goal
     reports = tuple(check_transition(sg, j, grasp, m) for j, sg in enumerate(g for g in segs if g.kind == "transition"))
@@ -560,6 +539,14 @@ hold's family and the transition between them deforms one solution a little inst
 crossing between families (whose blend can stop a carrier)."""
 
 
+def _leg_plan(m: Mission, leg: RouteLeg, speed: float, lengths: np.ndarray, warm: Orbit, progress=None) -> Plan:
+    """The carrying orbit at `speed` along the leg, searched from `warm`, with its progress line."""
+    p = make_plan(leg_mission(m, leg_velocity(leg, speed), lengths), None, warm)
+    if progress is not None:
+        progress(f"route: carrying at {speed:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+    return p
+
+
 def _cruise_plan(m: Mission, i: int, leg: RouteLeg, speed: float, lengths: np.ndarray, warm: Orbit, progress=None) -> Plan:
     """The carrying orbit at `speed` along leg i, by continuation from the orbit `warm` (the
     hold's, at speed 0); InputError at the first speed on the way that no orbit flies (the ones
@@ -568,10 +555,8 @@ def _cruise_plan(m: Mission, i: int, leg: RouteLeg, speed: float, lengths: np.nd
     p = None
     for j in range(1, steps + 1):
         v = speed if j == steps else speed * j / steps
-        p = make_plan(leg_mission(m, leg_velocity(leg, v), lengths), None, warm)
+        p = _leg_plan(m, leg, v, lengths, warm, progress)
         warm = p.orbit
-        if progress is not None:
-            progress(f"route: carrying at {v:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
         if not p.feasible and j < steps:
             raise InputError(f"route.legs[{i}].speed_mps: {speed:g} m/s is beyond this team: no carrying orbit flies from "
                              f"{v:.2f} m/s on ({p.report.violations()[0] if p.report.violations() else p.report.worst[0]}); "
@@ -580,37 +565,29 @@ def _cruise_plan(m: Mission, i: int, leg: RouteLeg, speed: float, lengths: np.nd
 
 
 def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mps: float, progress=None,
-              tol_mps: float = 0.1) -> tuple[float, Plan | None, list[tuple[float, bool]]]:
+              tol_mps: float = 0.1) -> tuple[float, Plan | None]:
     """The highest ground speed along the leg whose carrying orbit is flyable: by continuation
     from the hold's orbit `warm` in CONTINUATION_STEP_MPS steps up to hi_mps until one is
     refused, then by bisection between the last flyable speed and it (each search starting from
-    the last flyable orbit) to tol_mps. (speed, its plan or None, every (speed, flyable) tried)."""
-    lo, best, tried = 0.0, None, []
+    the last flyable orbit) to tol_mps. (speed, its plan or None)."""
+    lo, best = 0.0, None
     hi = None
     v = min(CONTINUATION_STEP_MPS, hi_mps)
     while v <= hi_mps + 1e-9:
-        p = make_plan(leg_mission(m, leg_velocity(leg, v), lengths), None, warm if best is None else best.orbit)
-        tried.append((v, p.feasible))
-        if progress is not None:
-            progress(f"route: carrying at {v:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+        p = _leg_plan(m, leg, v, lengths, warm if best is None else best.orbit, progress)
         if not p.feasible:
             hi = v
             break
         lo, best = v, p
         v = hi_mps if lo < hi_mps - tol_mps and lo + CONTINUATION_STEP_MPS > hi_mps else v + CONTINUATION_STEP_MPS
-    if hi is None:
-        return lo, best, tried
-    while hi - lo > tol_mps:
+    while hi is not None and hi - lo > tol_mps:
         mid = 0.5 * (lo + hi)
-        p = make_plan(leg_mission(m, leg_velocity(leg, mid), lengths), None, warm if best is None else best.orbit)
-        tried.append((mid, p.feasible))
-        if progress is not None:
-            progress(f"route: carrying at {mid:.2f} m/s {'flyable' if p.feasible else 'refused'} (worst margin {p.report.worst[3]:+.3f})")
+        p = _leg_plan(m, leg, mid, lengths, warm if best is None else best.orbit, progress)
         if p.feasible:
             lo, best = mid, p
         else:
             hi = mid
-    return lo, best, tried
+    return lo, best
 
 
 def plan_mission(m: Mission, progress=None) -> Plan:
@@ -649,15 +626,14 @@ def plan_route(m: Mission, progress=None) -> RoutePlan:
         if leg.speed_mps == "max":
             fit = 0.95 * ramp_limited_speed_mps(m, float(np.linalg.norm(leg.by_ned_m)), hold.orbit.period_s)
             hi = min(m.aircraft.airspeed_max_mps, fit)
-            speed, p, _ = max_speed(m, leg, lengths, hold.orbit, hi, progress)
+            speed, p = max_speed(m, leg, lengths, hold.orbit, hi, progress)
             if p is None:
                 raise InputError(f"route.legs[{i}]: no carrying speed up to {hi:.2f} m/s is flyable along the leg")
             max_legs.append({"leg": i, "speed_mps": speed, "limited_by": "the leg's length for its ramps" if speed >= hi - 0.1 else "the plan's limits",
                              "ramp_limit_mps": fit})
         else:
             speed = float(leg.speed_mps)
-            key = tuple(leg_velocity(leg, speed))
-            p = made.get(key) or _cruise_plan(m, i, leg, speed, lengths, hold.orbit, progress)
+            p = made.get(tuple(leg_velocity(leg, speed))) or _cruise_plan(m, i, leg, speed, lengths, hold.orbit, progress)
         made[tuple(leg_velocity(leg, speed))] = p
         legs.append(p)
         speeds.append(speed)
