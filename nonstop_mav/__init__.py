@@ -16,13 +16,29 @@ Layers, lowest first (each imports only from those before it):
 Importing the package pins the BLAS and OpenMP thread pools of numpy and scipy to one thread:
 the planner's small matrices run faster single-threaded, and a plan must come out bit for bit
 the same whatever thread count the machine's BLAS would otherwise pick.
+
+On x86-64 it also pins, when numpy is not yet imported, the kernels numpy and OpenBLAS pick for
+the CPU to the AVX2/FMA level (x86-64-v3), so that a plan is the same on machines with and
+without AVX-512: those kernels round sums and sin/cos in other last bits, and the designer's
+SLSQP multi-start can amplify last bits into another local optimum. (With the same code and
+packages, n5-route's first ramp had 0.132 of margin where the README's figures were measured and
+0.020 on an AVX2-only machine; the CPU's kernels are the one input we know of that differs.)
+Set the two variables yourself to opt out.
 """
 
-import numpy
-import scipy.linalg
-from threadpoolctl import threadpool_limits
+import os as _os
+import platform as _platform
+import sys as _sys
+
+if _platform.machine().lower() in ("x86_64", "amd64") and "numpy" not in _sys.modules:
+    _os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "X86_V4 AVX512_ICL AVX512_SPR")
+    _os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
+
+import numpy  # noqa: E402 - after the kernel pin above
+import scipy.linalg  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
 
 __version__ = "0.1.0"
 
 threadpool_limits(limits=1)
-del numpy, scipy, threadpool_limits
+del numpy, scipy, threadpool_limits, _os, _platform, _sys

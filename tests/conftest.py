@@ -1,5 +1,7 @@
 """Shared fixtures."""
 
+import nonstop_mav  # noqa: F401 - first: it pins numpy's and OpenBLAS's CPU kernels before numpy loads
+
 from pathlib import Path
 
 import pytest

@@ -307,7 +307,7 @@ def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan
 
 def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     """flight.failsafe.hold_s 5: with the streamer dead, the companions hold the orbit 5 s, then
-    lower the formation to its floor (26.3 m at a mean 0.5 m/s) and hold there; the load comes
+    lower the formation to its floor (27.6 m at a mean 0.5 m/s) and hold there; the load comes
     down with it within twice its normal figures."""
     d = ideal_yaml(ROOT / "missions" / "n5.yaml")
     d["flight"]["failsafe"] = {"hold_s": 5}
@@ -331,8 +331,8 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
         assert (m1, m2, m3) == ("HOLD", "DESCEND", "LOW")
         assert abs(t_desc - (t_hold - 0.25 + 5.0)) < 0.05  # the hold counts from the last setpoint
         assert abs(t_low - t_desc - sa["depth_m"] / 0.5) < 0.05
-    assert abs(sa["depth_m"] - 26.27) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
-    # measured during the descent: 0.213 m, 7.62 deg from the lowered pose
+    assert abs(sa["depth_m"] - 27.56) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
+    # measured during the descent: 0.213 m, 8.60 deg from the lowered pose
     assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LOW"] * 5
 

@@ -77,7 +77,9 @@ class Segment:
 
     kind "hold" or "cruise": orbit a flown in the frame moving at v_a over ground (a planned in
     that frame: its wind is the mission's less v_a); "transition": from a (at v_a) to b (at
-    v_b). nodes: the transition's quadrature table (phase, time, load position)."""
+    v_b). nodes: the transition's quadrature table (phase, time, load position). wind_a_ned_mps,
+    wind_b_ned_mps: a transition's air when the wind changes over it (the team moving to a plan
+    for a new wind), blended from a to b as sigma; None: the mission's wind throughout."""
 
     kind: str
     s0: float
@@ -92,6 +94,8 @@ class Segment:
     nodes_s: np.ndarray | None = None
     nodes_t_s: np.ndarray | None = None
     nodes_x_ned_m: np.ndarray | None = None
+    wind_a_ned_mps: np.ndarray | None = None
+    wind_b_ned_mps: np.ndarray | None = None
 
 
 class _Blend:
@@ -171,11 +175,15 @@ def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
     acc_s = (bl.d2 * rate + bl.d1 * rate_s)[..., None] * dv
     acc_ss = (bl.d3 * rate + 2.0 * bl.d2 * rate_s + bl.d1 * rate_ss)[..., None] * dv
     # The cables' pull on the load (NED): m a - m g - drag, drag c |va| va of the load's air va
-    wind = np.asarray(m.wind_ned_mps, float)
+    if seg.wind_a_ned_mps is None:
+        wind = np.broadcast_to(np.asarray(m.wind_ned_mps, float), bl.v.shape)
+    else:
+        wind = seg.wind_a_ned_mps + bl.sigma[..., None] * (seg.wind_b_ned_mps - seg.wind_a_ned_mps)
     c = 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * m.load.drag_area_m2
     va = bl.v - wind
-    va1 = bl.d1[..., None] * dv
-    va2 = bl.d2[..., None] * dv
+    dva = dv if seg.wind_a_ned_mps is None else dv - (seg.wind_b_ned_mps - seg.wind_a_ned_mps)
+    va1 = bl.d1[..., None] * dva
+    va2 = bl.d2[..., None] * dva
     sp = np.sqrt(np.sum(va * va, axis=-1, keepdims=True))
     if c > 0.0:
         safe = np.maximum(sp, 1e-9)
@@ -225,7 +233,7 @@ def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
         extra_b = b.line.hook_force(s) + b.force(s) @ R.T
         hook = pull = -(u @ R.T) + extra_a + sg * (extra_b - extra_a)
     kin = team_kinematics(u, du, ddu, a.b_frd_m, a.length_m, a.stretch_stiffness_n_per_m, rate, rate_s,
-                          x[..., None, :], R, wind, a.carrier_mass_kg, offset, hook,
+                          x[..., None, :], R, wind[..., None, :], a.carrier_mass_kg, offset, hook,
                           load_vel_ned_mps=bl.v[..., None, :], load_acc_ned_mps2=acc[..., None, :])
     return kin, x, bl.v, pull
 
@@ -472,16 +480,27 @@ def leg_velocity(leg: RouteLeg, speed_mps: float) -> np.ndarray:
     return speed_mps * d / np.linalg.norm(d)
 
 
-def _transition(a: Orbit, va, b: Orbit, vb, s0: float, t0: float, x0: np.ndarray, m: Mission) -> Segment:
+EXTEND_STEP_PERIODS = 0.5
+EXTEND_MAX_PERIODS = 4.0
+"""A transition the check refuses at its shortest span is tried longer, half a period at a time up
+to this many periods more: its margins depend on the phases it starts and ends at (n5's first
+ramp measured 0.020 of braking at 3.25 periods, 0.104 at 4), not only on how fast it blends."""
+
+
+def _transition(a: Orbit, va, b: Orbit, vb, s0: float, t0: float, x0: np.ndarray, m: Mission, extra_periods: float = 0.0) -> Segment:
     """The transition from (a, va) to (b, vb) from phase s0: as short as the route's acceleration
-    limit and minimum number of periods allow."""
+    limit and minimum number of periods allow, plus extra_periods."""
     rc = m.route
     grid = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
     rate_max = float(max((1.0 / a.time_law.tau(grid)).max(), (1.0 / b.time_law.tau(grid)).max()))
     dv = float(np.linalg.norm(np.asarray(vb) - np.asarray(va)))
-    span = max(2 * np.pi * rc.transition_periods_min, SIGMA_PEAK_SLOPE * dv * rate_max / rc.accel_max_mps2)
+    span = max(2 * np.pi * rc.transition_periods_min, SIGMA_PEAK_SLOPE * dv * rate_max / rc.accel_max_mps2) + 2 * np.pi * extra_periods
     seg = Segment("transition", s0, s0 + span, t0, t0, np.asarray(x0, float), a, np.asarray(va, float), b, np.asarray(vb, float))
     return _with_nodes(seg)
+
+
+def _extensions() -> np.ndarray:
+    return np.arange(0.0, EXTEND_MAX_PERIODS + 1e-9, EXTEND_STEP_PERIODS)
 
 
 def _orbit_segment(kind: str, orbit: Orbit, v, s0: float, t0: float, x0, duration_s: float) -> Segment:
@@ -498,6 +517,7 @@ def build_route(m: Mission, legs: list[Plan], speeds: list[float]) -> RoutePlan:
     hold = legs[0].orbit
     plans = iter(legs[1:])
     segs: list[Segment] = []
+    reports: list[TransitionReport] = []
     s, t, x = 0.0, 0.0, np.asarray(m.load.position_ned_m, float)
     zero = np.zeros(3)
     moves = iter(speeds)
@@ -511,25 +531,61 @@ def build_route(m: Mission, legs: list[Plan], speeds: list[float]) -> RoutePlan:
         speed = next(moves)
         v = leg_velocity(leg, speed)
         cruise = next(plans).orbit
-        up = _transition(hold, zero, cruise, v, s, t, x, m)
         goal = x + np.asarray(leg.by_ned_m, float)
         d_total = float(np.linalg.norm(leg.by_ned_m))
-        d_up = float(np.linalg.norm(up.nodes_x_ned_m[-1] - x))
-        d_down = float(np.linalg.norm(_transition(cruise, v, hold, zero, 0.0, 0.0, zero, m).nodes_x_ned_m[-1]))  # first from phase 0
-        for _ in range(30):  # the ramp down's distance depends a little on the phase it starts at
-            rest = d_total - d_up - d_down
-            if rest < 0:
-                raise InputError(f"route.legs[{i}]: {d_total:g} m is too short to speed up to {speed:.2f} m/s and stop again "
-                                 f"(the ramps alone cover {d_total - rest:.0f} m at accel_max_mps2 {m.route.accel_max_mps2:g})")
-            cr = _orbit_segment("cruise", cruise, v, up.s1, up.t1_s, up.nodes_x_ned_m[-1], rest / speed)
-            down = _transition(cruise, v, hold, zero, cr.s1, cr.t1_s, cr.x0_ned_m + v * (cr.t1_s - cr.t0_s), m)
-            if float(np.linalg.norm(down.nodes_x_ned_m[-1] - goal)) < 1e-9:
+        j = len(reports)
+        first = None
+        d_down_min = float(np.linalg.norm(_transition(cruise, v, hold, zero, 0.0, 0.0, zero, m).nodes_x_ned_m[-1]))
+        for extra in _extensions():  # the ramp up: the shortest the check certifies, leaving room for the ramp down
+            up = _transition(hold, zero, cruise, v, s, t, x, m, extra)
+            if first is not None and float(np.linalg.norm(up.nodes_x_ned_m[-1] - x)) + d_down_min > d_total:
                 break
-            d_down = float(np.linalg.norm(down.nodes_x_ned_m[-1] - down.x0_ned_m))
+            rep = check_transition(up, j, grasp, m)
+            first = first or (up, rep)
+            if rep.feasible:
+                break
+        if not rep.feasible:
+            up, rep = first
+        reports.append(rep)
+        d_up = float(np.linalg.norm(up.nodes_x_ned_m[-1] - x))
+        first = None
+        for extra in _extensions():  # the ramp down likewise, each span with its own cruise
+            try:
+                cr, down = _cruise_and_down(m, i, cruise, v, hold, up, goal, d_total, d_up, extra)
+            except InputError:
+                if first is None:
+                    raise
+                break  # longer ramps no longer fit the leg
+            rep = check_transition(down, j + 1, grasp, m)
+            first = first or (cr, down, rep)
+            if rep.feasible:
+                break
+        if not rep.feasible:  # none certified: the shortest, refused with its violations
+            cr, down, rep = first
+        reports.append(rep)
         segs += [up, cr, down]
         s, t, x = down.s1, down.t1_s, down.nodes_x_ned_m[-1]  # within 1e-9 m of the goal
-    reports = tuple(check_transition(sg, j, grasp, m) for j, sg in enumerate(g for g in segs if g.kind == "transition"))
-    return RoutePlan(m, tuple(legs), tuple(speeds), tuple(segs), reports, grasp)
+    return RoutePlan(m, tuple(legs), tuple(speeds), tuple(segs), tuple(reports), grasp)
+
+
+def _cruise_and_down(m: Mission, i: int, cruise: Orbit, v: np.ndarray, hold: Orbit, up: Segment, goal: np.ndarray,
+                     d_total: float, d_up: float, extra: float) -> tuple[Segment, Segment]:
+    """Leg i's cruise and its ramp down (extra periods longer than the shortest), the cruise as long
+    as brings the load to `goal` when the ramp down ends."""
+    zero = np.zeros(3)
+    speed = float(np.linalg.norm(v))
+    d_down = float(np.linalg.norm(_transition(cruise, v, hold, zero, 0.0, 0.0, zero, m, extra).nodes_x_ned_m[-1]))  # first from phase 0
+    for _ in range(30):  # the ramp down's distance depends a little on the phase it starts at
+        rest = d_total - d_up - d_down
+        if rest < 0:
+            raise InputError(f"route.legs[{i}]: {d_total:g} m is too short to speed up to {speed:.2f} m/s and stop again "
+                             f"(the ramps alone cover {d_total - rest:.0f} m at accel_max_mps2 {m.route.accel_max_mps2:g})")
+        cr = _orbit_segment("cruise", cruise, v, up.s1, up.t1_s, up.nodes_x_ned_m[-1], rest / speed)
+        down = _transition(cruise, v, hold, zero, cr.s1, cr.t1_s, cr.x0_ned_m + v * (cr.t1_s - cr.t0_s), m, extra)
+        if float(np.linalg.norm(down.nodes_x_ned_m[-1] - goal)) < 1e-9:
+            break
+        d_down = float(np.linalg.norm(down.nodes_x_ned_m[-1] - down.x0_ned_m))
+    return cr, down
 
 
 CONTINUATION_STEP_MPS = 1.0
