@@ -149,12 +149,15 @@ EXIT = {"ok": 0, "lost": 3, "interrupted": 130, "terminated": 143}
 
 def cmd_fly(args: argparse.Namespace) -> int:
     _check_clock_args(args)
+    if not (math.isfinite(args.wind_budget) and 1.0 <= args.wind_budget <= 600.0):
+        raise InputError(f"--wind-budget: must be a number of seconds in [1, 600], got {args.wind_budget:g}")
     link = _link_spec(args)
     m = load_mission(args.mission)
     signing = args.signing or m.flight.signing
     if signing not in ("auto", "off"):
         read_key(signing)  # a bad key file fails before anything is written
-    opts_check = FlyOptions(carriers=args.carriers, dialect=args.dialect or "mission", load_control=args.load_control or "mission")
+    opts_check = FlyOptions(carriers=args.carriers, dialect=args.dialect or "mission", load_control=args.load_control or "mission",
+                            wind_replan=args.wind_replan)
     flight_dialect(m, opts_check)  # a dialect these carriers or this stream cannot fly fails before anything is written
     out_arg = args.out or str(Path("out") / m.name)
     made = not Path(out_arg).exists()
@@ -166,7 +169,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
                       out=out, progress=not args.quiet, signing=args.signing or "mission", link=link,
-                      load_control=args.load_control or "mission", dialect=args.dialect or "mission")
+                      load_control=args.load_control or "mission", dialect=args.dialect or "mission", wind_replan=args.wind_replan,
+                      wind_budget_s=args.wind_budget)
     signal.signal(signal.SIGTERM, _on_sigterm)
     summary = fly(plan, opts)
     if _TERMINATED and summary["status"] != "lost":
@@ -345,6 +349,12 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--quiet", action="store_true", help="no progress lines")
     f.add_argument("--load-control", choices=("on", "off"),
                    help="the team corrects its orbits from the load's measured pose, over the load's own link (default: the mission's load_control, off)")
+    f.add_argument("--wind-replan", action="store_true",
+                   help="the streamer estimates the wind from the carriers' telemetry and, when it drifts beyond what the plan tolerates, "
+                        "moves the team to a plan for the new wind in flight (control/wind.py)")
+    f.add_argument("--wind-budget", type=float, default=8.0, metavar="S",
+                   help="--wind-replan: the flight time a new plan has from its decision to its transition (default 8 s; "
+                        "the realistic world's planner, lines in the loop, needs more)")
     f.add_argument("--signing", metavar="KEY", help="the team's key file, 'auto' (a new key for the flight) or 'off' (default: flight.signing)")
     f.add_argument("--link-loss", type=float, default=0.0, metavar="P", help="drop this share of each carrier's incoming packets")
     f.add_argument("--link-burst-ms", type=float, default=0.0, metavar="MS", help="outages of this length on each carrier's link")

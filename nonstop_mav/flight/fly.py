@@ -132,6 +132,8 @@ class FlyOptions:
     streamer_log: bool = True  # the streamer's lines on stderr (a campaign's runs keep quiet)
     products: bool = True  # flight.csv and flight.png (a campaign run whose files are not kept skips them)
     on_log: Callable[[FlightLog], None] | None = None  # handed the flight's log (benchmarks that need every step)
+    wind_replan: bool = False  # the streamer watches the wind and moves the team to a plan for a new one (control/wind.py)
+    wind_budget_s: float = 8.0  # the flight time a replan has from its decision to its transition (the planning must fit)
 
 
 STREAM_RATE_MIN_HZ = {"px4": 2.0, "ardupilot": 1.0}
@@ -150,6 +152,11 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
         raise InputError(f"{source}: only the jsbsim carriers have an autopilot to fly it (--carriers {opts.carriers})")
     if m.route is not None and d != "generic":
         raise InputError(f"{source}: a route is flown by the generic vehicle only (the stacks' adapters hold one orbit)")
+    if opts.wind_replan and (m.route is not None or d != "generic"):
+        why = "a route" if m.route is not None else f"the {d} dialect (its adapters hold one orbit's wind)"
+        raise InputError(f"--wind-replan: replans one held orbit flown by the generic vehicle, not {why}")
+    if opts.wind_replan and (m.load_control if opts.load_control == "mission" else opts.load_control == "on"):
+        raise InputError("--wind-replan: the load controller corrects one held orbit; a replanned flight is flown without it")
     if m.route is not None and (m.load_control if opts.load_control == "mission" else opts.load_control == "on"):
         which = "load_control: on" if opts.load_control == "mission" else "--load-control on"
         raise InputError(f"{which}: the load controller corrects one held orbit; a route is flown without it")
@@ -376,7 +383,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                           duration_s=duration, connect_timeout_s=opts.connect_timeout_s, key=key,
                           hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, stop_sending=dict(opts.stop_sending),
                           load_endpoint=None if node is None else f"udpout:127.0.0.1:{node_sock.port}",
-                          load_latency_s=m.load_sensors.latency_s, dialect=dialect)
+                          load_latency_s=m.load_sensors.latency_s, dialect=dialect, wind_replan=opts.wind_replan,
+                          wind_budget_s=opts.wind_budget_s)
     proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
                        kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive
@@ -417,6 +425,10 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
             _remove_new(out, existed)
     if flog is None:
         return {"status": status, "mission": m.name, "carriers": n, "files": {"plan": str(plan_path), "tlog": str(out / "flight.tlog")}}
+    flown_route = srep.pop("flown_targets", None)
+    if flown_route is not None:  # the wind watch replanned: the log and figures against what was flown
+        plan = dataclasses.replace(plan, route=flown_route)
+        flog = dataclasses.replace(flog, target_pos_ned_m=flown_route.targets(flog.time_s)[0])
     if opts.on_log is not None:
         opts.on_log(flog)
     if opts.products:
@@ -424,11 +436,17 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     ref, t_safe = load_reference(plan, flog, failsafe, host_stats, srep)
     summary = _summary(status, plan, flog, host_stats, srep, watch.events, wall_total, rate, opts, out, key_source, failsafe,
                        ref, t_safe)
+    if opts.wind_replan:
+        ww = srep.get("wind_watch") or {}
+        segs = summary.pop("route")["segments"] if flown_route is not None else []
+        summary["route"] = None
+        summary["wind_replan"] = {"replans": ww.get("replans", []), "refused": ww.get("refused", []), "segments": segs,
+                                  "estimates": ww.get("estimates", [])}
     summary["dialect"] = dialect  # the flight stack the carriers spoke and flew
     summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
     if opts.products:
-        plot_flight(flog, flown, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
+        plot_flight(flog, plan.targets, out / "flight.png", f"{m.name}: {opts.carriers} carriers over MAVLink",
                     (ac.airspeed_min_mps, ac.airspeed_max_mps), (ac.tension_min_n, ac.tension_max_n), load_ref_ned_m=ref)
     return summary
 

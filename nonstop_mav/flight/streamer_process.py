@@ -20,6 +20,7 @@ import sys
 from ..carriers.companion import FailsafeConfig, LoweredTargets
 from ..carriers.jsbsim_carrier import airframe_model, default_autopilot_config
 from ..control.load import LoadController
+from ..control.wind import WindWatch, WindWatchConfig
 from ..control.stack import CompanionGuidance, PathPhaseHold
 from ..mavlink.dialects import autopilot_fields
 from ..mavlink.dialects import dialect as get_dialect
@@ -62,8 +63,11 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
         ac = plan.mission.aircraft
         control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m,
                                  tension_range_n=(ac.tension_min_n, ac.tension_max_n))
+    watch = None
+    if cfg.wind_replan:
+        watch = WindWatch(plan, WindWatchConfig(planning_budget_s=cfg.wind_budget_s), log=log or (lambda s: print(s, file=sys.stderr, flush=True)))
     return Streamer(plan.targets, plan.mission.origin, cfg, log=log, safe_action=safe, load_control=control,
-                    stack=stack_adapters(plan, cfg.dialect))
+                    stack=stack_adapters(plan, cfg.dialect), wind_watch=watch)
 
 
 def stack_adapters(plan, dialect: str) -> list | None:

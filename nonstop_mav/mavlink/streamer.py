@@ -56,6 +56,8 @@ CLOCK_STREAMS = ("HEARTBEAT", "SYSTEM_TIME", "LOCAL_POSITION_NED")
 (and the hook's position, which a phase hold reads)."""
 GUIDANCE_STREAMS = CLOCK_STREAMS + ("ATTITUDE", "VFR_HUD", "NAMED_VALUE_FLOAT")
 """... and what companion-side guidance reads besides (attitude, airspeed, the load cell's TENSION)."""
+WIND_STREAMS = CLOCK_STREAMS + ("VFR_HUD",)
+"""... and what the wind watch reads (velocity over ground and airspeed)."""
 ATTITUDE_LEAD_S = 0.1
 """Lockstep lead for attitude targets: they close the position loop through the telemetry, so
 they are computed from the vehicle's state at most this long before the time they are for."""
@@ -81,6 +83,8 @@ class StreamerConfig:
     load_endpoint: str | None = None  # the load's sensor node, udpout:HOST:PORT (None: no load link)
     load_latency_s: float = 0.1  # lockstep: the load sensor's latency, for the measurements' deterministic cut-off
     dialect: str = "generic"  # the vehicles' flight stack (mavlink/dialects.py)
+    wind_replan: bool = False  # watch the wind and move the team to a plan for a new one (control/wind.py)
+    wind_budget_s: float = 8.0  # the flight time a replan has, from its decision to its transition
 
 
 @dataclass
@@ -100,6 +104,8 @@ class StreamReport:
     cpu_s: float | None = None  # CPU seconds its process used (set by the process that ran it)
     load_messages: int = 0  # load measurements handed to the load controller
     load_control: dict | None = None  # what the load controller did (None: none)
+    wind_watch: dict | None = None  # the wind watch's estimates and replans (None: none)
+    flown_targets: object = None  # the TargetSource flown at the end, when the wind watch changed it
 
 
 def _from_target(sock: UdpSocket, addr: tuple[str, int]) -> bool:
@@ -122,7 +128,7 @@ class Streamer:
     MAX_CLOCK_RATE = {True: 1000.0, False: 1.5}  # lockstep, wall clock (times the speed-up)
 
     def __init__(self, targets: TargetSource, origin: GeodeticOrigin, cfg: StreamerConfig, log=None,
-                 safe_action: Callable[[float], TargetSource] | None = None, load_control=None, stack=None):
+                 safe_action: Callable[[float], TargetSource] | None = None, load_control=None, stack=None, wind_watch=None):
         self.targets, self.origin, self.cfg = targets, origin, cfg
         self.d = get_dialect(cfg.dialect)
         # stack: per carrier, what the flight stack needs besides the setpoints (control/stack.py):
@@ -140,6 +146,9 @@ class Streamer:
         # cfg.load_endpoint, move_and_rate(t) -> hook moves (T, n, 3) added to every setpoint
         # (control.load.LoadController); None: the plan as it is
         self.load_control = load_control
+        # wind_watch: observe_velocity / observe_airspeed(i, t, value) with each carrier's
+        # reports, poll(t) -> a new TargetSource to fly from now on, or None (control.wind.WindWatch)
+        self.wind_watch = wind_watch
         self.n = len(cfg.endpoints)
         self.log = log or (lambda s: print(s, file=sys.stderr, flush=True))
         self.socks = []
@@ -282,6 +291,24 @@ class Streamer:
                             self.clock[i], self.clock_wall[i] = ts, wall
                         self.offset = max(self.offset, ts - self.cfg.speedup * wall)
                         self.last_heard[i] = max(self.last_heard[i], self.now())
+                    if self.wind_watch is not None and t in ("LOCAL_POSITION_NED", "VFR_HUD"):
+                        self._watch_wind(i, t, msg)
+
+    def _watch_wind(self, i: int, t: str, msg) -> None:
+        if t == "LOCAL_POSITION_NED":
+            v = np.array([msg.vx, msg.vy, msg.vz], float)
+            if np.all(np.isfinite(v)):
+                self.wind_watch.observe_velocity(i, msg.time_boot_ms / 1000.0, v)
+        elif math.isfinite(msg.airspeed):  # VFR_HUD: with the clock of the report it follows
+            self.wind_watch.observe_airspeed(i, self.clock[i], float(msg.airspeed))
+
+    def _poll_wind(self, t_s: float) -> None:
+        """Before the ticks from t_s on are sent: a new plan from the wind watch is flown from
+        here (it is the old one until its transition, which starts later than any tick sent)."""
+        new = self.wind_watch.poll(t_s)
+        if new is not None:
+            self.targets, self._ticks, self._plan_t = new, {}, None
+            self.report.flown_targets = new
 
     def _keep_telemetry(self, i: int, t: str, msg) -> None:
         """What the stack adapters read, kept until its time is due (lockstep) or handed on now."""
@@ -502,7 +529,7 @@ class Streamer:
         more CPU than anything else the streamer does. A simulated vehicle's ground-station link
         keeps every stream; a lost request only costs CPU. Not done on the wall clock: there the
         link to a real vehicle may be shared with a ground station."""
-        keep = GUIDANCE_STREAMS if self.d.setpoints == "attitude" else CLOCK_STREAMS
+        keep = GUIDANCE_STREAMS if self.d.setpoints == "attitude" else WIND_STREAMS if self.wind_watch is not None else CLOCK_STREAMS
         for name, msgid in TELEMETRY_MSGIDS.items():
             if name not in keep:
                 self._send(i, self.mav.command_long_encode(carrier_sysid(i), 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
@@ -532,11 +559,15 @@ class Streamer:
             if (t > 0.0 and t >= next_hb) or (t == 0.0 and w >= next_wall):
                 self._heartbeat_all()
                 next_hb, next_wall = t + 1.0, w + 0.2
+            if self.wind_watch is not None and self.controlling:
+                self._poll_wind(self.tick_time(min(self.next_tick)) if cfg.lockstep else t)
             if cfg.lockstep:
                 for i in range(self.n):
                     # never behind the vehicle's clock: after a stall, resume from its present
                     self.next_tick[i] = max(self.next_tick[i], tick_index(self.clock[i], cfg.rate_hz))
                     limit = min(self.clock[i] + self.lead_s, cfg.duration_s + period)
+                    if self.wind_watch is not None:  # a plan being made holds the flight to real time
+                        limit = min(limit, self.wind_watch.send_limit() + self.lead_s)
                     while self.tick_time(self.next_tick[i]) <= limit:
                         self._send_tick(i, self.next_tick[i])
                         self.next_tick[i] += 1
@@ -559,6 +590,8 @@ class Streamer:
         self.report.sim_time_s = self.now()
         if self.load_control is not None:
             self.report.load_control = self.load_control.summary()
+        if self.wind_watch is not None:
+            self.report.wind_watch = self.wind_watch.summary()
 
     def _watch_links(self) -> None:
         t = self.now()
