@@ -1,7 +1,9 @@
 # n10 (missions/n10.yaml) in a wind that rises from calm to 5 m/s from the north over 60 s, from
-# 40 s on, and stays: `nonstop-mav fly missions/n10-wind.yaml --wind-replan` moves the team to
-# plans for the new wind in flight (README, "Wind that changes"); without it the team flies on
-# in a wind its calm plan does not tolerate.
+# 40 s on, and stays: a wind its calm plan does not tolerate (2.1 m/s). In the laboratory world
+# with this gust (`python benchmarks/wind_replan.py`) `--wind-replan` moves the team to plans for
+# the new wind in flight and keeps the airspeed floor the calm plan breaks. In this realistic
+# world it does not yet: its estimate chases the light turbulence and the planner (lines in the
+# loop) needs 20-40 s (`--wind-budget 40`); measured in the README, "Wind that changes".
 #
 # Ten Skywalker X8 carriers hold a 4 kg load on a 1.2 m attachment ring (the paper's n = 10
 # case: cables attached uniformly around the centre of mass, in its horizontal plane), 40 m

@@ -7,15 +7,18 @@ different headings make that a well-posed least-squares problem in w (Gauss-Newt
 last estimate), solved over the last `window_s` of reports of the whole team; the wind's rate
 is the slope of a straight line through the estimates of the last `rate_window_s`.
 
-Decision. Every `check_every_s` the watch predicts the wind when a new plan could be fully in
-place (a transition of one period starting `planning_budget_s` on, or when the transition under
-way ends: decided no earlier than `planning_budget_s` before, on the freshest wind) by that rate, and asks the orbit the team will be on whether it still keeps every
-limit there (planner.wind.wind_margin). If not, and the wind has moved by at least
-`min_change_mps` from that plan's, it plans for the wind predicted at the end of the transition
-(at most `step_max_mps` from the plan's, or as far as the wind at the switch: a wind still
-rising is followed in steps), with
-planner.wind.replan: the plan must be ready when its transition starts, and the watch measures
-how long it took against the flight time it had. The planning runs on a thread so that the setpoints keep flowing; a plan not ready by its
+Decision. Every `check_every_s`, once the estimate has moved `min_change_mps` (and three times
+the estimates' own scatter about their trend) from the wind of the plan the team will be on (the hold it flies, or the one its transition under way ends on),
+the watch predicts the wind when a new plan could be fully in place: a transition of one period
+starting `planning_budget_s` on, or when the one under way ends (decided no earlier than
+`planning_budget_s` before it, on the freshest wind). The rate counts only along the way the
+wind has moved, and only onward: turbulence moves an estimate and its rate about as much, in any
+direction. If that plan's orbit breaks a limit in the predicted wind (planner.wind.wind_margin),
+the watch plans for the wind predicted at the transition's end, at most `step_max_mps` from the
+plan's (or as far as the wind at the switch: a wind still rising is followed in steps), with
+planner.wind.replan, and measures how long the planning took against the flight time it had.
+
+The planning runs on a thread so that the setpoints keep flowing; a plan not ready by its
 switch is dropped and the team flies on. In lockstep the flight is held to real time while a
 plan is being made (send_limit), so the planning has the wall time it would have in flight:
 whether a plan was ready is then as in real time, and a flight whose plans are all ready well
@@ -78,20 +81,23 @@ ADOPT_BEFORE_S = 0.6
 no setpoint already sent changes)."""
 
 
-def _significant_rate(t_s: np.ndarray, w_ned_mps: np.ndarray, z: float = 3.0) -> np.ndarray:
-    """The slope (3,) of a straight line through the estimates, per horizontal axis, where it
-    stands out of their scatter by z standard errors, else 0: turbulence moves a short window's
-    estimate by a metre per second and back, which is no trend to plan for."""
+def _trend(t_s: np.ndarray, w_ned_mps: np.ndarray, z: float = 3.0) -> tuple[np.ndarray, float]:
+    """(the slope (3,) of a straight line through the estimates, per horizontal axis, where it
+    stands out of their scatter by z standard errors, else 0; the scatter about the lines, m/s
+    RMS over both axes). Turbulence moves a short window's estimate by a metre per second and
+    back, which is no trend to plan for."""
     dt = t_s - t_s.mean()
     sxx = float(np.sum(dt * dt))
     rate = np.zeros(3)
+    sq = 0.0
     for k in range(2):
         slope, icpt = np.polyfit(dt, w_ned_mps[:, k], 1)
         resid = w_ned_mps[:, k] - (slope * dt + icpt)
+        sq += float(np.sum(resid**2))
         se = math.sqrt(float(np.sum(resid**2)) / max(len(dt) - 2, 1) / sxx)
         if abs(slope) > z * se:
             rate[k] = slope
-    return rate
+    return rate, math.sqrt(sq / max(len(dt) - 2, 1))
 
 
 class WindWatch:
@@ -187,18 +193,26 @@ class WindWatch:
             return  # a rate only from a full window of estimates
         ts = np.array([e[0] for e in self._estimates])
         ws = np.array([e[1] for e in self._estimates])
-        rate = _significant_rate(ts, ws)
-        w_now = self.w_hat  # of the wind about lag + window / 2 ago (brought forward by the rate it overshot a ramp's end)
+        # The estimate is of the wind about lag + window / 2 ago; brought forward by its rate it
+        # overshot the end of a ramp (a plan for 8.4 m/s in a wind that stopped at 5), so it is not.
+        w_now = self.w_hat
         last = self.route.segments[-1]  # the hold the team is on, or will be when its transition ends
         if last.t0_s > t_s + cfg.planning_budget_s:
             return  # the next move is decided no earlier than it must be: on the freshest wind
         orbit = last.a
+        moved = w_now - orbit.wind_ned_mps
+        trend, scatter = _trend(ts, ws)
+        if np.linalg.norm(moved[:2]) < max(cfg.min_change_mps, 3.0 * scatter):
+            return  # the wind has not left the plan's (nor its own scatter) yet: a rate alone is turbulence as often as a trend
+        # the rate counts only along the way the wind has moved, and only onward
+        u = moved / np.linalg.norm(moved)
+        rate = max(0.0, float(np.dot(trend, u))) * u
         switch = max(t_s + cfg.planning_budget_s, last.t0_s)
         horizon = switch - t_s + orbit.period_s
         w_pred = w_now + rate * horizon
         name, margin = wind_margin(orbit, self.mission, w_pred)
         change = w_pred - orbit.wind_ned_mps
-        if margin > 0 or np.linalg.norm(change) < cfg.min_change_mps:
+        if margin > 0:
             return
         w_from = w_now + rate * (switch - t_s)
         # at most step_max_mps from the plan's wind, but never short of the wind at the switch
