@@ -52,6 +52,7 @@ class WindWatchConfig:
     planning_budget_s: float = 8.0  # from a decision to its transition's start (flight time)
     min_change_mps: float = 0.5  # no replan for a smaller change from the plan's wind
     step_max_mps: float = 2.0  # one replan moves the plan's wind at most this far (about what n10's orbit tolerates)
+    extrapolate_max_s: float = 45.0  # the rate is carried at most this far ahead (a long budget made 13 m/s of a 5 m/s wind)
     lag_s: float = 0.75  # telemetry used only up to this long before the decision
 
 
@@ -209,12 +210,12 @@ class WindWatch:
         rate = max(0.0, float(np.dot(trend, u))) * u
         switch = max(t_s + cfg.planning_budget_s, last.t0_s)
         horizon = switch - t_s + orbit.period_s
-        w_pred = w_now + rate * horizon
+        w_pred = w_now + rate * min(horizon, cfg.extrapolate_max_s)
         name, margin = wind_margin(orbit, self.mission, w_pred)
         change = w_pred - orbit.wind_ned_mps
         if margin > 0:
             return
-        w_from = w_now + rate * (switch - t_s)
+        w_from = w_now + rate * min(switch - t_s, cfg.extrapolate_max_s)
         # at most step_max_mps from the plan's wind, but never short of the wind at the switch
         reach = max(cfg.step_max_mps, float(np.dot(w_from - orbit.wind_ned_mps, change / np.linalg.norm(change))))
         w_to = orbit.wind_ned_mps + change * min(1.0, reach / np.linalg.norm(change))
