@@ -168,7 +168,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
     if args.wind_replan and m.air.turbulence is not None:
         sys.stderr.write("nonstop-mav: warning: --wind-replan in turbulence: the wind watch takes turbulence for a change of wind "
-                         "(measured: n10-wind in light turbulence lost its load with it, degraded without; README)\n")
+                         "(measured on n10-wind in light turbulence: it planned for winds that were not there; README)\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
                       out=out, progress=not args.quiet, signing=args.signing or "mission", link=link,
