@@ -43,8 +43,8 @@ def lab_mission(path: Path):
     return dataclasses.replace(lab, air=AirConfig(None, real.air.gust))
 
 
-def figures(s: dict, log, gust) -> dict:
-    pe, ae = load_errors(log, s["_goal"], s["_R"])
+def figures(log, orbit, gust) -> dict:
+    pe, ae = load_errors(log, orbit.load_pos_ned_m, orbit.R_ned_from_frd)
     t = log.time_s
     out = {}
     g0, g1 = gust.start_s, gust.start_s + gust.rise_s
@@ -74,7 +74,6 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as d:
             s = fly(plan, FlyOptions(lockstep=True, gcs=None, out=Path(d), progress=False, free_ports=True, streamer_log=False,
                                      wind_replan=replan, products=False, on_log=logs.append))
-        s["_goal"], s["_R"] = plan.orbit.load_pos_ned_m, plan.orbit.R_ned_from_frd
         runs[replan] = (s, logs[0])
     s, log = runs[True]
     wr = s["wind_replan"]
@@ -85,7 +84,8 @@ def main() -> None:
               f"{r['switch_s'] - r['decided_s']:5.1f} s  {r['span_periods']:4.1f} per  {str(r['certified']):9}  "
               f"{r['transition_binding']['constraint']} {r['transition_binding']['margin']:+.3f} (offset winds {r['transition_margin_offset_winds']:+.3f})")
     for r in wr["refused"]:
-        print(f"  refused at {r['decided_s']:.1f} s: {r['refused']} (planning {r['planning_s']:.2f} s)")
+        took = "still planning" if r["planning_s"] is None else f"planning {r['planning_s']:.2f} s"
+        print(f"  refused at {r['decided_s']:.1f} s: {r['refused']} ({took})")
     est = np.array([e[1] for e in wr["estimates"]])
     te = np.array([e[0] for e in wr["estimates"]])
     truth = np.array([gust_velocity_ned_mps(t - 2.75, gust) for t in te])  # an estimate is of the wind ~lag + window/2 before
@@ -95,7 +95,7 @@ def main() -> None:
           f"{np.linalg.norm((est - now)[:, :2], axis=1).max():.3f} at most")
     print("\nflight        load m RMS (max) before | rise | after         load deg RMS (max) before | rise | after   airspeed min  tension    slack  status")
     for replan, (s, log) in runs.items():
-        f = figures(s, log, gust)
+        f = figures(log, plan.orbit, gust)
         pos = " | ".join(f"{f[k][0]:.3f} ({f[k][1]:.3f})" for k in ("before", "rise", "after"))
         att = " | ".join(f"{f[k][2]:.2f} ({f[k][3]:.1f})" for k in ("before", "rise", "after"))
         print(f"{'replanned' if replan else 'flown on':12}  {pos}   {att}   {s['airspeed_mps']['min']:6.2f} m/s  "
@@ -111,7 +111,7 @@ def main() -> None:
     ax[0].set_ylabel("wind m/s")
     ax[0].legend()
     for replan, (s, lg) in runs.items():
-        pe, ae = load_errors(lg, s["_goal"], s["_R"])
+        pe, _ = load_errors(lg, plan.orbit.load_pos_ned_m, plan.orbit.R_ned_from_frd)
         ax[1].plot(lg.time_s, pe, label="replanned" if replan else "flown on")
         ax[2].plot(lg.time_s, lg.airspeed_mps.min(axis=1), label="replanned" if replan else "flown on")
     ax[1].set_ylabel("load position error m")

@@ -106,7 +106,7 @@ def test_the_watch_decides_on_a_rising_wind_and_not_on_a_calm_one(n10_ideal_plan
         assert len(watch.replans) == expect and not watch.refusals
         if expect:
             r = watch.replans[0]
-            assert 15.0 < r["decided_s"] < 35.0 and 1.9 < r["wind_to_ned_mps"][0] < 3.5  # measured 23 s, 2.0 m/s (a step of step_max_mps)
+            assert 15.0 < r["decided_s"] < 35.0 and 1.9 < r["wind_to_ned_mps"][0] < 2.1  # measured 23 s, 2.0 m/s (a step of step_max_mps)
 
 
 def test_what_cannot_replan_is_refused_before_anything_is_written(n10_ideal_plan):
@@ -131,7 +131,7 @@ def test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink(n10_ideal_plan, 
     for r in wr["replans"]:
         print({k: r[k] for k in ("decided_s", "start_s", "end_s", "wind_to_ned_mps", "planning_s", "span_periods", "certified")})
     assert s["status"] == "ok" and s["slack_events"] == 0
-    assert len(wr["replans"]) >= 1 and wr["replans"][0]["ready_before_switch"]
+    assert len(wr["replans"]) >= 1 and not wr["refused"]  # every plan ready by its switch (none dropped)
     # one replan, decided at 18 s, planned in 1.9 s of its 8 s, transition 26.0-58.5 s to the 2 m/s plan
     assert s["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # measured 14.54 m/s (the calm plan breaks braking in 3 m/s)
     assert s["load_position_error_m"]["rms"] < 0.1  # measured 0.049 m (4.0 deg)

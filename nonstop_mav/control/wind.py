@@ -153,7 +153,7 @@ class WindWatch:
     # --- decisions
     def poll(self, t_s: float) -> RoutePlan | None:
         """At flight time t_s (the tick being sent): the route to fly from now on, when it changes."""
-        if self._pending is not None and t_s >= self._pending["switch_s"] - self._lead():
+        if self._pending is not None and t_s >= self._pending["switch_s"] - ADOPT_BEFORE_S:
             return self._adopt()
         if t_s < self._next_check:
             return None
@@ -161,9 +161,6 @@ class WindWatch:
         self._next_check = check + self.cfg.check_every_s
         self._decide(check)
         return None
-
-    def _lead(self) -> float:
-        return ADOPT_BEFORE_S
 
     def finish_planning(self) -> None:
         """For a driver with no clock to keep (a test feeding the watch synthetic telemetry): wait
@@ -241,19 +238,16 @@ class WindWatch:
     def _adopt(self) -> RoutePlan | None:
         p = self._pending
         self._pending = None
-        late = p["thread"].is_alive()
-        if late:  # not ready in time: the team flies on (the thread's result is dropped)
-            self.refusals.append({"decided_s": p["decided_s"], "switch_s": p["switch_s"], "refused": "the plan was not ready by its switch",
-                                  "planning_budget_s": self.cfg.planning_budget_s})
-            self.log("wind watch: the new plan was not ready by its switch; flying on")
-            return None
-        wall_waited = time.perf_counter() - p["wall_start"]
-        route, info = p["holder"]["result"]
         rec = {"decided_s": p["decided_s"], "switch_s": p["switch_s"], "wind_estimate_ned_mps": p["wind_ned_mps"].tolist(),
                "wind_rate_ned_mps2": p["rate"].tolist(), "predicted_ned_mps": p["predicted_ned_mps"].tolist(),
-               "binding_if_kept": p["binding"], "margin_if_kept": p["margin"], "planning_s": p["holder"]["planning_s"],
-               "planning_budget_s": self.cfg.planning_budget_s, "ready_before_switch": not late,
-               "wall_s_decision_to_adoption": wall_waited}
+               "binding_if_kept": p["binding"], "margin_if_kept": p["margin"], "planning_s": p["holder"].get("planning_s"),
+               "planning_budget_s": self.cfg.planning_budget_s, "wall_s_decision_to_adoption": time.perf_counter() - p["wall_start"]}
+        if p["thread"].is_alive():  # not ready in time (planning_s None): the team flies on, the thread's result dropped
+            rec["refused"] = "the plan was not ready by its switch"
+            self.refusals.append(rec)
+            self.log("wind watch: the new plan was not ready by its switch; flying on")
+            return None
+        route, info = p["holder"]["result"]
         if route is None:
             rec["refused"] = info
             self.refusals.append(rec)

@@ -141,6 +141,11 @@ STREAM_RATE_MIN_HZ = {"px4": 2.0, "ardupilot": 1.0}
 more (its offboard 'proof of life'); ArduPlane's attitude targets lapse after GUIDED_TIMEOUT."""
 
 
+def load_control_on(m: Mission, opts: "FlyOptions") -> bool:
+    """Whether the flight flies the load controller: --load-control, else the mission's load_control."""
+    return m.load_control if opts.load_control == "mission" else opts.load_control == "on"
+
+
 def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     """The dialect a flight flies (--dialect, else flight.dialect), checked against its carriers
     and setpoint rate, and a route against what flies one (the generic vehicle, no load
@@ -155,9 +160,9 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     if opts.wind_replan and (m.route is not None or d != "generic"):
         why = "a route" if m.route is not None else f"the {d} dialect (its adapters hold one orbit's wind)"
         raise InputError(f"--wind-replan: replans one held orbit flown by the generic vehicle, not {why}")
-    if opts.wind_replan and (m.load_control if opts.load_control == "mission" else opts.load_control == "on"):
+    if opts.wind_replan and load_control_on(m, opts):
         raise InputError("--wind-replan: the load controller corrects one held orbit; a replanned flight is flown without it")
-    if m.route is not None and (m.load_control if opts.load_control == "mission" else opts.load_control == "on"):
+    if m.route is not None and load_control_on(m, opts):
         which = "load_control: on" if opts.load_control == "mission" else "--load-control on"
         raise InputError(f"{which}: the load controller corrects one held orbit; a route is flown without it")
     low = STREAM_RATE_MIN_HZ.get(d)
@@ -346,7 +351,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     # the carriers first: a model JSBSim cannot load stops the flight before anything is written
     seed = m.seed if w.seed is None else int(w.seed)
     dialect = flight_dialect(m, opts)
-    load_control = m.load_control if opts.load_control == "mission" else opts.load_control == "on"
+    load_control = load_control_on(m, opts)
     carriers = team_carriers(m, flown, opts.carriers, wind, seed, dialect)
     out = Path(opts.out)
     existed = {p.name for p in out.iterdir()} if out.is_dir() else None

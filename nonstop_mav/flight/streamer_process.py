@@ -20,8 +20,8 @@ import sys
 from ..carriers.companion import FailsafeConfig, LoweredTargets
 from ..carriers.jsbsim_carrier import airframe_model, default_autopilot_config
 from ..control.load import LoadController
-from ..control.wind import WindWatch, WindWatchConfig
 from ..control.stack import CompanionGuidance, PathPhaseHold
+from ..control.wind import WindWatch, WindWatchConfig
 from ..mavlink.dialects import autopilot_fields
 from ..mavlink.dialects import dialect as get_dialect
 from ..mavlink.streamer import StreamReport, Streamer, StreamerConfig

@@ -503,6 +503,17 @@ def _extensions() -> np.ndarray:
     return np.arange(0.0, EXTEND_MAX_PERIODS + 1e-9, EXTEND_STEP_PERIODS)
 
 
+def _first_certified(tries):
+    """tries: (parts, TransitionReport) for ever longer spans. The first certified; if none is,
+    the shortest (refused with its violations)."""
+    first = None
+    for parts, rep in tries:
+        first = first or (parts, rep)
+        if rep.feasible:
+            return parts, rep
+    return first
+
+
 def _orbit_segment(kind: str, orbit: Orbit, v, s0: float, t0: float, x0, duration_s: float) -> Segment:
     tl = orbit.time_law
     t_rel0 = float(tl.time_of_phase(np.array(s0)))
@@ -534,34 +545,30 @@ def build_route(m: Mission, legs: list[Plan], speeds: list[float]) -> RoutePlan:
         goal = x + np.asarray(leg.by_ned_m, float)
         d_total = float(np.linalg.norm(leg.by_ned_m))
         j = len(reports)
-        first = None
         d_down_min = float(np.linalg.norm(_transition(cruise, v, hold, zero, 0.0, 0.0, zero, m).nodes_x_ned_m[-1]))
-        for extra in _extensions():  # the ramp up: the shortest the check certifies, leaving room for the ramp down
-            up = _transition(hold, zero, cruise, v, s, t, x, m, extra)
-            if first is not None and float(np.linalg.norm(up.nodes_x_ned_m[-1] - x)) + d_down_min > d_total:
-                break
-            rep = check_transition(up, j, grasp, m)
-            first = first or (up, rep)
-            if rep.feasible:
-                break
-        if not rep.feasible:
-            up, rep = first
+
+        def ups():  # the ramp up, ever longer while it leaves room for the ramp down
+            for extra in _extensions():
+                up = _transition(hold, zero, cruise, v, s, t, x, m, extra)
+                if extra > 0 and float(np.linalg.norm(up.nodes_x_ned_m[-1] - x)) + d_down_min > d_total:
+                    return
+                yield up, check_transition(up, j, grasp, m)
+
+        up, rep = _first_certified(ups())
         reports.append(rep)
         d_up = float(np.linalg.norm(up.nodes_x_ned_m[-1] - x))
-        first = None
-        for extra in _extensions():  # the ramp down likewise, each span with its own cruise
-            try:
-                cr, down = _cruise_and_down(m, i, cruise, v, hold, up, goal, d_total, d_up, extra)
-            except InputError:
-                if first is None:
-                    raise
-                break  # longer ramps no longer fit the leg
-            rep = check_transition(down, j + 1, grasp, m)
-            first = first or (cr, down, rep)
-            if rep.feasible:
-                break
-        if not rep.feasible:  # none certified: the shortest, refused with its violations
-            cr, down, rep = first
+
+        def downs():  # the ramp down likewise, each span with its own cruise
+            for extra in _extensions():
+                try:
+                    cr, down = _cruise_and_down(m, i, cruise, v, hold, up, goal, d_total, d_up, extra)
+                except InputError:
+                    if extra == 0:
+                        raise
+                    return  # longer ramps no longer fit the leg
+                yield (cr, down), check_transition(down, j + 1, grasp, m)
+
+        (cr, down), rep = _first_certified(downs())
         reports.append(rep)
         segs += [up, cr, down]
         s, t, x = down.s1, down.t1_s, down.nodes_x_ned_m[-1]  # within 1e-9 m of the goal

@@ -19,7 +19,6 @@ the new hold appended: one TargetSource, the same before the switch, bit for bit
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,8 +68,7 @@ class WindReplan:
     """One move to a plan for a new wind: the transition from start_s to end_s (flight time, s)
     from the orbit flown in wind_from to the new plan's in wind_to (NED, m/s), its certified check
     (report: the nominal schedule; worst_offset: the lowest normalised margin over the schedules
-    off by +-OFFSET_MPS; certified False: none was, this one the best of them), and the wall time
-    the planning took."""
+    off by +-OFFSET_MPS; certified False: none was, this one the best of them)."""
 
     start_s: float
     end_s: float
@@ -80,7 +78,6 @@ class WindReplan:
     plan: Plan
     report: TransitionReport
     worst_offset: float
-    planning_s: float
     tried: tuple
     certified: bool = True
 
@@ -91,7 +88,7 @@ class WindReplan:
                 "period_s": self.plan.orbit.period_s, "plan_margin": self.plan.report.worst[3],
                 "transition_binding": {"constraint": name, "margin": self.report.normalized[name]},
                 "transition_margin_offset_winds": self.worst_offset, "certified": self.certified,
-                "planning_s": self.planning_s, "spans_tried": list(self.tried)}
+                "spans_tried": list(self.tried)}
 
 
 def as_route(plan: Plan) -> RoutePlan:
@@ -116,7 +113,6 @@ def replan(route: RoutePlan, start_s: float, wind_from_ned_mps: np.ndarray, wind
     transition is found. The route must be holding at start_s. uncertified_ok: when no span is
     certified, the one with the best worst margin (the wind has already outrun the orbit flown,
     whose own limits then break at the transition's start: moving on is better than staying)."""
-    w0 = time.perf_counter()
     seg = route.segments[int(route._which(np.array([start_s]), "t0_s")[0])]
     if seg is not route.segments[-1] or seg.kind != "hold":
         return None, f"the team is not in its last hold at t = {start_s:.1f} s"
@@ -135,16 +131,14 @@ def replan(route: RoutePlan, start_s: float, wind_from_ned_mps: np.ndarray, wind
     for span in SPANS_PERIODS:
         tr = _with_nodes(Segment("transition", s0, s0 + 2 * np.pi * span, start_s, start_s, x0, a, zero, new.orbit, zero,
                                  wind_a_ned_mps=wa, wind_b_ned_mps=wb))
-        rep = check_transition(tr, idx, route.grasp, route.mission)
-        worst = min(rep.normalized.values())
-        ok = rep.feasible
-        for sign in (1.0, -1.0):
-            if not ok:
+        reps = []
+        for off in (0.0, offset_mps, -offset_mps):  # the nominal schedule, then off either way, until one fails
+            reps.append(check_transition(dataclasses.replace(tr, wind_a_ned_mps=wa + off * u, wind_b_ned_mps=wb + off * u),
+                                         idx, route.grasp, route.mission))
+            if not reps[-1].feasible:
                 break
-            off = check_transition(dataclasses.replace(tr, wind_a_ned_mps=wa + sign * offset_mps * u, wind_b_ned_mps=wb + sign * offset_mps * u),
-                                   idx, route.grasp, route.mission)
-            ok = off.feasible
-            worst = min(worst, min(off.normalized.values()))
+        rep, ok = reps[0], len(reps) == 3 and reps[-1].feasible
+        worst = min(min(r.normalized.values()) for r in reps)
         tried.append({"span_periods": span, "certified": bool(ok), "worst": worst, "segment": tr, "report": rep})
         if ok:
             break
@@ -159,5 +153,5 @@ def replan(route: RoutePlan, start_s: float, wind_from_ned_mps: np.ndarray, wind
     cut = dataclasses.replace(seg, s1=s0, t1_s=float(start_s))
     out = dataclasses.replace(route, legs=route.legs + (new,), leg_speed_mps=route.leg_speed_mps + (0.0,),
                               segments=route.segments[:-1] + (cut, tr, hold), transitions=route.transitions + (rep,))
-    info = WindReplan(float(start_s), float(tr.t1_s), wa, wb, span, new, rep, worst, time.perf_counter() - w0, tuple(tried), certified)
+    info = WindReplan(float(start_s), float(tr.t1_s), wa, wb, span, new, rep, worst, tuple(tried), certified)
     return out, info
