@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import queue
 import random
 import socket
 import threading
@@ -82,9 +83,17 @@ class GroundStation:
 
     def __init__(self, sysid: int = 255, compid: int = 190, key: bytes | None = None, link_id: int = 7):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)  # the kernel caps it at rmem_max
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.05)
         self.port = self.sock.getsockname()[1]
+        # A thread that only reads, so the socket's buffer does not overrun while this process
+        # runs a flight beside it (a parse-as-you-read ground station lost 2785 messages in one
+        # 100 s team-abort flight, among them now and then the STATUSTEXT a test looks for)
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._closed = threading.Event()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
         self.mav = new_parser(sysid, compid)
         if key is not None:
             sign_outgoing(self.mav, key, link_id)
@@ -96,31 +105,44 @@ class GroundStation:
         self.acks: list[tuple[int, int, int]] = []  # (from system, command, result)
         self.params: dict[int, dict[str, float]] = {}
         self.refused: dict[int, int] = {}
+        self._seq: dict[tuple[int, int], int] = {}
+        self.lost = 0  # messages missing from the senders' sequence numbers (a UDP buffer overrun drops them)
 
     @property
     def url(self) -> str:
         return f"udpout:127.0.0.1:{self.port}"
 
+    def _read(self) -> None:
+        while not self._closed.is_set():
+            try:
+                self._inbox.put(self.sock.recvfrom(65535))
+            except socket.timeout:
+                continue
+            except OSError:  # closed
+                return
+
     def pump(self, seconds: float = 0.0) -> None:
         """Read what arrives for `seconds` (0: what is waiting now)."""
         t_end = time.time() + seconds
-        self.sock.settimeout(max(seconds, 1e-3))
-        while True:
+        while (left := t_end - time.time()) > 0:
             try:
-                data, addr = self.sock.recvfrom(65535)
-            except socket.timeout:
+                self._parse(*self._inbox.get(timeout=left))
+            except queue.Empty:
                 return
-            self.peer = addr
-            for m in self.rx.parse_buffer(data) or []:
-                self._note(m)
-            left = t_end - time.time()
-            if left <= 0:
-                self.sock.settimeout(1e-4)  # drain what is waiting, then return
-            else:
-                self.sock.settimeout(left)
+        for _ in range(self._inbox.qsize()):  # then what is waiting, not what keeps arriving
+            self._parse(*self._inbox.get_nowait())
+
+    def _parse(self, data: bytes, addr) -> None:
+        self.peer = addr
+        for m in self.rx.parse_buffer(data) or []:
+            self._note(m)
 
     def _note(self, m) -> None:
         t, src = m.get_type(), m.get_srcSystem()
+        key = (src, m.get_srcComponent())
+        if key in self._seq:
+            self.lost += (m.get_seq() - self._seq[key] - 1) % 256
+        self._seq[key] = m.get_seq()
         if t == "HEARTBEAT":
             self.heartbeats[src] = m
         elif t == "STATUSTEXT":
@@ -153,6 +175,8 @@ class GroundStation:
         return mavutil.mode_string_v10(self.heartbeats[sysid])
 
     def close(self) -> None:
+        self._closed.set()
+        self._reader.join(1.0)
         self.sock.close()
 
 

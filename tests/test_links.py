@@ -176,8 +176,8 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     key_path, _, key = team_key_file(tmp_path)
     gcs = GroundStation(key=key)
     ports = free_ports(5)
-    # 100 s: the ramp ends inside the flight however late the abort lands (the ground station runs
-    # in this process beside the lockstep flight, and its clock can trail the flight's by 30 s)
+    # 100 s: the ramp (55 s) ends inside the flight even if the abort lands late (the ground
+    # station reads the flight's clock from its telemetry: measured 0.07 s behind at the abort)
     opts = FlyOptions(duration_s=100.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, signing=str(key_path),
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(n5_plan, opts)
@@ -205,16 +205,17 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     while ft.is_alive():
         gcs.pump(0.1)
     s = ft.result()
+    gcs.pump(0.5)
     gcs.close()
+    sa = s["failsafe"]["safe_action"]
+    print(f"team abort at {t_abort:.2f} s, {gcs.lost} messages lost to the ground station: {sa}")
     assert (1, M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED) in gcs.acks
     assert (1, "team safe action: lowering the load") in gcs.texts
-    sa = s["failsafe"]["safe_action"]
-    print(f"team abort at {t_abort:.2f} s: {sa}")
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
     assert len(starts) == 1 and abs(starts.pop() - t_abort) < 0.5  # all five at the same instant
     assert s["status"] == "degraded" and any(r.startswith("the failsafe flew: DESCEND") for r in s["status_reasons"])
-    # the ramp (26.3 m at a mean 0.5 m/s, 52.5 s) runs to its floor or the flight's end; the load's
-    # error from the lowered pose during the descent 0.231 m, 7.68 deg (bounds: twice normal)
+    # the ramp (27.6 m at a mean 0.5 m/s, 55 s) runs to its floor or the flight's end; the load's
+    # error from the lowered pose during the descent 0.214 m, 8.14 deg (bounds: twice normal)
     ramp_s = sa["depth_m"] / sa["rate_mps"]
     if 100.0 - t_abort > ramp_s + 1.0:
         assert sa["lowered_m"] == pytest.approx(sa["depth_m"], abs=0.05)
