@@ -4,7 +4,8 @@ Plans missions/n5-route.yaml and missions/n10-route.yaml (hold two periods, carr
 500 m, hold two periods) with the carrying speed as written (3 m/s) and with speed "max" (the
 continuation and bisection of planner.route.max_speed), and flies each in lockstep over MAVLink
 with JSBSim carriers, signing on, through the same code path as `nonstop-mav fly`, in the
-laboratory world and the realistic one (`--worlds`). Columns:
+laboratory world and the realistic one (`--worlds`), with the team's load controller off and on
+(`--load-control`; on: the load's GNSS/INS over its own link, the loop on the route's phase). Columns:
 
     plan s        planning time (hold, carrying orbits, transitions and their checks)
     speed         the carrying speed (m/s over ground)
@@ -18,6 +19,7 @@ Plots go to --out (default out/route): each flight's load error over time, and f
 flight the route in 3-D with the load's flown path and the margins along it.
 
     python benchmarks/route.py [--missions n5-route n10-route] [--worlds ideal realistic] [--speeds 3 max]
+                               [--load-control off on]
 """
 
 from __future__ import annotations
@@ -62,10 +64,11 @@ def main() -> None:
     ap.add_argument("--missions", nargs="*", type=mission_name, default=["n5-route", "n10-route"])
     ap.add_argument("--worlds", nargs="*", choices=("ideal", "realistic"), default=["ideal", "realistic"])
     ap.add_argument("--speeds", nargs="*", type=speed_arg, default=[3.0, "max"])
+    ap.add_argument("--load-control", nargs="*", choices=("off", "on"), default=["off", "on"])
     ap.add_argument("--out", type=Path, default=Path("out") / "route")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
-    print(f"{'mission':10} {'world':9} | {'plan s':>6} {'speed':>5} {'trans margin':>12} | {'load m':>6} {'(max)':>6} {'deg':>5} {'(max)':>6} | "
+    print(f"{'mission':10} {'world':9} {'loop':4} | {'plan s':>6} {'speed':>5} {'trans margin':>12} | {'load m':>6} {'(max)':>6} {'deg':>5} {'(max)':>6} | "
           f"{'cruise m':>8} {'deg':>5} | {'airspeed min':>12} {'slack':>5} | status", flush=True)
     curves = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -87,28 +90,9 @@ def main() -> None:
                         print(f"{name:10} {world:9} | {plan_s:6.0f} {r.leg_speed_mps[0]:5.2f} {margin:12.3f} | refused: "
                               f"{'; '.join(r.violations()[:2])}", flush=True)
                         continue
-                    logs = []
-                    w0 = time.perf_counter()
-                    s = fly(plan, FlyOptions(lockstep=True, gcs=None, out=Path(tmp) / f"{world}-{name}-{speed}", progress=False,
-                                             free_ports=True, products=False, streamer_log=False, on_log=logs.append), log=lambda x: None)
-                    wall = time.perf_counter() - w0
-                    log = logs[0]
-                    cr = next(row for row in s["route"]["segments"] if row["kind"] == "cruise")
-                    p, q = s["load_position_error_m"], s["load_attitude_error_deg"]
-                    print(f"{name:10} {world:9} | {plan_s:6.0f} {r.leg_speed_mps[0]:5.2f} {margin:12.3f} | {p['rms']:6.3f} {p['max']:6.3f} "
-                          f"{q['rms']:5.2f} {q['max']:6.1f} | {cr['load_position_error_m']['rms']:8.3f} {cr['load_attitude_error_deg']['rms']:5.2f} | "
-                          f"{s['airspeed_mps']['min']:12.2f} {s['slack_events']:5d} | {s['status']} ({wall:.0f} s wall, "
-                          f"carried {s['route']['carried_m']:.1f} m)", flush=True)
-                    if s["status_reasons"]:
-                        print(f"{'':23}{'; '.join(s['status_reasons'])[:300]}", flush=True)
-                    goal = plan.load_goal_ned_m(log.time_s)
-                    pe, ae = load_errors(log, goal, plan.orbit.R_ned_from_frd)
-                    curves.append((f"{name} {world} {r.leg_speed_mps[0]:.2f} m/s", log.time_s, pe, ae))
-                    if len(curves) == 1:
-                        t = np.arange(0.0, r.duration_s, 0.5)
-                        plot_route_3d(r, a.out / "route_3d.png", f"{name}, {world} world: the route and the load flown", log)
-                        plot_route_margins(r, route_margins(r, t), t, a.out / "route_margins.png",
-                                           f"{name}: margins along the route (planned, inside the tracking budget)")
+                    for loop in a.load_control:
+                        curves += fly_one(plan, name, world, loop, plan_s, margin, Path(tmp) / f"{world}-{name}-{speed}-{loop}",
+                                          a.out, first=not curves)
     if curves:
         fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
         for label, t, pe, ae in curves:
@@ -123,6 +107,33 @@ def main() -> None:
         fig.savefig(a.out / "route_flights.png", dpi=110)
         print(f"plots: {a.out}/route_flights.png, route_3d.png, route_margins.png")
     sys.exit(0)
+
+
+def fly_one(plan, name: str, world: str, loop: str, plan_s: float, margin: float, out: Path, plots: Path, first: bool) -> list:
+    """One route flight, its table row printed; its curve (and the first flight's route plots)."""
+    r = plan.route
+    logs = []
+    w0 = time.perf_counter()
+    s = fly(plan, FlyOptions(lockstep=True, gcs=None, out=out, progress=False, load_control=loop,
+                             free_ports=True, products=False, streamer_log=False, on_log=logs.append), log=lambda x: None)
+    wall = time.perf_counter() - w0
+    log = logs[0]
+    cr = next(row for row in s["route"]["segments"] if row["kind"] == "cruise")
+    p, q = s["load_position_error_m"], s["load_attitude_error_deg"]
+    print(f"{name:10} {world:9} {loop:4} | {plan_s:6.0f} {r.leg_speed_mps[0]:5.2f} {margin:12.3f} | {p['rms']:6.3f} {p['max']:6.3f} "
+          f"{q['rms']:5.2f} {q['max']:6.1f} | {cr['load_position_error_m']['rms']:8.3f} {cr['load_attitude_error_deg']['rms']:5.2f} | "
+          f"{s['airspeed_mps']['min']:12.2f} {s['slack_events']:5d} | {s['status']} ({wall:.0f} s wall, "
+          f"carried {s['route']['carried_m']:.1f} m)", flush=True)
+    if s["status_reasons"]:
+        print(f"{'':23}{'; '.join(s['status_reasons'])[:300]}", flush=True)
+    goal = plan.load_goal_ned_m(log.time_s)
+    pe, ae = load_errors(log, goal, plan.orbit.R_ned_from_frd)
+    if first:
+        t = np.arange(0.0, r.duration_s, 0.5)
+        plot_route_3d(r, plots / "route_3d.png", f"{name}, {world} world: the route and the load flown", log)
+        plot_route_margins(r, route_margins(r, t), t, plots / "route_margins.png",
+                           f"{name}: margins along the route (planned, inside the tracking budget)")
+    return [(f"{name} {world} {r.leg_speed_mps[0]:.2f} m/s, loop {loop}", log.time_s, pe, ae)]
 
 
 if __name__ == "__main__":

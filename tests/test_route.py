@@ -18,11 +18,15 @@ import numpy as np
 import pytest
 import yaml
 
+from nonstop_mav.control.load import ROUTE_LEARNING_GAIN, LoadControlConfig, LoadController
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.inprocess import fly_in_process
 from nonstop_mav.mission import parse_mission
+from nonstop_mav.paper.periodic import TWO_PI
+from nonstop_mav.physics.rotations import rotvec_to_R
 from nonstop_mav.planner.plan_file import load_plan, save_plan
 from nonstop_mav.planner.route import Segment, _with_nodes, check_transition, plan_mission, smoothstep
+from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
 from nonstop_mav.sim.metrics import load_errors
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -157,30 +161,41 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
         plan_mission(parse_mission(src))
 
 
-def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path):
+# the short route closed loop: measured 0.092 m and 3.30 deg RMS (open loop 0.151 m, 5.63 deg; its
+# holds of one period and 50 s cruise leave the loop little time: 500 m routes in the README)
+LOOP_M, LOOP_DEG = 0.14, 4.5
+
+
+@pytest.mark.parametrize("loop", ["off", "on"])
+def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop):
     """The whole chain: plan, plan file, streamer process, bridges, JSBSim X8s, the load carried
     (160 m, transitions of one period and more: about the shortest route with every kind of
-    segment that the transition check certifies)."""
+    segment that the transition check certifies); open loop, and with the team's load controller
+    fed by the load's GNSS/INS over its own link, learning on the route's phase."""
     src = short_route(accel_max_mps2=0.3, transition_periods_min=1,
                       legs=[{"hold_periods": 1}, {"move_by_ned_m": [160, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
     src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{15801 + i}" for i in range(5)], "gcs": None}
     path = tmp_path / "route.yaml"
     path.write_text(yaml.safe_dump(src))
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--lockstep", "--json", "--out", str(out)],
-                       capture_output=True, text=True, timeout=600)
+    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--lockstep", "--json", "--out", str(out),
+                        "--load-control", loop], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     sm = json.loads(p.stdout)
     rt = sm["route"]
-    print(sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"])
+    print(loop, sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"], sm["load_control"])
     assert sm["status"] == "ok", sm["status_reasons"]
     assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
     assert abs(rt["carried_m"] - 160.0) < 0.35  # measured 159.96 m; the load's own error at any instant reached 0.32 m
-    assert sm["load_position_error_m"]["rms"] < 0.3  # measured 0.151 m against the moving goal
+    assert sm["load_position_error_m"]["rms"] < 0.3  # measured 0.151 m against the moving goal (the loop on: LOOP_M)
+    if loop == "on":
+        lc = sm["load_control"]
+        assert lc["measurements"] > 0 and lc["move_max_m"] <= lc["limit_m"] + 1e-12  # every move inside the tracking budget
+        assert sm["load_position_error_m"]["rms"] < LOOP_M and sm["load_attitude_error_deg"]["rms"] < LOOP_DEG
 
 
 @pytest.mark.parametrize("flag, says", [(["--dialect", "px4"], "--dialect px4: a route is flown by the generic vehicle only"),
-                                        (["--load-control", "on"], "--load-control on: the load controller corrects one held orbit")])
+                                        (["--wind-replan"], "--wind-replan: replans one held orbit flown by the generic vehicle, not a route")])
 def test_what_cannot_fly_a_route_is_refused_before_anything_is_written(tmp_path, flag, says):
     out = tmp_path / "out"
     p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(ROOT / "missions" / "n5-route.yaml"), *flag, "--out", str(out)],
@@ -214,3 +229,35 @@ def test_advice_is_not_offered_for_a_route_it_would_not_judge(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "--advise: searches a mission's hold, not its route" in p.stderr and "Traceback" not in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_the_load_controller_learns_a_routes_error_on_its_shared_phase(route_plan):
+    """The load controller on a route: in its first hold its geometry is the hold's own, it
+    measures the load from the moving goal, and on the plan's own linear model (the pose error a
+    periodic disturbance of the shared phase plus X(s) times the moves, X the route's at every
+    phase) it learns the error away through the transitions and the cruise, every move inside
+    the limit."""
+    r = route_plan.route
+    ctl = LoadController(r, LoadControlConfig(lag_s=0.0, learning_gain=ROUTE_LEARNING_GAIN), limit_m=0.26)
+    hold = LoadController(r.hold, LoadControlConfig(lag_s=0.0), limit_m=0.26)
+    s_hold = np.arange(0, 256) * TWO_PI / 256  # the first hold's grid points (its phase starts at 0)
+    for got, want in zip(ctl._geometry(s_hold), hold._geometry(s_hold)):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    rng = np.random.default_rng(0)
+    a, b, c = rng.normal(0.0, 0.06, (3, r.n))
+    o, k = r.hold, r.hold.cables.stiffness_n_per_m
+    t = np.arange(0.0, r.duration_s, 0.2)
+    err_deg = np.empty(len(t))
+    for k, tk in enumerate(t):
+        s = r.phase_of_time(np.array([tk]))
+        kin = r.at_phase(s)
+        X = np.linalg.solve(load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k), error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))[0]
+        xi = X @ (a + b * np.cos(s[0]) + c * np.sin(s[0]) + ctl.move_along_m(np.array([tk]), s)[0])
+        err_deg[k] = np.degrees(np.linalg.norm(xi[3:]))
+        ctl.observe(tk, r.load_goal_ned_m(np.array([tk]))[0] + xi[:3], rotvec_to_R(xi[3:]) @ r.R_ned_from_frd)
+    per = [float(np.sqrt(np.mean(err_deg[(t >= sg.t0_s) & (t < sg.t1_s)] ** 2))) for sg in r.segments]
+    print("attitude error RMS per segment (deg):", per, "largest move", round(ctl.move_max_m, 3))
+    assert per[0] > 2.0  # measured 3.26 deg: the disturbance is not small
+    # measured: the cruise 0.0118 deg (0.36 % of the first hold's), the last hold 0.0018 deg (0.056 %)
+    assert per[2] < 0.008 * per[0] and per[4] < 0.0012 * per[0]
+    assert ctl.move_max_m <= 0.26 and ctl.paused_s == 0.0

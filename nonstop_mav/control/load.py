@@ -27,6 +27,12 @@ excursion), the table is held: learning from it wound the table to its limits an
 recoverable 40 deg excursion into a lost load (n5, light turbulence, seed 1). control.stability
 gives the loop's linear model and margins.
 
+On a route (a RoutePlan) the same loop runs on the route's shared phase: the geometry (X^+, the
+cables' directions, the tension windows) is the route's at each phase, the held pose is the
+load's moving goal, and a measurement teaches the table its share of the phase it covered. The
+table carries over from leg to leg (one phase, one table): what a new orbit's carriers miss
+differs, and the loop learns it again at its own rate over the transition and the cruise.
+
 A new goal pose (set_goal: a shift and a tilt of the held load) is reached by feedforward, ramped
 smoothly over ramp_s: the shift by translating every hook with it (exact: the same cables, the
 same forces, in uniform air), the tilt by the moves X^+ gives for it (inside the same limit); the
@@ -42,7 +48,15 @@ import numpy as np
 from ..paper.periodic import TWO_PI
 from ..physics.rotations import R_to_rotvec
 from ..planner.kinematics import Orbit
+from ..planner.route import RoutePlan
 from ..planner.stiffness import error_wrench, load_stiffness
+
+
+ROUTE_LEARNING_GAIN = 0.8
+"""The learning gain a route is flown with: every leg's orbit leaves its own error, which the loop
+learns again over the transition and cruise, so it learns faster there than on a hold (0.5). n5-route
+in the laboratory: 2.19 deg RMS at 0.5, 1.81 at 0.8; the hold's loop keeps converging to a gain
+2.62 times its 0.5 (measured, control.stability), so 0.8 leaves a margin of 1.64."""
 
 
 @dataclass(frozen=True)
@@ -81,34 +95,28 @@ class LoadControlConfig:
 
 
 class LoadController:
-    """The team's load controller for one orbit: observe(t, pos, R) with each load measurement,
-    correction(t) -> every hook's move (n, 3) NED m; targets(t) is the plan's with the moves
-    added (a TargetSource)."""
+    """The team's load controller for one orbit or a route: observe(t, pos, R) with each load
+    measurement, correction(t) -> every hook's move (n, 3) NED m; targets(t) is the plan's with
+    the moves added (a TargetSource)."""
 
-    def __init__(self, orbit: Orbit, cfg: LoadControlConfig = LoadControlConfig(), limit_m: float | None = None,
+    def __init__(self, orbit: Orbit | RoutePlan, cfg: LoadControlConfig = LoadControlConfig(), limit_m: float | None = None,
                  phases: int = 256, tension_range_n: tuple[float, float] | None = None):
-        """limit_m: the largest move along a cable (m; cfg.limit_m first); tension_range_n: the
-        carriers' (min, max) hook tension (N), checked against each move at its phase: a move
-        along the cable changes the tension by the line's stiffness times it."""
-        self.orbit, self.cfg = orbit, cfg
+        """orbit: the held orbit, or the route flown; limit_m: the largest move along a cable (m;
+        cfg.limit_m first); tension_range_n: the carriers' (min, max) hook tension (N), checked
+        against each move at its phase: a move along the cable changes the tension by the line's
+        stiffness times it. phases: the geometry's grid per period."""
+        self.route = orbit if isinstance(orbit, RoutePlan) else None
+        self.orbit = orbit.hold if self.route is not None else orbit  # the route's first hold: lines, attachments, attitude
+        self.cfg = cfg
         self.limit_m = cfg.limit_m if cfg.limit_m is not None else limit_m
-        n = orbit.n
-        s = TWO_PI * np.arange(phases) / phases
-        kin = orbit.at_phase(s)
-        k = orbit.cables.stiffness_n_per_m
-        K = load_stiffness(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k)
-        X = np.linalg.solve(K, error_wrench(kin, orbit.b_frd_m, orbit.R_ned_from_frd, k))  # (S, 6, n)
-        W = np.diag([1.0, 1.0, 1.0] + [cfg.rotation_weight_m_per_rad] * 3)
-        self._inv = np.linalg.pinv(W @ X) @ W  # (S, n, 6): e = inv xi, least squares
-        self._dir = kin.q_frd @ orbit.R_ned_from_frd.T  # (S, n, 3): unit cable directions, attachment to hook
-        lim = np.inf if self.limit_m is None else self.limit_m
-        self._lo, self._hi = np.full((phases, n), -lim), np.full((phases, n), lim)  # each move's window per phase, m
-        if tension_range_n is not None:
-            T = kin.hook_tension_n
-            self._lo = np.maximum(self._lo, (tension_range_n[0] - T) / k)
-            self._hi = np.minimum(self._hi, (tension_range_n[1] - T) / k)
-        self.tension_clipped = 0  # moves the tension window cut short
+        self._tension_range = tension_range_n
         self._phases = phases
+        self.tension_clipped = 0  # moves the tension window cut short
+        if self.route is None:  # one period's geometry, once
+            self._inv, self._dir, self._lo, self._hi = self._geometry_at(self.orbit.at_phase(TWO_PI * np.arange(phases) / phases))
+        else:  # the route's, grid point by grid point of its unwrapped phase as the flight reaches them
+            self._route_geometry: dict[int, tuple[np.ndarray, ...]] = {}
+        n = self.orbit.n
         self.z_damp = np.zeros(n)
         self.z_rep = np.zeros((cfg.bins, n))
         self._last_meas_t: float | None = None
@@ -148,13 +156,60 @@ class LoadController:
         return float(self._ramp(np.array([time_s]))[0]) * np.concatenate([self._goal[2], self._goal[3]])
 
     # -- geometry at a phase
+    def _geometry_at(self, kin) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(X^+ (S, n, 6), cable directions (S, n, 3) NED attachment to hook, each move's window
+        lo, hi (S, n) m) of the team kinematics at S phases."""
+        o = self.orbit
+        k = o.cables.stiffness_n_per_m
+        K = load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, k)
+        X = np.linalg.solve(K, error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, k))  # (S, 6, n)
+        W = np.diag([1.0, 1.0, 1.0] + [self.cfg.rotation_weight_m_per_rad] * 3)
+        inv = np.linalg.pinv(W @ X) @ W  # (S, n, 6): e = inv xi, least squares
+        dirs = kin.q_frd @ o.R_ned_from_frd.T  # (S, n, 3): unit cable directions, attachment to hook
+        lim = np.inf if self.limit_m is None else self.limit_m
+        shape = kin.hook_tension_n.shape
+        lo, hi = np.full(shape, -lim), np.full(shape, lim)
+        if self._tension_range is not None:
+            T = kin.hook_tension_n
+            lo = np.maximum(lo, (self._tension_range[0] - T) / k)
+            hi = np.minimum(hi, (self._tension_range[1] - T) / k)
+        return inv, dirs, lo, hi
+
     def _index(self, s: np.ndarray) -> np.ndarray:
         return np.round(np.asarray(s) / TWO_PI * self._phases).astype(int) % self._phases
 
-    def pose_error(self, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray) -> np.ndarray:
-        """xi = (shift m, rotation vector rad), NED, of a measured pose from the held one."""
+    def _geometry(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(X^+, directions, lo, hi) at phases s (T,) (an orbit's wrapped or a route's unwrapped),
+        each at its nearest grid point."""
+        if self.route is None:
+            i = self._index(s)
+            return self._inv[i], self._dir[i], self._lo[i], self._hi[i]
+        keys = np.round(np.asarray(s, float) / TWO_PI * self._phases).astype(int)
+        new = sorted(set(keys.tolist()) - self._route_geometry.keys())
+        if new:
+            if len(self._route_geometry) > 4 * self._phases:  # the flight has moved on: keep the cache small
+                self._route_geometry.clear()
+                new = sorted(set(keys.tolist()))
+            kin = self.route.at_phase(np.array(new, float) * TWO_PI / self._phases)
+            parts = self._geometry_at(kin)
+            for r, key in enumerate(new):
+                self._route_geometry[key] = tuple(p[r] for p in parts)
+        rows = [self._route_geometry[key] for key in keys.tolist()]
+        return tuple(np.stack([r[c] for r in rows]) for c in range(4))
+
+    def _phase(self, t_s: np.ndarray) -> np.ndarray:
+        """The phase at times t_s: an orbit's in [0, 2 pi), a route's unwrapped."""
+        t_s = np.asarray(t_s, float)
+        if self.route is not None:
+            return self.route.phase_of_time(t_s)
+        return self.orbit.time_law.phase_of_time(t_s) % TWO_PI
+
+    def pose_error(self, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray, time_s: float | None = None) -> np.ndarray:
+        """xi = (shift m, rotation vector rad), NED, of a measured pose from the held one (on a
+        route: from the load's goal at time_s)."""
         o = self.orbit
-        return np.concatenate([np.asarray(pos_ned_m, float) - o.load_pos_ned_m, R_to_rotvec(np.asarray(R_ned_from_frd) @ o.R_ned_from_frd.T)])
+        held = o.load_pos_ned_m if self.route is None else self.route.load_goal_ned_m(np.array([float(time_s)]))[0]
+        return np.concatenate([np.asarray(pos_ned_m, float) - held, R_to_rotvec(np.asarray(R_ned_from_frd) @ o.R_ned_from_frd.T)])
 
     def observe(self, time_s: float, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray,
                 vel_ned_mps: np.ndarray | None = None, omega_ned_rps: np.ndarray | None = None) -> None:
@@ -168,26 +223,33 @@ class LoadController:
             if self.refused == 1:
                 self.events.append((float(time_s) if np.isfinite(time_s) else float("nan"), "a load measurement that is not finite: refused"))
             return
-        xi = self.pose_error(pos_ned_m, R_ned_from_frd) - self.goal_pose(time_s)
-        dt = 0.0 if self._last_meas_t is None else min(max(time_s - self._last_meas_t, 0.0), cfg.stale_s)
+        xi = self.pose_error(pos_ned_m, R_ned_from_frd, time_s) - self.goal_pose(time_s)
+        gap = 0.0 if self._last_meas_t is None else max(time_s - self._last_meas_t, 0.0)
+        dt = min(gap, cfg.stale_s)
         if self._fading:
             if time_s > self.events[-1][0]:
                 self.events.append((time_s, "load measurements back: closing the loop again"))
             else:  # a move asked for ahead of time saw the gap before this measurement filled it
                 self.events.pop()
             self._fading = False
+        last_t = self._last_meas_t
         self._last_meas_t = time_s
         self.measurements += 1
-        s = float(self.orbit.time_law.phase_of_time(np.array([time_s]))[0]) % TWO_PI
-        inv = self._inv[self._index(s)]
+        s = self._phase(np.array([time_s]))
+        inv = self._geometry(s)[0][0]
         e = inv @ xi  # (n,) the along-cable errors that explain xi
         if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
             self.z_damp = -cfg.damping_s * (inv @ np.concatenate([vel_ned_mps, omega_ned_rps]))
         # the repetitive table: at the phase whose move this error answers, the share of the
         # error a period's worth of samples takes back, smoothed to its first harmonics
         P = self.orbit.period_s
-        s_cause = float(self.orbit.time_law.phase_of_time(np.array([time_s - cfg.lag_s]))[0]) % TWO_PI
+        s_cause = float(self._phase(np.array([time_s - cfg.lag_s]))[0]) % TWO_PI
         b = int(s_cause / TWO_PI * cfg.bins) % cfg.bins
+        if self.route is None:
+            share = dt * cfg.bins / P  # of a bin, the time this measurement stands for
+        else:  # a route's period changes from leg to leg: the phase it covered (the gap clipped as dt)
+            ds = 0.0 if last_t is None else float(s[0] - self._phase(np.array([last_t]))[0])
+            share = ds * (dt / gap if gap > 0.0 else 0.0) * cfg.bins / TWO_PI
         if np.degrees(np.linalg.norm(xi[3:])) > cfg.learn_within_deg or np.linalg.norm(xi[:3]) > cfg.learn_within_m:
             if not self._paused:
                 self._paused = True
@@ -198,7 +260,7 @@ class LoadController:
         if self._paused:
             self._paused = False
             self.events.append((time_s, "the load back near its pose: learning again"))
-        self.z_rep[b] -= cfg.learning_gain * (dt * cfg.bins / P) * e
+        self.z_rep[b] -= cfg.learning_gain * share * e
         spec = np.fft.rfft(self.z_rep, axis=0)
         spec[cfg.harmonics + 1:] = 0.0
         self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
@@ -206,8 +268,7 @@ class LoadController:
     def _clip(self, z: np.ndarray, s: np.ndarray, tally: int) -> np.ndarray:
         """Each move inside its window at its phase: the limit, and the tension range if given;
         the first `tally` rows are counted (the setpoints' own times, not a rate's side samples)."""
-        i = self._index(s)
-        lo, hi = self._lo[i], self._hi[i]
+        _, _, lo, hi = self._geometry(s)
         lim = np.inf if self.limit_m is None else self.limit_m
         zt, lt, ht = z[:tally], lo[:tally], hi[:tally]
         self.tension_clipped += int(np.sum((zt > ht) & (ht < lim)) + np.sum((zt < lt) & (lt > -lim)))
@@ -234,7 +295,7 @@ class LoadController:
         default all)."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         if s is None:
-            s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
+            s = self._phase(t_s)
         # the table is periodic and smooth: interpolate it linearly between bins
         x = s / TWO_PI * self.cfg.bins
         i0 = np.floor(x).astype(int) % self.cfg.bins
@@ -243,7 +304,7 @@ class LoadController:
         fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
         z = fade * (self.z_damp[None] + rep)
         if self._goal is not None:  # the tilt's feedforward: what X^+ moves for it
-            z = z + self._ramp(t_s)[:, None] * (self._inv[self._index(s)][..., 3:] @ self._goal[3])
+            z = z + self._ramp(t_s)[:, None] * (self._geometry(s)[0][..., 3:] @ self._goal[3])
         return self._clip(z, s, len(t_s) if tally is None else tally)
 
     def summary(self) -> dict:
@@ -256,8 +317,8 @@ class LoadController:
     def correction(self, t_s: np.ndarray, tally: int | None = None) -> np.ndarray:
         """Every hook's move (T, n, 3), NED m: along its cable, and the goal's shift."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
-        s = self.orbit.time_law.phase_of_time(t_s) % TWO_PI
-        c = self.move_along_m(t_s, s, tally)[..., None] * self._dir[self._index(s)]
+        s = self._phase(t_s)
+        c = self.move_along_m(t_s, s, tally)[..., None] * self._geometry(s)[1]
         if self._goal is not None:  # the shift's feedforward: every hook translated with it
             c = c + self._ramp(t_s)[:, None, None] * self._goal[2]
         return c
@@ -273,6 +334,6 @@ class LoadController:
     def targets(self, t_s: np.ndarray):
         """The plan's hook targets with the moves: (pos, vel, acc), each (T, n, 3); the velocity
         gains the moves' rate, the acceleration is the plan's (a TargetSource)."""
-        pos, vel, acc = self.orbit.targets(t_s)
+        pos, vel, acc = (self.orbit if self.route is None else self.route).targets(t_s)
         d, rate = self.move_and_rate(t_s)
         return pos + d, vel + rate, acc

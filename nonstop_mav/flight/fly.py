@@ -148,8 +148,8 @@ def load_control_on(m: Mission, opts: "FlyOptions") -> bool:
 
 def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     """The dialect a flight flies (--dialect, else flight.dialect), checked against its carriers
-    and setpoint rate, and a route against what flies one (the generic vehicle, no load
-    controller): InputError naming the option or field otherwise."""
+    and setpoint rate, and a route against what flies one (the generic vehicle): InputError
+    naming the option or field otherwise."""
     d = m.flight.dialect if opts.dialect == "mission" else opts.dialect
     source = f"--dialect {d}" if opts.dialect != "mission" else f"flight.dialect: {d}"
     get_dialect(d)
@@ -162,9 +162,6 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
         raise InputError(f"--wind-replan: replans one held orbit flown by the generic vehicle, not {why}")
     if opts.wind_replan and load_control_on(m, opts):
         raise InputError("--wind-replan: the load controller corrects one held orbit; a replanned flight is flown without it")
-    if m.route is not None and load_control_on(m, opts):
-        which = "load_control: on" if opts.load_control == "mission" else "--load-control on"
-        raise InputError(f"{which}: the load controller corrects one held orbit; a route is flown without it")
     low = STREAM_RATE_MIN_HZ.get(d)
     if low is not None and m.flight.setpoint_rate_hz < low:
         raise InputError(f"flight.setpoint_rate_hz: {source} needs a setpoint stream of at least {low:g} Hz, "

@@ -19,7 +19,7 @@ import sys
 
 from ..carriers.companion import FailsafeConfig, LoweredTargets
 from ..carriers.jsbsim_carrier import airframe_model, default_autopilot_config
-from ..control.load import LoadController
+from ..control.load import ROUTE_LEARNING_GAIN, LoadControlConfig, LoadController
 from ..control.stack import CompanionGuidance, PathPhaseHold
 from ..control.wind import WindWatch, WindWatchConfig
 from ..mavlink.dialects import autopilot_fields
@@ -61,7 +61,8 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
     control = None
     if cfg.load_endpoint is not None:
         ac = plan.mission.aircraft
-        control = LoadController(plan.orbit, limit_m=plan.mission.design.tracking_budget.along_cable_m,
+        cfg_lc = LoadControlConfig() if plan.route is None else LoadControlConfig(learning_gain=ROUTE_LEARNING_GAIN)
+        control = LoadController(plan.orbit if plan.route is None else plan.route, cfg_lc, limit_m=plan.mission.design.tracking_budget.along_cable_m,
                                  tension_range_n=(ac.tension_min_n, ac.tension_max_n))
     watch = None
     if cfg.wind_replan:
