@@ -9,7 +9,10 @@ lines, no turbulence, the mission's gust kept) or the realistic one. Printed: ev
 against the flight time it had), and per flight the load's errors before, during and after the
 rise, the estimate's error, the lowest airspeed and tension, slack events and the status.
 
-    python benchmarks/wind_replan.py [--mission n10-wind] [--world ideal|realistic] [--out out/wind_replan]
+With --load-control on both flights fly the team's load controller (which follows each new plan).
+
+    python benchmarks/wind_replan.py [--mission n10-wind] [--world ideal|realistic] [--load-control off|on]
+                                     [--out out/wind_replan]
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mission", type=mission_name, default="n10-wind")
     ap.add_argument("--world", choices=("ideal", "realistic"), default="ideal")
+    ap.add_argument("--load-control", choices=("off", "on"), default="off")
     ap.add_argument("--out", type=Path, default=Path("out/wind_replan"))
     args = ap.parse_args()
     path = ROOT / "missions" / f"{args.mission}.yaml"
@@ -73,7 +77,7 @@ def main() -> None:
         logs = []
         with tempfile.TemporaryDirectory() as d:
             s = fly(plan, FlyOptions(lockstep=True, gcs=None, out=Path(d), progress=False, free_ports=True, streamer_log=False,
-                                     wind_replan=replan, products=False, on_log=logs.append))
+                                     wind_replan=replan, products=False, on_log=logs.append, load_control=args.load_control))
         runs[replan] = (s, logs[0])
     s, log = runs[True]
     wr = s["wind_replan"]

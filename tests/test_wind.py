@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from harness import free_ports
 
+from nonstop_mav.control.load import LoadController
 from nonstop_mav.control.wind import WindWatch, WindWatchConfig, estimate_wind
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.fly import FlyOptions, fly, flight_dialect
@@ -74,6 +75,26 @@ def test_the_replanned_route_continues_the_old_one_without_a_jump(n10_ideal_plan
     assert np.array_equal(out.load_goal_ned_m(late)[0], n10_ideal_plan.orbit.load_pos_ned_m)
 
 
+def test_the_load_controller_follows_the_replanned_route(n10_ideal_plan, replanned):
+    """The load controller of the hold, told the team now flies the replanned route: its table
+    kept, its geometry the old orbit's until the transition and the new hold's after it."""
+    _, out, info = replanned
+    o = n10_ideal_plan.orbit
+    ctl = LoadController(o, limit_m=0.26)
+    ctl.z_rep[:] = 0.01
+    before = np.linspace(0.0, 59.0, 40)
+    moves = ctl.move_along_m(before)
+    ctl.follow(out)
+    np.testing.assert_allclose(ctl.move_along_m(before), moves, rtol=0, atol=1e-12)  # the same moves before the switch
+    new = LoadController(info.plan.orbit, limit_m=0.26)
+    late = np.linspace(info.end_s + 1.0, info.end_s + 40.0, 30)
+    s_new = info.plan.orbit.time_law.phase_of_time(late - out.segments[-1].t0_s
+                                                   + info.plan.orbit.time_law.time_of_phase(np.array(out.segments[-1].s0)))
+    for got, want in zip(ctl._geometry(out.phase_of_time(late)), new._geometry(s_new % (2 * np.pi))):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)  # after it: the new orbit's geometry
+    assert ctl.events[-1][1].startswith("a new plan flown from here")
+
+
 def test_a_transition_the_check_cannot_certify_is_refused_or_flagged(replanned):
     """To 2 m/s, certified against a wind schedule 3 m/s off either way (the calm orbit tolerates
     2): no span is certified; refused, or (uncertified_ok: the wind has outrun the plan already)
@@ -113,8 +134,6 @@ def test_what_cannot_replan_is_refused_before_anything_is_written(n10_ideal_plan
     m = n10_ideal_plan.mission
     with pytest.raises(InputError, match="--wind-replan: replans one held orbit flown by the generic vehicle, not the px4 dialect"):
         flight_dialect(m, FlyOptions(dialect="px4", wind_replan=True))
-    with pytest.raises(InputError, match="--wind-replan: the load controller corrects one held orbit"):
-        flight_dialect(m, FlyOptions(load_control="on", wind_replan=True))
 
 
 def test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink(n10_ideal_plan, tmp_path):

@@ -129,6 +129,15 @@ class LoadController:
         self.paused_s = 0.0  # time the learning was held (the load too far off its pose), s
         self._goal: tuple[float, float, np.ndarray, np.ndarray] | None = None  # t0 s, ramp s, shift m, rotvec rad
 
+    def follow(self, route: RoutePlan) -> None:
+        """Fly on with a new route (the wind watch's replan: the route flown so far, the same
+        plan bit for bit until its transition, which starts after every setpoint already sent).
+        The table is kept, the geometry from now on the route's."""
+        self.route = route
+        self._route_geometry = {}
+        self.events.append((float(route.segments[-2].t0_s) if len(route.segments) > 1 else 0.0,
+                            "a new plan flown from here: the loop follows its geometry"))
+
     # -- the goal pose
     def set_goal(self, time_s: float, shift_ned_m=(0.0, 0.0, 0.0), rotvec_ned_rad=(0.0, 0.0, 0.0), ramp_s: float = 10.0) -> None:
         """Hold the load shifted by shift_ned_m (m) and turned by rotvec_ned_rad (rad, NED) from

@@ -160,8 +160,6 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     if opts.wind_replan and (m.route is not None or d != "generic"):
         why = "a route" if m.route is not None else f"the {d} dialect (its adapters hold one orbit's wind)"
         raise InputError(f"--wind-replan: replans one held orbit flown by the generic vehicle, not {why}")
-    if opts.wind_replan and load_control_on(m, opts):
-        raise InputError("--wind-replan: the load controller corrects one held orbit; a replanned flight is flown without it")
     low = STREAM_RATE_MIN_HZ.get(d)
     if low is not None and m.flight.setpoint_rate_hz < low:
         raise InputError(f"flight.setpoint_rate_hz: {source} needs a setpoint stream of at least {low:g} Hz, "

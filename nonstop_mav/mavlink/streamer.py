@@ -309,6 +309,8 @@ class Streamer:
         if new is not None:
             self.targets, self._ticks, self._plan_t = new, {}, None
             self.report.flown_targets = new
+            if self.load_control is not None:
+                self.load_control.follow(new)
 
     def _keep_telemetry(self, i: int, t: str, msg) -> None:
         """What the stack adapters read, kept until its time is due (lockstep) or handed on now."""
