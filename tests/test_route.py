@@ -261,3 +261,22 @@ def test_the_load_controller_learns_a_routes_error_on_its_shared_phase(route_pla
     # measured: the cruise 0.0118 deg (0.36 % of the first hold's), the last hold 0.0018 deg (0.056 %)
     assert per[2] < 0.008 * per[0] and per[4] < 0.0012 * per[0]
     assert ctl.move_max_m <= 0.26 and ctl.paused_s == 0.0
+
+
+def test_speed_max_is_a_route_whose_ramps_the_check_certifies():
+    """speed_mps: max is the fastest speed the whole leg flies at, ramps included: on n5-route the
+    fastest flyable carrying orbit (4.54 m/s, the leg's length for its ramps) had ramps the check
+    refused (braking -0.052 m/s^2), so the planner slows down until they pass."""
+    src = yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text())
+    src["world"] = "ideal"
+    src["route"]["legs"][1]["speed_mps"] = "max"
+    plan = plan_mission(parse_mission(src))
+    r = plan.route
+    row = r.max_speeds[0]
+    print(row, [round(min(t.normalized.values()), 4) for t in r.transitions])
+    assert plan.feasible and all(t.feasible for t in r.transitions) and r.leg_speed_mps[0] == row["speed_mps"]
+    assert 1.0 <= row["speed_mps"] <= row["ramp_limit_mps"]  # measured 3.48 m/s, limited by the transitions' limits
+    if row["limited_by"] == "the transitions' limits":  # and one step (tol 0.1 m/s) faster they break
+        faster = dict(src, route=dict(src["route"], legs=[dict(leg) for leg in src["route"]["legs"]]))
+        faster["route"]["legs"][1]["speed_mps"] = row["speed_mps"] + 0.1
+        assert not plan_mission(parse_mission(faster)).feasible

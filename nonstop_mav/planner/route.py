@@ -653,6 +653,55 @@ def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mp
     return lo, best
 
 
+def _certified_max_speed(m: Mission, r: RoutePlan, row: dict, progress=None, tol_mps: float = 0.1) -> RoutePlan:
+    """The route with max leg row["leg"] at the fastest speed whose carrying orbit is flyable and
+    whose two ramps the transition check certifies: down from the orbit's own fastest in
+    CONTINUATION_STEP_MPS steps to the first certified speed, then by bisection to tol_mps (each
+    orbit searched from the last one). row is updated; the route as it was when no speed down to
+    the first step passes (refused, with its violations)."""
+    k = sum(1 for leg in m.route.legs[:row["leg"]] if leg.kind == "move")  # the leg's index among the moves
+
+    def ok(route: RoutePlan) -> bool:
+        return route.legs[k + 1].feasible and route.transitions[2 * k].feasible and route.transitions[2 * k + 1].feasible
+
+    if ok(r):
+        return r
+    leg = m.route.legs[row["leg"]]
+    lengths = r.hold.length_m
+
+    def at(speed: float, warm: Orbit) -> RoutePlan:
+        p = _leg_plan(m, leg, speed, lengths, warm, progress)
+        legs, speeds = list(r.legs), list(r.leg_speed_mps)
+        legs[k + 1], speeds[k] = p, speed
+        route = build_route(m, legs, speeds)
+        if progress is not None:
+            progress(f"route: its ramps at {speed:.2f} m/s {'certified' if ok(route) else 'refused'}")
+        return route
+
+    hi, top = row["speed_mps"], r.legs[k + 1].orbit
+    lo, best = None, None
+    v = hi - CONTINUATION_STEP_MPS
+    warm = top
+    while v >= CONTINUATION_STEP_MPS - 1e-9:
+        route = at(v, warm)
+        warm = route.legs[k + 1].orbit
+        if ok(route):
+            lo, best = v, route
+            break
+        hi, v = v, v - CONTINUATION_STEP_MPS
+    if best is None:
+        return r
+    while hi - lo > tol_mps:
+        mid = 0.5 * (lo + hi)
+        route = at(mid, best.legs[k + 1].orbit)
+        if ok(route):
+            lo, best = mid, route
+        else:
+            hi = mid
+    row.update(speed_mps=lo, limited_by="the transitions' limits")
+    return best
+
+
 def plan_mission(m: Mission, progress=None) -> Plan:
     """The mission's plan: its hold's (make_plan), with the route (Plan.route) when it has one."""
     if m.route is None:
@@ -701,6 +750,8 @@ def plan_route(m: Mission, progress=None) -> RoutePlan:
         legs.append(p)
         speeds.append(speed)
     r = build_route(m, legs, speeds)
+    for row in max_legs:  # a flyable carrying orbit whose ramps the check refuses: slower, until they pass
+        r = _certified_max_speed(m, r, row, progress)
     if r.duration_s > MAX_ROUTE_S:
         raise InputError(f"route: the legs take {r.duration_s:.0f} s, beyond the {MAX_ROUTE_S:g} s a flight may last (a faster speed_mps?)")
     return dataclasses.replace(r, max_speeds=tuple(max_legs))
