@@ -149,6 +149,10 @@ EXIT = {"ok": 0, "lost": 3, "interrupted": 130, "terminated": 143}
 
 def cmd_fly(args: argparse.Namespace) -> int:
     _check_clock_args(args)
+    if args.wind_budget is not None and not args.wind_replan:
+        raise InputError("--wind-budget: is the wind replan's planning time; it needs --wind-replan")
+    if args.wind_budget is None:
+        args.wind_budget = FlyOptions.wind_budget_s
     if not (math.isfinite(args.wind_budget) and 1.0 <= args.wind_budget <= 600.0):
         raise InputError(f"--wind-budget: must be a number of seconds in [1, 600], got {args.wind_budget:g}")
     link = _link_spec(args)
@@ -292,9 +296,21 @@ def format_flight(s: dict) -> str:
         f"  link losses {len(s['link_losses'])}; refused {sum(s['refused'].values())} packets; final modes {', '.join(s['final_modes'])}",
         *_promise_lines(s.get("plan_check")),
         *_route_flown_lines(s.get("route")),
+        *_load_control_lines(s.get("load_control")),
         f"  wrote {', '.join(s['files'].values())}",
     ]
     return "\n".join(lines)
+
+
+def _load_control_lines(lc: dict | None) -> list[str]:
+    """The load controller, when it flew: what it measured and moved, and its fades and holds."""
+    if lc is None:
+        return []
+    ev = [e["event"] for e in lc.get("events", [])]
+    fades = sum(1 for e in ev if e.startswith("no load measurements"))
+    limit = "no limit" if lc["limit_m"] is None else f"{lc['limit_m']:g} m"
+    return [f"  load controller on: {lc['measurements']} measurements, largest move {lc['move_max_m']:.3f} m along a cable "
+            f"(limit {limit}), learning held {lc['learning_held_s']:.1f} s, {fades} fades without measurements"]
 
 
 def _route_flown_lines(rt: dict | None) -> list[str]:
@@ -355,7 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--wind-replan", action="store_true",
                    help="the streamer estimates the wind from the carriers' telemetry and, when it drifts beyond what the plan tolerates, "
                         "moves the team to a plan for the new wind in flight (control/wind.py)")
-    f.add_argument("--wind-budget", type=float, default=8.0, metavar="S",
+    f.add_argument("--wind-budget", type=float, default=None, metavar="S",
                    help="--wind-replan: the flight time a new plan has from its decision to its transition (default 8 s; "
                         "the realistic world's planner, lines in the loop, needs more)")
     f.add_argument("--signing", metavar="KEY", help="the team's key file, 'auto' (a new key for the flight) or 'off' (default: flight.signing)")

@@ -324,7 +324,8 @@ class _Reader:
             return None
         for bound, ok, word in ((gt, lambda: v > gt, ">"), (ge, lambda: v >= ge, ">="), (lt, lambda: v < lt, "<"), (le, lambda: v <= le, "<=")):
             if bound is not None and not ok():
-                self.err(p, f"must be {word} {bound}, got {v!r}")
+                shown = repr(bound) if len(repr(bound)) <= 8 else f"{bound:.4g}"  # 1/3 as 0.3333
+                self.err(p, f"must be {word} {shown}, got {v!r}")
                 return None
         return v
 
@@ -699,6 +700,8 @@ def _field_bounds(name: str) -> dict:
     the line's and elastic's sizes within what a small carrier could tow."""
     if name.endswith("_hz"):
         return {"gt": 0.0, "le": 1000.0}
+    if name == "link_loss_frac":  # a radio's loss, not an error's size: anything short of a dead link
+        return {"ge": 0.0, "lt": 1.0}
     if name.endswith("_frac"):
         return {"ge": 0.0, "le": 1.0 / 3.0}
     if name.endswith("latency_s"):

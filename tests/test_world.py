@@ -85,7 +85,7 @@ def _with(m, **changes):
     ({"load_control": "maybe"}, "load_control: must be on or off, got 'maybe'"),
     ({"load_control": 1}, "load_control: must be on or off, got 1"),  # 1 == True in Python, not on in the file
     ({"load_sensors__rate_hz": 0}, "load_sensors.rate_hz: must be > 0"),
-    ({"load_sensors__link_loss_frac": 0.5}, "load_sensors.link_loss_frac: must be <= 0.333"),
+    ({"load_sensors__link_loss_frac": 1.0}, "load_sensors.link_loss_frac: must be < 1.0, got 1.0"),  # 0.9 flies: the loop fades
     ({"load_sensors__gyro": 1}, "load_sensors.gyro: unknown key"),
 ])
 def test_a_bad_world_key_is_named_in_one_line(n5, changes, needle):

@@ -262,5 +262,12 @@ class WindWatch:
         return route
 
     def summary(self) -> dict:
-        return {"replans": self.replans, "refused": self.refusals,
-                "estimates": self.estimates}
+        """Every replan flown and refused, and the estimates; a plan still being made when the
+        flight ended is listed with the refusals ("pending")."""
+        refused = list(self.refusals)
+        p = self._pending
+        if p is not None:
+            refused.append({"decided_s": p["decided_s"], "switch_s": p["switch_s"], "planning_s": p["holder"].get("planning_s"),
+                            "wind_estimate_ned_mps": p["wind_ned_mps"].tolist(), "predicted_ned_mps": p["predicted_ned_mps"].tolist(),
+                            "refused": "pending: the flight ended before its switch"})
+        return {"replans": self.replans, "refused": refused, "estimates": self.estimates}

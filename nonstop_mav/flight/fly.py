@@ -456,11 +456,15 @@ def route_figures(plan: Plan, flog: FlightLog, ref: np.ndarray) -> dict:
     largest), and where the flight ended against where the route ends."""
     pe, ae = load_errors(flog, ref, plan.orbit.R_ned_from_frd)
     rows = []
-    for sg in plan.route.segments:
-        sel = (flog.time_s >= sg.t0_s) & (flog.time_s < sg.t1_s)
+    t_end = float(flog.time_s[-1])
+    last = len(plan.route.segments) - 1
+    for k, sg in enumerate(plan.route.segments):
+        # the last hold goes on for as long as the flight does; a segment the flight cut ends with it
+        sel = (flog.time_s >= sg.t0_s) & ((flog.time_s < sg.t1_s) | (k == last))
         if not sel.any():
             continue
-        rows.append({"kind": sg.kind, "start_s": sg.t0_s, "end_s": sg.t1_s,
+        end = t_end if (k == last or t_end < sg.t1_s) else sg.t1_s
+        rows.append({"kind": sg.kind, "start_s": sg.t0_s, "end_s": end, "planned_end_s": sg.t1_s,
                      "load_position_error_m": {"rms": float(np.sqrt(np.mean(pe[sel] ** 2))), "max": float(pe[sel].max())},
                      "load_attitude_error_deg": {"rms": float(np.sqrt(np.mean(ae[sel] ** 2))), "max": float(ae[sel].max())}})
     end = plan.route.segments[-1].x0_ned_m
