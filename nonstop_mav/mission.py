@@ -324,7 +324,7 @@ class _Reader:
             return None
         for bound, ok, word in ((gt, lambda: v > gt, ">"), (ge, lambda: v >= ge, ">="), (lt, lambda: v < lt, "<"), (le, lambda: v <= le, "<=")):
             if bound is not None and not ok():
-                shown = repr(bound) if len(repr(bound)) <= 8 else f"{bound:.4g}"  # 1/3 as 0.3333
+                shown = repr(bound) if bound == round(bound, 4) else f"{bound:.4g}"  # 1/3 as 0.3333
                 self.err(p, f"must be {word} {shown}, got {v!r}")
                 return None
         return v

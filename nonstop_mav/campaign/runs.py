@@ -90,7 +90,9 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     attempt = _attempt(store_p, k) if out is None else 0
     _maybe_die(k, attempt)
     fdir = Path(out) if out is not None else store_p / "runs" / f"{k:06d}"
-    opts = FlyOptions(duration_s=spec.flight_s(plan.orbit.period_s), lockstep=True, gcs=None, out=fdir,
+    # a route's run flies the whole route (its own length) unless the sweep gives duration_s
+    flight_s = None if plan.route is not None and spec.duration_s is None else spec.flight_s(plan.orbit.period_s)
+    opts = FlyOptions(duration_s=flight_s, lockstep=True, gcs=None, out=fdir,
                       progress=False, world=draw.world, free_ports=True, streamer_log=False,
                       products=keep_files or out is not None,
                       link=LinkSpec(loss=draw.link_loss, seed=k), load_control=spec.load_control)

@@ -4,7 +4,7 @@ A campaign flies ONE plan (made once from the mission, as the team would before 
 many worlds: the truth that differs from what the planner assumed. A sweep file:
 
     seed: 1                 # run k draws from numpy's generator seeded with (seed, k)
-    periods: 5              # flight length of each run, orbit periods (or duration_s: seconds)
+    periods: 5              # flight length of each run, orbit periods (or duration_s: seconds; a route: its own length)
     load_control: on        # every run with the load controller on or off (default: the mission's)
     factors:                # each a number (fixed) or one distribution:
       wind_speed_mps:     {uniform: [0, 5]}       #   {uniform: [lo, hi]}
