@@ -182,6 +182,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     summary = fly(plan, opts)
     if _TERMINATED and summary["status"] != "lost":
         summary["status"] = "terminated"
+        summary["status_reasons"] = ["terminated (SIGTERM)" if r == "interrupted" else r for r in summary.get("status_reasons", [])]
     if args.json:
         print(json.dumps(json_safe(summary)))
     else:

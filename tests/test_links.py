@@ -384,14 +384,18 @@ def children(pid: int) -> list[int]:
     return out
 
 
-def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path):
+@pytest.mark.parametrize("group", [False, True])
+def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path, group):
+    """SIGTERM to fly alone (a service manager) or to its whole process group (a batch system,
+    `timeout`): the flight ends terminated, its files whole, and the streamer's report kept."""
     d = ideal_yaml(ROOT / "missions" / "n5.yaml")
     d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
     mf = tmp_path / "m.yaml"
     mf.write_text(yaml.safe_dump(d))
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--duration", "600", "--gcs", "off", "--json",
-                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                         start_new_session=group)
     try:
         t0 = time.time()
         part = out / ".flight.tlog.part"
@@ -402,14 +406,18 @@ def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path
         time.sleep(1.5)
         kids = children(p.pid)
         assert kids  # the streamer
-        p.send_signal(signal.SIGTERM)  # to fly alone, as a service manager would
+        if group:
+            os.killpg(p.pid, signal.SIGTERM)  # fly, its streamer and the fork server at once
+        else:
+            p.send_signal(signal.SIGTERM)  # to fly alone, as a service manager would
         o, e = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             p.kill()
     assert p.returncode == 143 and "Traceback" not in e
     s = json.loads(o)
-    assert s["status"] == "terminated" and s["sim_time_s"] > 1.0
+    assert s["status"] == "terminated" and s["sim_time_s"] > 1.0 and "terminated (SIGTERM)" in s["status_reasons"]
+    assert s["streamer"]["status"] != "streamer did not report" and s["streamer"]["messages_received"] > 0  # its report came back
     for f in ("flight.tlog", "flight.csv", "flight.png", "plan.json"):
         assert (out / f).stat().st_size > 0
     assert not (out / ".flight.tlog.part").exists()

@@ -3,7 +3,9 @@
 Plans are the planner's and the streamer is the MAVLink layer's, which knows none: this is
 where the two meet (the orbit is the streamer's TargetSource, the team's safe action its
 LoweredTargets). The process ends with the flight: when told to, when its parent dies (Linux:
-the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM. Its
+the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM (its
+report still sent if it can be within TERM_GRACE_S: a batch system or `timeout` signals the
+whole group, and the flight waits for it). Its
 parent is the flight (spawn) or multiprocessing's fork server (forkserver), which exits when the
 flight does.
 """
@@ -16,6 +18,7 @@ import os
 import resource
 import signal
 import sys
+import threading
 
 from ..carriers.companion import FailsafeConfig, LoweredTargets
 from ..carriers.jsbsim_carrier import airframe_model, default_autopilot_config
@@ -29,6 +32,7 @@ from ..planner.lines import PlannedPull
 from ..planner.plan_file import load_plan
 
 _PR_SET_PDEATHSIG = 1
+TERM_GRACE_S = 3.0  # after SIGTERM, the time the streamer has to stop and send its report before it exits anyway
 
 
 def _die_with_parent() -> None:
@@ -41,13 +45,23 @@ def _die_with_parent() -> None:
 
 
 class _Stop:
-    """is_set(): the flight said stop, or the parent is gone (this process was re-parented)."""
+    """is_set(): the flight said stop, SIGTERM came, or the parent is gone (this process was re-parented)."""
 
     def __init__(self, event, parent_pid: int):
         self.event, self.parent_pid = event, parent_pid
+        self.terminated = False
 
     def is_set(self) -> bool:
-        return self.event.is_set() or os.getppid() != self.parent_pid
+        return self.terminated or self.event.is_set() or os.getppid() != self.parent_pid
+
+    def on_sigterm(self, *_) -> None:
+        """Stop streaming and send the report; exit 143 regardless once TERM_GRACE_S has passed
+        (a streamer still connecting does not look at the flag)."""
+        if not self.terminated:
+            self.terminated = True
+            timer = threading.Timer(TERM_GRACE_S, os._exit, args=(143,))
+            timer.daemon = True  # a streamer that finishes first exits at once
+            timer.start()
 
 
 def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, log=None) -> Streamer:
@@ -97,9 +111,9 @@ def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop
     (what it saw is in its report all the same).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, lambda *_: os._exit(143))
-    _die_with_parent()
     stop = _Stop(stop_event, os.getppid())
+    signal.signal(signal.SIGTERM, stop.on_sigterm)
+    _die_with_parent()
     try:
         s = team_streamer(load_plan(plan_path), cfg, failsafe, log=(lambda line: None) if quiet else None)
         if ready_event is not None:
