@@ -170,6 +170,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
         m, plan = _mission_and_plan(args)
     if not plan.feasible:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
+    if args.wind_replan and m.air.turbulence is None and m.air.gust is None:
+        sys.stderr.write(f"nonstop-mav: warning: --wind-replan in a world whose wind does not change ({m.world}: "
+                         "no gust, no turbulence): nothing will be replanned\n")
     if args.wind_replan and m.air.turbulence is not None:
         sys.stderr.write("nonstop-mav: warning: --wind-replan in turbulence: the wind watch takes turbulence for a change of wind "
                          "(measured on n10-wind in light turbulence: it planned for winds that were not there; README)\n")

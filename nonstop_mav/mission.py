@@ -553,13 +553,13 @@ def parse_mission(data: Any) -> Mission:
         r.err("world", f"must be one of {', '.join(WORLDS)}, got {world!r}")
         world = None
     ideal = world == "ideal"
-    sensors = None if ideal else _parse_sensors(r, top.get("sensors", "rtk"))
-    model_error = None
-    if not ideal:
-        me = top.get("model_error", {})
-        model_error = None if me in ("none", None) else _parse_dataclass(r, me, "model_error", ModelErrorConfig())
-    air = AirConfig(None, None) if ideal else _parse_air(r, top.get("air", {}))
-    load_sensors = LoadSensorConfig.perfect() if ideal else _parse_dataclass(r, top.get("load_sensors", {}), "load_sensors", LoadSensorConfig())
+    sensors = _parse_sensors(r, top.get("sensors", "rtk"))
+    me = top.get("model_error", {})
+    model_error = None if me in ("none", None) else _parse_dataclass(r, me, "model_error", ModelErrorConfig())
+    air = _parse_air(r, top.get("air", {}))
+    load_sensors = _parse_dataclass(r, top.get("load_sensors", {}), "load_sensors", LoadSensorConfig())
+    if ideal:  # the laboratory world: the realistic world's blocks checked all the same, then set aside
+        sensors, model_error, air, load_sensors = None, None, AirConfig(None, None), LoadSensorConfig.perfect()
     lc = top.get("load_control", "off")
     if not (isinstance(lc, bool) or (isinstance(lc, str) and lc in ("on", "off"))):  # YAML 1.1 reads a bare on / off as true / false
         r.err("load_control", f"must be on or off, got {lc!r}")

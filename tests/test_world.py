@@ -14,6 +14,7 @@ import pytest
 from nonstop_mav.carriers.factory import make_carriers
 from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft
 from nonstop_mav.errors import InputError
+from nonstop_mav.flight.fly import FlyOptions, flight_dialect
 from nonstop_mav.mission import in_world, load_mission, parse_mission
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.planner.lines import SAMPLES, line_states
@@ -87,11 +88,20 @@ def _with(m, **changes):
     ({"load_sensors__rate_hz": 0}, "load_sensors.rate_hz: must be > 0"),
     ({"load_sensors__link_loss_frac": 1.0}, "load_sensors.link_loss_frac: must be < 1.0, got 1.0"),  # 0.9 flies: the loop fades
     ({"load_sensors__gyro": 1}, "load_sensors.gyro: unknown key"),
+    ({"world": "ideal", "load_sensors__link_loss_frac": 1.0}, "load_sensors.link_loss_frac: must be < 1.0"),  # checked, then set aside
+    ({"world": "ideal", "sensors__gnss__rate_hz": 0}, "sensors.gnss.rate_hz: must be > 0"),
 ])
 def test_a_bad_world_key_is_named_in_one_line(n5, changes, needle):
     with pytest.raises(InputError) as e:
         parse_mission(_with(n5[0], **changes))
     assert any(needle in line for line in e.value.lines), e.value.lines
+
+
+def test_a_load_sensor_too_slow_for_the_load_controller_is_refused_when_the_loop_is_on(n5):
+    m = parse_mission(_with(n5[0], load_sensors__rate_hz=0.4))
+    flight_dialect(m, FlyOptions(load_control="off"))  # open loop: the load's sensor is only logged
+    with pytest.raises(InputError, match=r"load_sensors.rate_hz: the load controller fades a measurement older than 2 s, so it needs 0.5 Hz"):
+        flight_dialect(m, FlyOptions(load_control="on"))
 
 
 def test_the_plan_reports_the_lines_pull_and_their_cost(n5):

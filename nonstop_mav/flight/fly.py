@@ -44,6 +44,7 @@ from ..carriers.companion import FailsafeConfig, descent_m
 from ..carriers.factory import make_carriers
 from ..errors import InputError
 from ..carriers.sensing import LoadSensor
+from ..control.load import LoadControlConfig
 from ..mavlink.bridge import LoadNode, LoadPublisher
 from ..mavlink.conventions import default_endpoints
 from ..mavlink.signing import new_key, read_key, write_key
@@ -160,6 +161,10 @@ def flight_dialect(m: Mission, opts: "FlyOptions") -> str:
     if opts.wind_replan and (m.route is not None or d != "generic"):
         why = "a route" if m.route is not None else f"the {d} dialect (its adapters hold one orbit's wind)"
         raise InputError(f"--wind-replan: replans one held orbit flown by the generic vehicle, not {why}")
+    stale = LoadControlConfig.stale_s
+    if load_control_on(m, opts) and m.load_sensors.rate_hz * stale < 1.0:
+        raise InputError(f"load_sensors.rate_hz: the load controller fades a measurement older than {stale:g} s, so it needs "
+                         f"{1.0 / stale:g} Hz or more, got {m.load_sensors.rate_hz:g}")
     low = STREAM_RATE_MIN_HZ.get(d)
     if low is not None and m.flight.setpoint_rate_hz < low:
         raise InputError(f"flight.setpoint_rate_hz: {source} needs a setpoint stream of at least {low:g} Hz, "
