@@ -120,6 +120,7 @@ class LoadController:
         self.z_damp = np.zeros(n)
         self.z_rep = np.zeros((cfg.bins, n))
         self._last_meas_t: float | None = None
+        self._last_meas_s: float | None = None  # its phase (an orbit's wrapped, a route's unwrapped)
         self.events: list[tuple[float, str]] = []
         self._fading = False
         self.measurements = 0
@@ -135,6 +136,8 @@ class LoadController:
         The table is kept, the geometry from now on the route's."""
         self.route = route
         self._route_geometry = {}
+        if self._last_meas_t is not None:  # the last measurement's phase on the route's unwrapped phase
+            self._last_meas_s = float(route.phase_of_time(np.array([self._last_meas_t]))[0])
         self.events.append((float(route.segments[-2].t0_s) if len(route.segments) > 1 else 0.0,
                             "a new plan flown from here: the loop follows its geometry"))
 
@@ -213,11 +216,15 @@ class LoadController:
             return self.route.phase_of_time(t_s)
         return self.orbit.time_law.phase_of_time(t_s) % TWO_PI
 
-    def pose_error(self, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray, time_s: float | None = None) -> np.ndarray:
+    def pose_error(self, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray, time_s: float | None = None,
+                   phase: np.ndarray | None = None) -> np.ndarray:
         """xi = (shift m, rotation vector rad), NED, of a measured pose from the held one (on a
-        route: from the load's goal at time_s)."""
+        route: from the load's goal at time_s, whose route phase the caller may already have)."""
         o = self.orbit
-        held = o.load_pos_ned_m if self.route is None else self.route.load_goal_ned_m(np.array([float(time_s)]))[0]
+        if self.route is None:
+            held = o.load_pos_ned_m
+        else:
+            held = self.route.at_route_phase(self._phase(np.array([float(time_s)])) if phase is None else phase)[1][0]
         return np.concatenate([np.asarray(pos_ned_m, float) - held, R_to_rotvec(np.asarray(R_ned_from_frd) @ o.R_ned_from_frd.T)])
 
     def observe(self, time_s: float, pos_ned_m: np.ndarray, R_ned_from_frd: np.ndarray,
@@ -232,7 +239,8 @@ class LoadController:
             if self.refused == 1:
                 self.events.append((float(time_s) if np.isfinite(time_s) else float("nan"), "a load measurement that is not finite: refused"))
             return
-        xi = self.pose_error(pos_ned_m, R_ned_from_frd, time_s) - self.goal_pose(time_s)
+        s = self._phase(np.array([time_s]))
+        xi = self.pose_error(pos_ned_m, R_ned_from_frd, time_s, s) - self.goal_pose(time_s)
         gap = 0.0 if self._last_meas_t is None else max(time_s - self._last_meas_t, 0.0)
         dt = min(gap, cfg.stale_s)
         if self._fading:
@@ -241,10 +249,9 @@ class LoadController:
             else:  # a move asked for ahead of time saw the gap before this measurement filled it
                 self.events.pop()
             self._fading = False
-        last_t = self._last_meas_t
-        self._last_meas_t = time_s
+        last_s = self._last_meas_s
+        self._last_meas_t, self._last_meas_s = time_s, float(s[0])
         self.measurements += 1
-        s = self._phase(np.array([time_s]))
         inv = self._geometry(s)[0][0]
         e = inv @ xi  # (n,) the along-cable errors that explain xi
         if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
@@ -257,7 +264,7 @@ class LoadController:
         if self.route is None:
             share = dt * cfg.bins / P  # of a bin, the time this measurement stands for
         else:  # a route's period changes from leg to leg: the phase it covered (the gap clipped as dt)
-            ds = 0.0 if last_t is None else float(s[0] - self._phase(np.array([last_t]))[0])
+            ds = 0.0 if last_s is None else float(s[0]) - last_s
             share = ds * (dt / gap if gap > 0.0 else 0.0) * cfg.bins / TWO_PI
         if np.degrees(np.linalg.norm(xi[3:])) > cfg.learn_within_deg or np.linalg.norm(xi[:3]) > cfg.learn_within_m:
             if not self._paused:

@@ -76,7 +76,7 @@ def team_streamer(plan, cfg: StreamerConfig, failsafe: FailsafeConfig | None, lo
     if cfg.load_endpoint is not None:
         ac = plan.mission.aircraft
         cfg_lc = LoadControlConfig() if plan.route is None else LoadControlConfig(learning_gain=ROUTE_LEARNING_GAIN)
-        control = LoadController(plan.orbit if plan.route is None else plan.route, cfg_lc, limit_m=plan.mission.design.tracking_budget.along_cable_m,
+        control = LoadController(plan.targets, cfg_lc, limit_m=plan.mission.design.tracking_budget.along_cable_m,
                                  tension_range_n=(ac.tension_min_n, ac.tension_max_n))
     watch = None
     if cfg.wind_replan:

@@ -643,11 +643,24 @@ def max_speed(m: Mission, leg: RouteLeg, lengths: np.ndarray, warm: Orbit, hi_mp
             break
         lo, best = v, p
         v = hi_mps if lo < hi_mps - tol_mps and lo + CONTINUATION_STEP_MPS > hi_mps else v + CONTINUATION_STEP_MPS
-    while hi is not None and hi - lo > tol_mps:
+    if hi is None:
+        return lo, best
+
+    def trial(v, b):
+        p = _leg_plan(m, leg, v, lengths, warm if b is None else b.orbit, progress)
+        return p, p.feasible
+
+    return _bisect(lo, hi, best, trial, tol_mps)
+
+
+def _bisect(lo: float, hi: float, best, trial, tol_mps: float):
+    """The highest speed between lo (which passes, with `best`) and hi (which does not), to
+    tol_mps: trial(speed, best) -> (what that speed gives, whether it passes). (speed, its best)."""
+    while hi - lo > tol_mps:
         mid = 0.5 * (lo + hi)
-        p = _leg_plan(m, leg, mid, lengths, warm if best is None else best.orbit, progress)
-        if p.feasible:
-            lo, best = mid, p
+        got, passed = trial(mid, best)
+        if passed:
+            lo, best = mid, got
         else:
             hi = mid
     return lo, best
@@ -691,13 +704,12 @@ def _certified_max_speed(m: Mission, r: RoutePlan, row: dict, progress=None, tol
         hi, v = v, v - CONTINUATION_STEP_MPS
     if best is None:
         return r
-    while hi - lo > tol_mps:
-        mid = 0.5 * (lo + hi)
-        route = at(mid, best.legs[k + 1].orbit)
-        if ok(route):
-            lo, best = mid, route
-        else:
-            hi = mid
+
+    def trial(v, b):
+        route = at(v, b.legs[k + 1].orbit)
+        return route, ok(route)
+
+    lo, best = _bisect(lo, hi, best, trial, tol_mps)
     row.update(speed_mps=lo, limited_by="the transitions' limits")
     return best
 
