@@ -674,3 +674,35 @@ def test_a_lossy_link_drops_the_same_packets_however_they_interleave():
     b, ib = fates(list(rng.permutation(sp_idx)) + hb_idx, pre=11)
     assert a == b and ia.dropped == ib.dropped
     assert 0.15 < ia.dropped / len(pkts) < 0.25  # measured 0.212 for this seed: the loss asked for
+
+
+def test_what_lands_around_the_start_changes_no_packets_fate():
+    """In lockstep the streamer sends its first half second of setpoints ahead, and may retry its
+    arming, while the team takes off; which of those land before the flight's clock runs is a
+    wall-clock race (a campaign's runs on a busy machine and their replays alone ran it either
+    way). A setpoint for an instant of the flight meets the flight's radio wherever it lands,
+    and a retried command that lands after the start does not move the fate of the streamer's
+    later requests, which are drawn by their content."""
+    mav = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+    ahead = [mav.set_position_target_local_ned_encode(20 * k, 1, 1, 1, 0, 0.0, 0.0, -100.0, 0, 0, 0, 0, 0, 0, 0, 0).pack(mav)
+             for k in range(26)]  # tick 0 (the take-off's) and the half second ahead
+    arm = mav.command_long_encode(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(mav)
+    mutes = [mav.command_long_encode(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msgid, -1, 0, 0, 0, 0, 0).pack(mav)
+             for msgid in (0, 1, 30, 33, 74, 251)]
+
+    def fates(landed_before: int, retries_after: int) -> dict:
+        imp = LinkImpairment(loss=0.3, seed=11)
+        imp.expect_start(0.0)
+        got = {k: imp.passes(0.0, ahead[k]) for k in range(landed_before)}
+        imp.start(0.0)
+        for _ in range(retries_after):
+            imp.passes(0.0, arm)
+        got.update({k: imp.passes(0.02, ahead[k]) for k in range(landed_before, len(ahead))})
+        got.update({("mute", j): imp.passes(0.5, p) for j, p in enumerate(mutes)})
+        return got
+
+    a = fates(0, 0)
+    assert a == fates(13, 2) == fates(26, 1)
+    assert a[0]  # the take-off's setpoint is never lost: without it no carrier would be ready
+    lost = sorted(str(k) for k, ok in a.items() if not ok)
+    assert 5 <= len(lost) <= 14, lost  # measured 8 of the 32 (3 of them requests) at 0.3 loss

@@ -11,6 +11,7 @@ first attempt of runs 3 and 7 die abruptly 1 s into the flight, as a killed mach
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -22,6 +23,7 @@ from pathlib import Path
 from ..carriers.models import TrimError
 from ..files import atomic_writer
 from ..flight.fly import FlyOptions, LinkSpec, fly
+from ..planner.plan import Plan
 from ..planner.plan_file import load_plan
 from .spec import SweepSpec, draw_run
 
@@ -33,6 +35,26 @@ FIGURES = ("status", "promise_kept", "load_position_error_max_m", "load_position
            "tracking_across_m", "link_losses", "sim_time_s")
 """A row's flight figures (after the first orbit period, as fly reports them): what a replay of
 the run must reproduce exactly."""
+
+
+_plans: dict[str, tuple[str, Plan]] = {}
+
+
+def campaign_plan(store: Path) -> Plan:
+    """The plan every run of the campaign in `store` flies (its plan.json), read once per
+    process and kept while the file's bytes stay the same: reading a plan back solves its lines
+    and checks its orbit, 0.2 s of each n5 run when every run read it."""
+    path = Path(store) / "plan.json"
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return load_plan(path)  # which says what is wrong with it
+    key = str(path.resolve())
+    kept = _plans.get(key)
+    if kept is None or kept[0] != digest:
+        _plans.clear()  # one campaign at a time per process: no growth over a worker's life
+        kept = _plans[key] = (digest, load_plan(path))
+    return kept[1]
 
 
 def row_path(store: Path, k: int) -> Path:
@@ -85,7 +107,7 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     out: where the flight's files go (default store/runs/K/, removed afterwards unless
     keep_files: a replay makes them again, bit for bit)."""
     store_p = Path(store)
-    plan = load_plan(store_p / "plan.json")
+    plan = campaign_plan(store_p)
     draw = draw_run(spec, plan.mission, plan.orbit.b_frd_m, k)
     attempt = _attempt(store_p, k) if out is None else 0
     _maybe_die(k, attempt)

@@ -23,8 +23,10 @@ import os
 import shlex
 import sys
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import dask
 import numpy as np
@@ -64,10 +66,12 @@ runs in it, and a campaign reads none of what they record. (Their cost to a flig
 measured apart from this machine's drift.)"""
 
 
-def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1):
+def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1,
+             checked: Callable[[], None] | None = None):
     """Check everything, then plan and open the store; (mission, spec, plan, fingerprint).
     Nothing is written until the mission, the sweep file, every run's draw and the store have
-    been found good."""
+    been found good. checked(): called once the mission, the sweep file and the store are, just
+    before planning (the sweep starts its cluster then)."""
     m = load_mission(mission_path)
     spec = load_spec(spec_path)
     fp = fingerprint(m.source, spec)
@@ -85,6 +89,8 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
             raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
         if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
+    if checked is not None:
+        checked()
     plan = plan_mission(m)
     if not plan.feasible:
         raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
@@ -141,6 +147,38 @@ def _cluster(opts: SweepOptions):
     return Client(cluster), cluster
 
 
+def _cluster_while_planning(opts: SweepOptions, out: Path, runs: int):
+    """(checked, cluster): checked() for _prepare, which starts a local cluster in the background
+    (its workers' start-up overlaps the planning) unless the store holds every run
+    already, or connects to the given scheduler at once (an address nobody answers is bad input,
+    said before anything is planned); cluster() waits for it: (client, cluster) or None."""
+    started: list[Future] = []
+
+    def checked() -> None:
+        if len([k for k, r in stored_rows(out).items() if k < runs and r["status"] != "failed"]) >= runs:
+            return
+        if opts.scheduler is not None:
+            done: Future = Future()
+            done.set_result(_cluster(opts))
+            started.append(done)
+            return
+        pool = ThreadPoolExecutor(1, thread_name_prefix="nonstop-mav-cluster")
+        started.append(pool.submit(_cluster, opts))
+        pool.shutdown(wait=False)
+
+    def cluster():
+        return started[0].result() if started else None
+    return checked, cluster
+
+
+def _close(client_cluster) -> None:
+    if client_cluster is not None:
+        client, cluster = client_cluster
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOptions, say=None) -> dict:
     """Run (or resume) a campaign; its summary. Rows and files are in opts.out."""
     say = say or (lambda s: print(s, file=sys.stderr, flush=True))
@@ -151,7 +189,12 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         raise InputError("--workers: for the local cluster; a scheduler's workers are started with it")
     if opts.workers is not None and not 1 <= opts.workers <= MAX_WORKERS:
         raise InputError(f"--workers: 1 to {MAX_WORKERS}, got {opts.workers}")
-    m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs)
+    checked, background = _cluster_while_planning(opts, out, opts.runs)
+    try:
+        m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
+    except BaseException:
+        _close(background())
+        raise
     done = {k: r for k, r in stored_rows(out).items() if k < opts.runs and r["status"] != "failed"}
     todo = [k for k in range(opts.runs) if k not in done]
     say(f"sweep {m.name}: {opts.runs} runs of {spec.flight_s(plan.orbit.period_s):.0f} s; "
@@ -159,8 +202,11 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     t0 = time.perf_counter()
     interrupted = False
     failed: list[int] = []
-    if todo:
-        client, cluster = _cluster(opts)
+    started = background()
+    if not todo:
+        _close(started)
+    else:
+        client, cluster = started or _cluster(opts)
         try:
             say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
                 f"{len(client.scheduler_info()['workers'])} workers")

@@ -390,7 +390,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                           load_endpoint=None if node is None else f"udpout:127.0.0.1:{node_sock.port}",
                           load_latency_s=m.load_sensors.latency_s, dialect=dialect, wind_replan=opts.wind_replan,
                           wind_budget_s=opts.wind_budget_s)
-    proc = ctx.Process(target=run_streamer_process, args=(str(plan_path), scfg, results, stop, failsafe),
+    proc = ctx.Process(target=run_streamer_process, args=(plan, scfg, results, stop, failsafe),
                        kwargs={"quiet": not opts.streamer_log}, daemon=True)
     fleet.controller_alive = proc.is_alive
     load_sim = team_load_sim(m, orbit, fleet.dt_s, w, wind, seed, duration)

@@ -132,6 +132,9 @@ class MavlinkFleet:
     def reset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2, hook_force_ned_n, time_s: float) -> list[CarrierState]:
         """Carriers in their planned state, then wait until the controller holds all of them."""
         states = [c.reset(pos_ned_m[i], vel_ned_mps[i], acc_ned_mps2[i], hook_force_ned_n[i], time_s) for i, c in enumerate(self.carriers)]
+        for b in self.bridges:
+            if b.impairment is not None:
+                b.impairment.expect_start(time_s)
         self._wait_for_control(time_s)
         for b in self.bridges:  # a degraded radio degrades the flight, not the take-off
             if b.impairment is not None:
@@ -188,20 +191,24 @@ class MavlinkFleet:
         """On the ground clock: answer the controller until every carrier is ready to fly."""
         next_hb = 0.0
         deadline = time.perf_counter() + self.connect_timeout_s
+        listeners = [set(b.sock.peers) for b in self.bridges]
         while True:
             w = time.perf_counter()
             if w >= next_hb:
                 next_hb = w + 0.2
                 for b in self.bridges:
                     b.heartbeat(time_s)
-            for b in self.bridges:
+            for i, b in enumerate(self.bridges):
                 b.poll(time_s)
+                if set(b.sock.peers) != listeners[i]:  # a new listener hears a heartbeat now, not at the next beat
+                    listeners[i] = set(b.sock.peers)
+                    b.heartbeat(time_s)
             self._poll_gcs(time_s)
             if all(b.ready for b in self.bridges):
                 return
             if not self.controller_alive() or w > deadline:
                 raise FlightAborted("no streamer took control of every carrier")
-            time.sleep(0.01)
+            select.select(self.socks, [], [], 0.01)  # its commands are answered as they arrive
 
     def _idle_until(self, wall_deadline: float, t: float) -> None:
         """Wall-clock mode: until the next step is due, read setpoints the moment they arrive

@@ -1,4 +1,4 @@
-"""The streamer's own process: it reads the plan file the flight wrote and streams its orbit.
+"""The streamer's own process: it streams the orbit of the plan the flight hands it.
 
 Plans are the planner's and the streamer is the MAVLink layer's, which knows none: this is
 where the two meet (the orbit is the streamer's TargetSource, the team's safe action its
@@ -29,7 +29,6 @@ from ..mavlink.dialects import autopilot_fields
 from ..mavlink.dialects import dialect as get_dialect
 from ..mavlink.streamer import StreamReport, Streamer, StreamerConfig
 from ..planner.lines import PlannedPull
-from ..planner.plan_file import load_plan
 
 _PR_SET_PDEATHSIG = 1
 TERM_GRACE_S = 3.0  # after SIGTERM, the time the streamer has to stop and send its report before it exits anyway
@@ -101,9 +100,14 @@ def stack_adapters(plan, dialect: str) -> list | None:
     return [CompanionGuidance(airframe, cfg, m.wind_ned_mps, pull.of(i), m.origin.alt_m) for i in range(plan.orbit.n)]
 
 
-def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
+def run_streamer_process(plan, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
                          ready_event=None, quiet: bool = False) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
+
+    plan: the Plan flown, pickled across by multiprocessing (about 20 kB for n5). Reading back
+    the plan.json the flight writes would give the same plan bit for bit, but it solves the
+    lines again and checks the orbit: 0.24 s of every flight's start-up, spent while the
+    carriers wait for control.
 
     Ctrl-C reaches the whole process group; the flight decides, and stops this process through
     stop_event, so the report still comes back. failsafe: the companions' rule, which the
@@ -115,7 +119,7 @@ def run_streamer_process(plan_path: str, cfg: StreamerConfig, result_queue, stop
     signal.signal(signal.SIGTERM, stop.on_sigterm)
     _die_with_parent()
     try:
-        s = team_streamer(load_plan(plan_path), cfg, failsafe, log=(lambda line: None) if quiet else None)
+        s = team_streamer(plan, cfg, failsafe, log=(lambda line: None) if quiet else None)
         if ready_event is not None:
             ready_event.set()
         rep = s.run(stop)

@@ -110,6 +110,13 @@ SETPOINT_MSGIDS = (M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, M.MAVLINK_MSG
 """Messages whose payload starts with their time_boot_ms (MAVLink orders fields by size)."""
 
 
+def _setpoint_stamp_s(packet: bytes) -> float | None:
+    """A MAVLink 2 setpoint's time_boot_ms in seconds; None for any other packet."""
+    if len(packet) >= 14 and packet[0] == 0xFD and int.from_bytes(packet[7:10], "little") in SETPOINT_MSGIDS:
+        return int.from_bytes(packet[10:14], "little") / 1000.0
+    return None
+
+
 @dataclass
 class LinkImpairment:
     """A radio link degraded on purpose, on the simulation clock (so lockstep stays deterministic).
@@ -120,10 +127,12 @@ class LinkImpairment:
     team takes off on a good link.
 
     Seeded, and the same packets are dropped however the packets interleave: a setpoint's fate
-    is drawn from (seed, message, its time_boot_ms), any other message's from (seed, message, how
-    many of that message came before it), the bursts from a generator of their own on the
-    simulation clock. (A single generator drawn packet by packet made a lockstep flight depend
-    on how many heartbeats happened to arrive before the start, a wall-clock accident.)
+    is drawn from (seed, message, its time_boot_ms), any other message's from (seed, message, its
+    payload, how many of that payload came before it), the bursts from a generator of their own
+    on the simulation clock. (A single generator drawn packet by packet made a lockstep flight
+    depend on how many heartbeats happened to arrive before the start, a wall-clock accident;
+    counting a message's kind rather than its content let a retried arming command that happened
+    to arrive after the start decide which of the streamer's later requests were lost.)
     """
 
     loss: float = 0.0
@@ -134,6 +143,7 @@ class LinkImpairment:
     dropped: int = 0
     passed: int = 0
     started: bool = False
+    flight_from_s: float | None = None  # expect_start(): the time the flight's clock will run from
     _rng: np.random.Generator = field(init=False, repr=False)
     _counts: dict = field(init=False, repr=False, default_factory=dict)
     _burst_end: float = field(init=False, default=-math.inf)
@@ -145,6 +155,13 @@ class LinkImpairment:
     @property
     def active(self) -> bool:
         return self.loss > 0 or (self.burst_s > 0 and self.burst_rate_hz > 0) or self.latency_s > 0
+
+    def expect_start(self, time_s: float) -> None:
+        """The flight's clock will run from time_s: a setpoint for a later instant is the
+        flight's, whether it arrives before start() or after (in lockstep the streamer sends
+        its first half second ahead while the team takes off, and which of those arrive before
+        the start is a wall-clock race)."""
+        self.flight_from_s = time_s
 
     def start(self, time_s: float) -> None:
         """The flight's clock runs from time_s: from now on packets can be lost."""
@@ -158,9 +175,10 @@ class LinkImpairment:
             msgid = int.from_bytes(packet[7:10], "little")
             if msgid in SETPOINT_MSGIDS:
                 ident = b"%d:" % msgid + bytes(packet[10:14])
-            else:
-                k = self._counts[msgid] = self._counts.get(msgid, 0) + 1
-                ident = b"%d#%d" % (msgid, k)
+            else:  # its content, and how many of the same content came before it
+                body = b"%d:" % msgid + bytes(packet[10:10 + packet[1]])
+                k = self._counts[body] = self._counts.get(body, 0) + 1
+                ident = body + b"#%d" % k
         else:
             k = self._counts[-1] = self._counts.get(-1, 0) + 1
             ident = b"?#%d" % k
@@ -170,7 +188,9 @@ class LinkImpairment:
     def passes(self, time_s: float, packet: bytes) -> bool:
         """Whether `packet`, received at time_s, gets through."""
         if not self.started:
-            return True
+            stamp_s = _setpoint_stamp_s(packet)
+            if stamp_s is None or self.flight_from_s is None or stamp_s <= self.flight_from_s:
+                return True  # the take-off's: nothing is lost before the flight
         while time_s >= self._next_burst:
             self._burst_end = self._next_burst + self.burst_s
             self._next_burst = self._burst_end + self._rng.exponential(1.0 / self.burst_rate_hz)
