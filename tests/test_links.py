@@ -706,3 +706,23 @@ def test_what_lands_around_the_start_changes_no_packets_fate():
     assert a[0]  # the take-off's setpoint is never lost: without it no carrier would be ready
     lost = sorted(str(k) for k, ok in a.items() if not ok)
     assert 5 <= len(lost) <= 14, lost  # measured 8 of the 32 (3 of them requests) at 0.3 loss
+
+
+def test_an_outage_takes_the_setpoints_of_its_instants_wherever_they_land():
+    """In lockstep the streamer runs up to half a second ahead, and at which of the simulation's
+    ticks a setpoint lands is a wall-clock race: an outage takes the setpoints for the instants
+    it covers, however early they arrived."""
+    mav = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+    sps = [mav.set_position_target_local_ned_encode(20 * k, 1, 1, 1, 0, 0.0, 0.0, -100.0, 0, 0, 0, 0, 0, 0, 0, 0).pack(mav)
+           for k in range(1, 1001)]  # 20 s at 50 Hz
+
+    def fates(lead_s: float) -> list[bool]:
+        imp = LinkImpairment(burst_s=0.3, burst_rate_hz=0.5, seed=5)
+        imp.expect_start(0.0)
+        imp.start(0.0)
+        return [imp.passes(max(0.0, 0.02 * k - lead_s), p) for k, p in enumerate(sps, 1)]
+
+    a = fates(0.0)
+    assert a == fates(0.13) == fates(0.5)
+    lost = a.count(False)
+    assert 40 <= lost <= 150, lost  # measured 75: five outages of 15 setpoints in the 20 s

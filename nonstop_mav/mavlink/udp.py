@@ -3,8 +3,8 @@ impairment that degrades a link on purpose (loss, bursts, latency) for tests and
 
 from __future__ import annotations
 
+import bisect
 import hashlib
-import math
 import socket
 import struct
 import sys
@@ -129,7 +129,8 @@ class LinkImpairment:
     Seeded, and the same packets are dropped however the packets interleave: a setpoint's fate
     is drawn from (seed, message, its time_boot_ms), any other message's from (seed, message, its
     payload, how many of that payload came before it), the bursts from a generator of their own
-    on the simulation clock. (A single generator drawn packet by packet made a lockstep flight
+    on the simulation clock, a setpoint meeting the outage of the instant it is for and any other
+    message the outage of its arrival. (A single generator drawn packet by packet made a lockstep flight
     depend on how many heartbeats happened to arrive before the start, a wall-clock accident;
     counting a message's kind rather than its content let a retried arming command that happened
     to arrive after the start decide which of the streamer's later requests were lost.)
@@ -146,8 +147,9 @@ class LinkImpairment:
     flight_from_s: float | None = None  # expect_start(): the time the flight's clock will run from
     _rng: np.random.Generator = field(init=False, repr=False)
     _counts: dict = field(init=False, repr=False, default_factory=dict)
-    _burst_end: float = field(init=False, default=-math.inf)
-    _next_burst: float = field(init=False, default=math.inf)
+    _burst_from: float | None = field(init=False, default=None)  # outages are drawn from this time on
+    _burst_starts: list = field(init=False, repr=False, default_factory=list)  # drawn as far as asked, in order
+    _burst_ends: list = field(init=False, repr=False, default_factory=list)
 
     def __post_init__(self):
         self._rng = np.random.default_rng([self.seed, 1])
@@ -161,13 +163,26 @@ class LinkImpairment:
         flight's, whether it arrives before start() or after (in lockstep the streamer sends
         its first half second ahead while the team takes off, and which of those arrive before
         the start is a wall-clock race)."""
-        self.flight_from_s = time_s
+        self.flight_from_s = self._burst_from = time_s
 
     def start(self, time_s: float) -> None:
         """The flight's clock runs from time_s: from now on packets can be lost."""
         self.started = True
-        if self.burst_s > 0 and self.burst_rate_hz > 0:
-            self._next_burst = time_s + self._rng.exponential(1.0 / self.burst_rate_hz)
+        if self._burst_from is None:
+            self._burst_from = time_s
+
+    def _in_burst(self, t_s: float) -> bool:
+        """Whether an outage covers time t_s: the outages are one Poisson sequence from the
+        flight's start, drawn in order as far as asked, so asking in any order gives the same."""
+        if not (self.burst_s > 0 and self.burst_rate_hz > 0) or self._burst_from is None or t_s < self._burst_from:
+            return False
+        starts, ends = self._burst_starts, self._burst_ends
+        while not starts or starts[-1] <= t_s:
+            begin = (ends[-1] if ends else self._burst_from) + self._rng.exponential(1.0 / self.burst_rate_hz)
+            starts.append(begin)
+            ends.append(begin + self.burst_s)
+        k = bisect.bisect_right(starts, t_s) - 1
+        return k >= 0 and t_s < ends[k]
 
     def _uniform(self, packet: bytes) -> float:
         """A uniform draw in [0, 1) fixed by the seed and the packet's identity."""
@@ -187,14 +202,12 @@ class LinkImpairment:
 
     def passes(self, time_s: float, packet: bytes) -> bool:
         """Whether `packet`, received at time_s, gets through."""
-        if not self.started:
-            stamp_s = _setpoint_stamp_s(packet)
-            if stamp_s is None or self.flight_from_s is None or stamp_s <= self.flight_from_s:
-                return True  # the take-off's: nothing is lost before the flight
-        while time_s >= self._next_burst:
-            self._burst_end = self._next_burst + self.burst_s
-            self._next_burst = self._burst_end + self._rng.exponential(1.0 / self.burst_rate_hz)
-        ok = time_s >= self._burst_end and not (self.loss > 0 and self._uniform(packet) < self.loss)
+        stamp_s = _setpoint_stamp_s(packet)
+        if not self.started and (stamp_s is None or self.flight_from_s is None or stamp_s <= self.flight_from_s):
+            return True  # the take-off's: nothing is lost before the flight
+        # a setpoint meets the outage of the instant it is for: in lockstep the streamer runs
+        # ahead, and at which of the simulation's ticks it lands is a wall-clock race
+        ok = not self._in_burst(time_s if stamp_s is None else stamp_s) and not (self.loss > 0 and self._uniform(packet) < self.loss)
         if ok:
             self.passed += 1
         else:
