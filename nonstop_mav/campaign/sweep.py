@@ -124,6 +124,11 @@ def stored_rows(out: Path) -> dict[int, dict]:
     return rows
 
 
+def _flown(out: Path, runs: int) -> dict[int, dict]:
+    """The stored rows of runs 0..runs-1 that need no flight again (a failed run is flown again)."""
+    return {k: r for k, r in stored_rows(out).items() if k < runs and r["status"] != "failed"}
+
+
 def _number_or_none(v) -> bool:
     return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
 
@@ -155,7 +160,7 @@ def _cluster_while_planning(opts: SweepOptions, out: Path, runs: int):
     started: list[Future] = []
 
     def checked() -> None:
-        if len([k for k, r in stored_rows(out).items() if k < runs and r["status"] != "failed"]) >= runs:
+        if len(_flown(out, runs)) >= runs:
             return
         if opts.scheduler is not None:
             done: Future = Future()
@@ -195,7 +200,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     except BaseException:
         _close(background())
         raise
-    done = {k: r for k, r in stored_rows(out).items() if k < opts.runs and r["status"] != "failed"}
+    done = _flown(out, opts.runs)
     todo = [k for k in range(opts.runs) if k not in done]
     say(f"sweep {m.name}: {opts.runs} runs of {spec.flight_s(plan.orbit.period_s):.0f} s; "
         f"{len(done)} stored, {len(todo)} to fly")
@@ -232,9 +237,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _close((client, cluster))
     wall = time.perf_counter() - t0
     rows = [r for k, r in sorted(stored_rows(out).items()) if k < opts.runs]
     write_table(rows, out / "results.csv")

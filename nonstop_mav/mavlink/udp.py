@@ -144,10 +144,9 @@ class LinkImpairment:
     dropped: int = 0
     passed: int = 0
     started: bool = False
-    flight_from_s: float | None = None  # expect_start(): the time the flight's clock will run from
+    flight_from_s: float | None = None  # the time the flight's clock runs from (expect_start, or start)
     _rng: np.random.Generator = field(init=False, repr=False)
     _counts: dict = field(init=False, repr=False, default_factory=dict)
-    _burst_from: float | None = field(init=False, default=None)  # outages are drawn from this time on
     _burst_starts: list = field(init=False, repr=False, default_factory=list)  # drawn as far as asked, in order
     _burst_ends: list = field(init=False, repr=False, default_factory=list)
 
@@ -163,32 +162,33 @@ class LinkImpairment:
         flight's, whether it arrives before start() or after (in lockstep the streamer sends
         its first half second ahead while the team takes off, and which of those arrive before
         the start is a wall-clock race)."""
-        self.flight_from_s = self._burst_from = time_s
+        self.flight_from_s = time_s
 
     def start(self, time_s: float) -> None:
         """The flight's clock runs from time_s: from now on packets can be lost."""
         self.started = True
-        if self._burst_from is None:
-            self._burst_from = time_s
+        if self.flight_from_s is None:
+            self.flight_from_s = time_s
 
     def _in_burst(self, t_s: float) -> bool:
         """Whether an outage covers time t_s: the outages are one Poisson sequence from the
         flight's start, drawn in order as far as asked, so asking in any order gives the same."""
-        if not (self.burst_s > 0 and self.burst_rate_hz > 0) or self._burst_from is None or t_s < self._burst_from:
+        if not (self.burst_s > 0 and self.burst_rate_hz > 0) or self.flight_from_s is None or t_s < self.flight_from_s:
             return False
         starts, ends = self._burst_starts, self._burst_ends
         while not starts or starts[-1] <= t_s:
-            begin = (ends[-1] if ends else self._burst_from) + self._rng.exponential(1.0 / self.burst_rate_hz)
+            begin = (ends[-1] if ends else self.flight_from_s) + self._rng.exponential(1.0 / self.burst_rate_hz)
             starts.append(begin)
             ends.append(begin + self.burst_s)
         k = bisect.bisect_right(starts, t_s) - 1
         return k >= 0 and t_s < ends[k]
 
-    def _uniform(self, packet: bytes) -> float:
-        """A uniform draw in [0, 1) fixed by the seed and the packet's identity."""
+    def _uniform(self, packet: bytes, setpoint: bool) -> float:
+        """A uniform draw in [0, 1) fixed by the seed and the packet's identity (setpoint: a
+        setpoint's, by its time_boot_ms)."""
         if len(packet) >= 14 and packet[0] == 0xFD:
             msgid = int.from_bytes(packet[7:10], "little")
-            if msgid in SETPOINT_MSGIDS:
+            if setpoint:
                 ident = b"%d:" % msgid + bytes(packet[10:14])
             else:  # its content, and how many of the same content came before it
                 body = b"%d:" % msgid + bytes(packet[10:10 + packet[1]])
@@ -207,7 +207,7 @@ class LinkImpairment:
             return True  # the take-off's: nothing is lost before the flight
         # a setpoint meets the outage of the instant it is for: in lockstep the streamer runs
         # ahead, and at which of the simulation's ticks it lands is a wall-clock race
-        ok = not self._in_burst(time_s if stamp_s is None else stamp_s) and not (self.loss > 0 and self._uniform(packet) < self.loss)
+        ok = not self._in_burst(time_s if stamp_s is None else stamp_s) and not (self.loss > 0 and self._uniform(packet, stamp_s is not None) < self.loss)
         if ok:
             self.passed += 1
         else:
