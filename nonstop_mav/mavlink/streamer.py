@@ -386,10 +386,18 @@ class Streamer:
     def tick_time(self, j: int) -> float:
         return tick_ms(j, self.cfg.rate_hz) / 1000.0
 
+    def _unsent(self, cache: dict) -> dict:
+        """A per-tick cache without the ticks every carrier has sent, nor those more than 512
+        behind the foremost (a carrier that far behind is silent). (Clearing it all made a
+        carrier that lagged behind the others get moves computed again from a controller that
+        had seen more of the load: which carrier lagged was a wall-clock race.)"""
+        done = max(min(self.next_tick), max(self.next_tick) - 512)
+        return {k: v for k, v in cache.items() if k >= done}
+
     def _tick(self, j: int):
         if j not in self._ticks:
             if len(self._ticks) > 4096:
-                self._ticks.clear()
+                self._ticks = self._unsent(self._ticks)
             # Vectorise a block of ticks at once: the targets are evaluated on whole arrays.
             js = np.arange(j, j + 32)
             pos, vel, acc = self.targets.targets(np.array([self.tick_time(k) for k in js]))
@@ -445,7 +453,7 @@ class Streamer:
         when tick j is first sent, so every carrier's setpoint of a tick carries the same move."""
         if j not in self._moves:
             if len(self._moves) > 1024:
-                self._moves.clear()
+                self._moves = self._unsent(self._moves)
             if self.cfg.lockstep:
                 self._feed_load_control(self.tick_time(j))
             d, rate = self.load_control.move_and_rate(np.array([self.tick_time(j)]))
