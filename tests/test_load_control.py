@@ -18,7 +18,9 @@ from nonstop_mav.control import stability as st
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.flight.inprocess import fly_in_process
+from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
 from nonstop_mav.paper.periodic import TWO_PI
+from nonstop_mav.physics.geodesy import GeodeticOrigin
 from nonstop_mav.physics.rotations import R_to_rotvec, rotvec_to_R
 from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
 from nonstop_mav.sim.metrics import load_errors
@@ -342,3 +344,39 @@ def test_a_closed_loop_lockstep_flight_is_the_same_flight_bit_for_bit(n5, tmp_pa
     b = _fly(lossy, tmp_path, "b", 1, load_control="on")[1]
     np.testing.assert_array_equal(a.load_pos_ned_m, b.load_pos_ned_m)
     np.testing.assert_array_equal(a.hook_pos_ned_m, b.hook_pos_ned_m)
+
+
+def test_every_carrier_gets_the_same_move_for_a_tick_however_far_behind_it_runs():
+    """The streamer computes a tick's load move once, when the foremost carrier needs it; a
+    carrier a few ticks behind gets that same move, also past the streamer's cache limits (the
+    cache was cleared whole at 1025 moves, and a lagging carrier got moves computed again from a
+    controller that had learnt more since: a lockstep flight then depended on scheduling)."""
+
+    class Still:
+        n = 2
+
+        def targets(self, t):
+            z = np.zeros((len(t), 2, 3))
+            return z + [0.0, 0.0, -50.0], z + [18.0, 0.0, 0.0], z
+
+    class Learning:  # a controller whose answer changes with everything it was asked before
+        asked = 0
+
+        def move_and_rate(self, t):
+            self.asked += 1
+            return np.full((1, 2, 3), 1e-3 * self.asked), np.zeros((1, 2, 3))
+
+    s = Streamer(Still(), GeodeticOrigin(47.0, 8.0, 400.0), StreamerConfig(["udpout:127.0.0.1:9", "udpout:127.0.0.1:9"]),
+                 log=lambda m: None, load_control=Learning())
+    sent = ([], [])
+    s._send = lambda i, msg: sent[i].append({k: v for k, v in msg.to_dict().items() if k != "target_system"})
+    lag = 4
+    for j in range(3000 + lag):  # 60 s at 50 Hz, carrier 1 four ticks behind carrier 0
+        for i, k in ((0, j), (1, j - lag)):
+            if 0 <= k < 3000:
+                s._send_tick(i, k)
+                s.next_tick[i] = k + 1
+    assert len(sent[0]) == len(sent[1]) == 3000 and sent[0] == sent[1]
+    assert s.load_control.asked == 3000
+    for x in s.socks:
+        x.close()
