@@ -64,6 +64,14 @@ they are computed from the vehicle's state at most this long before the time the
 PHASE_HOLD_PERIOD_S = 0.5
 """PX4: how often the phase hold sets FW_AIRSPD_TRIM. PX4 saves a changed parameter to its
 storage (autosave), so no faster than the hold needs (control/stack.py PathPhaseHold)."""
+LOCKSTEP_NAP_FRACTION = 0.4
+"""Lockstep: after sending, the streamer sleeps while the vehicles' clock runs about this
+fraction of the lead (at its measured pace, at most LOCKSTEP_NAP_MAX_S) instead of waking at
+every telemetry datagram. Two 3-period n5 flights at once on two cores took 5.83 s a run waking
+at every datagram (about 270 times a wall second), 5.45 s napping (a flight alone 5.08 s either
+way): each wake preempted a flight's simulation and cost it more than the streamer's own work.
+The flight is the same either way: in lockstep its ticks go by the vehicles' clock."""
+LOCKSTEP_NAP_MAX_S = 0.02
 APM_TYPE_MASK = 0b00000111  # SET_ATTITUDE_TARGET: body rates ignored; attitude and thrust used
 
 
@@ -181,6 +189,8 @@ class Streamer:
             self._load_half: dict[int, dict] = {}  # time_boot_ms -> the messages of one output so far
             self._load_pending: list[tuple] = []  # lockstep: measurements received, not yet due
         self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pace_from = (0.0, 0.0)  # lockstep: (wall, vehicles' clock) the pace is measured from
+        self._pace = 0.0  # lockstep: the vehicles' clock's pace (s a wall second; 0: not known yet)
         self.controlling = False  # every carrier accepted control (the phase hold runs from then)
 
     # --- plumbing
@@ -581,6 +591,7 @@ class Streamer:
                     while self.tick_time(self.next_tick[i]) <= limit:
                         self._send_tick(i, self.next_tick[i])
                         self.next_tick[i] += 1
+                self._nap()
                 self._receive(0.005)
             else:
                 if t == 0.0:
@@ -602,6 +613,20 @@ class Streamer:
             self.report.load_control = self.load_control.summary()
         if self.wind_watch is not None:
             self.report.wind_watch = self.wind_watch.summary()
+
+    def _nap(self) -> None:
+        """Lockstep: sleep while the vehicles' clock runs LOCKSTEP_NAP_FRACTION of the lead, at
+        its pace over the last 0.2 wall seconds or more (the clock steps with the telemetry, a
+        tenth of a second of flight at a time: a shorter window mostly sees no step, or one)."""
+        w, t = time.perf_counter(), self.now()
+        w0, t0 = self._pace_from
+        if t0 <= 0.0:
+            self._pace_from = (w, t)  # from when the clock runs
+        elif w - w0 >= 0.2:
+            self._pace = (t - t0) / (w - w0)  # simulated seconds per wall second
+            self._pace_from = (w, t)
+        if self._pace > 0.0:
+            time.sleep(min(LOCKSTEP_NAP_MAX_S, LOCKSTEP_NAP_FRACTION * self.lead_s / self._pace))
 
     def _watch_links(self) -> None:
         t = self.now()
