@@ -23,7 +23,7 @@ from _args import MISSIONS, mission_name
 
 from nonstop_mav.campaign.runs import run_one
 from nonstop_mav.campaign.spec import DEFAULT_FACTORS, load_spec
-from nonstop_mav.campaign.sweep import _prepare, stored_rows
+from nonstop_mav.campaign.sweep import _prepare
 
 
 def _fly(store: str, spec_path: str, runs: int, out) -> None:
@@ -32,8 +32,8 @@ def _fly(store: str, spec_path: str, runs: int, out) -> None:
     got = []
     for k in range(runs):
         t0 = time.perf_counter()
-        run_one(store, spec, k)
-        got.append((time.perf_counter() - t0, stored_rows(Path(store))[k]["cpu_s"]))
+        row = run_one(store, spec, k)
+        got.append((time.perf_counter() - t0, row["cpu_s"]))
     out.put(got[1:])
 
 

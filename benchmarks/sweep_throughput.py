@@ -1,10 +1,11 @@
 """Campaign throughput: the same runs of one campaign flown one after another in this process,
 then as a `sweep` on a local Dask cluster (one worker per core); prints runs per hour of each
 (from the mission file to the table and plot: planning and products count both ways) and
-their ratio, measured in this one run, and checks that both gave the same figures. Also the CPU a run costs (its flight and its
-streamer process, from the rows) and how many cores each way keeps busy: a flight one after
-another already keeps its streamer on a second core, so no sweep can beat it by more than
-cores x (serial wall per run) / (CPU per run); that bound is printed.
+their ratio, measured in this one run, and checks that both gave the same figures. Also the
+CPU a run costs (its flight and its streamer process, from the rows) and how many cores each
+way keeps busy: a flight one after another already keeps its streamer on a second core, so no
+sweep can beat it by more than cores x (serial wall per run) / (CPU per run); that bound is
+printed.
 
     python benchmarks/sweep_throughput.py [--mission missions/n5.yaml] [--runs 40] [--periods 5]
 """
@@ -24,8 +25,7 @@ from fly_speed import bare_jsbsim_rtf  # benchmarks/ is on the path of a script 
 
 from nonstop_mav.campaign.runs import FIGURES, run_one
 from nonstop_mav.campaign.spec import DEFAULT_FACTORS, load_spec
-from nonstop_mav.campaign.sweep import SweepOptions, _prepare, stored_rows, sweep, varied_factors, write_table
-from nonstop_mav.plots import plot_sweep
+from nonstop_mav.campaign.sweep import SweepOptions, _prepare, stored_rows, sweep, write_products
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -73,9 +73,7 @@ def main() -> None:
         for k in range(a.runs):
             run_one(str(serial), spec, k)
             print(f"serial: {k + 1}/{a.runs} runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-        rows = [r for _, r in sorted(stored_rows(serial).items())]  # the sweep's products too
-        write_table(rows, serial / "results.csv")
-        plot_sweep(rows, varied_factors(spec), serial / "sweep.png", f"{a.runs} runs")
+        write_products(serial, spec, a.runs, Path(a.mission).stem)  # the sweep's table and plot too
         t_serial = time.perf_counter() - t0
         par = Path(tmp) / "dask"
         t0 = time.perf_counter()

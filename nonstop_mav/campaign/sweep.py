@@ -239,12 +239,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         finally:
             _close((client, cluster))
     wall = time.perf_counter() - t0
-    rows = [r for k, r in sorted(stored_rows(out).items()) if k < opts.runs]
-    write_table(rows, out / "results.csv")
-    plot = None
-    if rows:
-        plot = out / "sweep.png"
-        plot_sweep(rows, varied_factors(spec), plot, f"{m.name}: {len(rows)} runs")
+    rows, plot = write_products(out, spec, opts.runs, m.name)
     worst = worst_runs(rows)
     counts = _counts(rows)
     summary = {
@@ -258,6 +253,17 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         "files": {"table": str(out / "results.csv"), "plot": None if plot is None else str(plot), "store": str(out)},
     }
     return summary
+
+
+def write_products(out: Path, spec: SweepSpec, runs: int, name: str) -> tuple[list[dict], Path | None]:
+    """results.csv and sweep.png of the stored runs 0..runs-1; (their rows in run order, the
+    plot's path or None when no run is stored)."""
+    rows = [r for k, r in sorted(stored_rows(out).items()) if k < runs]
+    write_table(rows, out / "results.csv")
+    if not rows:
+        return rows, None
+    plot_sweep(rows, varied_factors(spec), out / "sweep.png", f"{name}: {len(rows)} runs")
+    return rows, out / "sweep.png"
 
 
 def _counts(rows) -> dict[str, int]:
