@@ -112,10 +112,14 @@ _TERMINATED = False
 
 
 def _on_sigterm(signum, frame):
-    """SIGTERM ends a flight as Ctrl-C does (summary, logs, the streamer stopped), exit 143."""
+    """SIGTERM ends a flight as Ctrl-C does (summary, logs, the streamer stopped), exit 143: it
+    calls whatever handles SIGINT now (the flight loop's, which ends it between two steps)."""
     global _TERMINATED
     _TERMINATED = True
-    raise KeyboardInterrupt
+    on_int = signal.getsignal(signal.SIGINT)
+    if not callable(on_int):
+        raise KeyboardInterrupt
+    on_int(signal.SIGINT, frame)
 
 
 def _check_clock_args(args: argparse.Namespace) -> None:

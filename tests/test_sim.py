@@ -1,6 +1,7 @@
 """Load and cable dynamics: conservation laws, statics, slack, step convergence, the paper's
 own simulation reproduced, and the coupled flight with JSBSim carriers."""
 
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,31 @@ def test_free_load_conserves_energy_and_momentum():
     np.testing.assert_allclose(p1, p0, atol=1e-15)
     np.testing.assert_allclose(rec.load.pos_ned_m, st.vel_ned_mps * 3.0, rtol=1e-12)
     assert sim.events.slack_events == 0 and np.all(rec.tension_n == 0)
+
+
+def test_ctrl_c_ends_the_flight_between_two_steps_with_every_observer_and_column_complete():
+    """A SIGINT that arrives inside a step (here: in the first observer of step 40) ends the flight
+    after that step: the second observer saw it too, every log column has one row per step, and
+    the default handler is back. Raised mid-step (the old loop), the second observer missed
+    step 40 and a Ctrl-C in the recorder left its columns of unequal lengths."""
+    seen = {"first": 0, "second": 0}
+
+    def first(rec):
+        seen["first"] += 1
+        if seen["first"] == 40:
+            signal.raise_signal(signal.SIGINT)  # its handler runs here, inside the step
+
+    def second(rec):
+        seen["second"] += 1
+
+    load = LoadParams(2.0, np.diag([0.3, 0.5, 0.9]))
+    b = np.array([[1.0, 0, 0], [-0.5, 0.8, 0], [-0.5, -0.8, 0]])
+    hooks = b + np.array([0.0, 0.0, -2.0])
+    log, _ = anchored(b, hooks, load, CableSpec(np.full(3, 2.0), 5000.0, 1.0), 1000, observers=(first, second))
+    assert log.interrupted
+    assert seen == {"first": 40, "second": 40}
+    assert {len(log.time_s), len(log.load_pos_ned_m), len(log.tension_n), len(log.airspeed_mps)} == {41}  # the start and 40 steps
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_hanging_load_settles_to_the_analytic_static_tensions():

@@ -10,7 +10,10 @@ MAVLink flights of `nonstop-mav fly` (flight.host.MavlinkFleet). Observers see e
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -62,18 +65,36 @@ def simulate(fleet: Fleet, load_sim: LoadSim, start: Start, duration_s: float, *
     recorder.add(rec)
     interrupted = False
     try:
-        for _ in range(int(round(duration_s / load_sim.dt_s))):
-            rec = load_sim.advance(fleet.step(load_sim.time_s, load_sim.hook_forces()))
-            recorder.add(rec)
-            for observe in observers:
-                observe(rec)
-            if stop is not None and stop():
-                interrupted = True
-                break
-    except KeyboardInterrupt:
+        with _interrupts_between_steps() as pending:
+            for _ in range(int(round(duration_s / load_sim.dt_s))):
+                rec = load_sim.advance(fleet.step(load_sim.time_s, load_sim.hook_forces()))
+                recorder.add(rec)
+                for observe in observers:
+                    observe(rec)
+                if pending or (stop is not None and stop()):
+                    interrupted = True
+                    break
+    except KeyboardInterrupt:  # a SIGINT handler not ours to take over
         interrupted = True
     ev = load_sim.events
     return recorder.log(ev.slack_events, ev.retension_events, targets, interrupted)
+
+
+@contextlib.contextmanager
+def _interrupts_between_steps():
+    """Ctrl-C ends the loop after the step it arrives in, never inside one: a KeyboardInterrupt
+    raised mid-step left the recorder's columns of unequal lengths, and `fly` then died with a
+    traceback instead of its interrupted summary (seen once in CI). Yields a list that is
+    non-empty once the signal came. Only the main thread's default handler is taken over."""
+    pending: list[int] = []
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield pending
+        return
+    signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    try:
+        yield pending
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def simulate_orbit(orbit: Orbit, load: LoadParams, fleet: Fleet, duration_s: float, *, substeps: int | None = None,
