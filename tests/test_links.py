@@ -38,7 +38,7 @@ from nonstop_mav.mavlink.conventions import (
     new_parser,
     px4_main_sub,
 )
-from nonstop_mav.mavlink.signing import new_key, sign_outgoing, write_key
+from nonstop_mav.mavlink.signing import Verifier, new_key, pack_next, pack_wire, sign_outgoing, timestamp_now, write_key
 from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
 from nonstop_mav.mavlink.udp import LinkImpairment, UdpSocket
 from nonstop_mav.mission import load_mission
@@ -132,6 +132,41 @@ def test_every_hijack_attempt_is_refused_and_changes_nothing(n5_plan, baseline, 
         assert s[k] == baseline[k], k
     assert s["status"] == "ok" and s["final_modes"] == ["OFFBOARD"] * 5 and s["final_companion_modes"] == ["LINK"] * 5
     assert s["link_losses"] == [] and s["streamer"]["status"] == "ok"
+
+
+def test_frames_packed_without_pymavlink_objects_are_pymavlinks_bytes():
+    """pack_wire (the streamer's setpoints, the carriers' telemetry) gives the bytes pymavlink
+    packs, signed and unsigned, over a sequence-number wrap, with payloads whose trailing bytes
+    are zero (MAVLink 2 cuts them; one byte stays of an all-zero payload); pymavlink parses them
+    and their signatures check."""
+    rng = np.random.default_rng(7)
+    _, key = new_key()
+    for signed in (True, False):
+        ours, theirs, reader = new_parser(3, 1), new_parser(3, 1), new_parser(200, 1)
+        if signed:
+            for m in (ours, theirs):
+                sign_outgoing(m, key, 13)
+                m.signing.timestamp = timestamp_now() + 3_000_000  # 30 s ahead: keep_clock leaves it be
+        ours.seq = theirs.seq = 250
+        check = Verifier(key if signed else None)
+        for k in range(300):
+            name = ("SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT", "LOCAL_POSITION_NED")[k % 3]
+            cls = mavlink2.mavlink_map[getattr(mavlink2, "MAVLINK_MSG_ID_" + name)]
+            fields = {}
+            for f, ty in zip(cls.fieldnames, cls.fieldtypes):
+                if k % 7 == 0 or (k % 5 == 0 and f in cls.ordered_fieldnames[-3:]):
+                    fields[f] = 0  # zero tails and all-zero payloads
+                elif ty == "float":
+                    fields[f] = float(np.float32(rng.normal(0, 300)))
+                else:
+                    bits = int(ty[4:-2]) if ty.startswith("uint") else int(ty[3:-2])
+                    fields[f] = int(rng.integers(0, 2 ** (bits - 1)))
+            got = pack_wire(ours, cls, tuple(fields[f] for f in cls.ordered_fieldnames))
+            want = pack_next(theirs, cls(**fields))
+            assert got == want, (signed, k, name)
+            (msg,) = reader.parse_buffer(got)
+            assert msg.get_type() == name and check.check(msg.get_msgbuf(), 3, 1) is None
+        assert ours.seq == theirs.seq == (250 + 300) % 256 and ours.signing.timestamp == theirs.signing.timestamp
 
 
 def test_streamer_trusts_only_signed_plausible_clocks():

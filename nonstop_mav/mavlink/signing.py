@@ -23,6 +23,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as _v20
+
 from ..errors import InputError
 from ..files import read_text
 
@@ -103,6 +105,40 @@ def pack_next(mav, msg) -> bytes:
     packet = msg.pack(mav)
     mav.seq = (mav.seq + 1) % 256
     return packet
+
+
+_HEADER = struct.Struct("<BBBBBBBHB")
+_SIGN_HEAD = struct.Struct("<BIH")  # link id, the timestamp's low 32 and high 16 bits
+_crc16 = getattr(_v20, "mcrf4xx", None)  # pymavlink's CRC-16/MCRF4XX (fastcrc), when it has one
+
+
+def _x25(data: bytes) -> int:
+    if _crc16 is not None:
+        return _crc16(data, 0xFFFF)
+    c = _v20.x25crc(data)
+    return c.crc
+
+
+def pack_wire(mav, cls, values: tuple) -> bytes:
+    """The bytes pack_next(mav, cls(...)) gives for a message of pymavlink class cls whose field
+    values are given in wire order (cls.ordered_fieldnames), without building the message
+    object: MAVLink 2 with its trailing zeros cut, the CRC with the message's extra byte, and
+    the signature when mav signs. A fifth of pymavlink's time for a lockstep setpoint; the
+    frames are the same bytes (tests/test_signing.py)."""
+    keep_clock(mav)
+    payload = cls.unpacker.pack(*values).rstrip(b"\0") or b"\0"
+    sg = mav.signing
+    signed = sg.sign_outgoing
+    frame = _HEADER.pack(0xFD, len(payload), 1 if signed else 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                         cls.id & 0xFFFF, cls.id >> 16) + payload
+    frame += _x25(frame[1:] + bytes((cls.crc_extra,))).to_bytes(2, "little")
+    if signed:
+        ts = sg.timestamp
+        frame += _SIGN_HEAD.pack(sg.link_id, ts & 0xFFFFFFFF, (ts >> 32) & 0xFFFF)
+        frame += hashlib.sha256(sg.secret_key + frame).digest()[:6]
+        sg.timestamp = ts + 1
+    mav.seq = (mav.seq + 1) % 256
+    return frame
 
 
 @dataclass

@@ -47,7 +47,7 @@ from .conventions import (
     tick_ms,
 )
 from .dialects import dialect as get_dialect
-from .signing import Verifier, pack_next, sign_outgoing
+from .signing import Verifier, pack_next, pack_wire, sign_outgoing
 from .udp import UdpSocket
 
 M = mavlink2
@@ -415,7 +415,9 @@ class Streamer:
                 self._ticks[int(k)] = (pos[k_i], vel[k_i], acc[k_i])
         return self._ticks[j]
 
-    def _setpoint_msg(self, i: int, j: int):
+    def _setpoint_frame(self, i: int, j: int) -> bytes:
+        """Carrier i's setpoint for tick j, packed for the wire (position targets without a
+        pymavlink message object: signing.pack_wire)."""
         pos, vel, acc = self._tick(j)
         p, v, a = pos[i], vel[i], acc[i]
         if self.load_control is not None:
@@ -423,17 +425,17 @@ class Streamer:
             p, v = p + d[i], v + rate[i]
         ms = tick_ms(j, self.cfg.rate_hz)
         if self.d.setpoints == "attitude":
-            return self._attitude_msg(i, j, ms, p, v, a)
+            return pack_next(self.mav, self._attitude_msg(i, j, ms, p, v, a))
         if self.d.setpoints == "path" and self.controlling:  # PX4: the learnt height lag added
             p = p + np.array([0.0, 0.0, self.stack[i].altitude_offset_m(self.tick_time(j))])
         mask = IGNORE_YAW | IGNORE_YAW_RATE
         if self.cfg.frame == "global":
             lat, lon, alt = ned_to_geodetic(self.origin, p)
-            return self.mav.set_position_target_global_int_encode(
-                ms, carrier_sysid(i), 1, M.MAV_FRAME_GLOBAL_INT, mask, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
-                float(alt), *map(float, v), *map(float, a), 0.0, 0.0)
-        return self.mav.set_position_target_local_ned_encode(ms, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED, mask, *map(float, p),
-                                                             *map(float, v), *map(float, a), 0.0, 0.0)
+            return pack_wire(self.mav, M.MAVLink_set_position_target_global_int_message,
+                             (ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), float(alt), *v.tolist(), *a.tolist(),
+                              0.0, 0.0, mask, carrier_sysid(i), 1, M.MAV_FRAME_GLOBAL_INT))
+        return pack_wire(self.mav, M.MAVLink_set_position_target_local_ned_message,
+                         (ms, *p.tolist(), *v.tolist(), *a.tolist(), 0.0, 0.0, mask, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED))
 
     def _attitude_msg(self, i: int, j: int, ms: int, p, v, a):
         """ArduPlane: SET_ATTITUDE_TARGET of the companion guidance for tick j, from the
@@ -476,7 +478,7 @@ class Streamer:
             return
         if self.d.setpoints == "path" and self.controlling:
             self._phase_hold(i, j)
-        self._send(i, self._setpoint_msg(i, j))
+        self.socks[i].send(self._setpoint_frame(i, j))
         self.report.setpoints_sent[i] += 1
 
     # --- phases
