@@ -462,6 +462,55 @@ def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path
         assert not stat.exists() or stat.read_text().split(")")[-1].split()[0] == "Z", f"process {k} outlived fly"
 
 
+def descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        kids = children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
+def test_a_lockstep_flight_killed_outright_takes_its_streamer_and_fork_server_along(tmp_path):
+    """SIGKILL to a lockstep fly (the OOM killer, a sweep worker killed): its vehicles' clock
+    stops, yet its streamer ends and then the fork server it was forked from; before, the
+    streamer (watching only its parent, the fork server) streamed on for ever and held the
+    server alive."""
+    d = ideal_yaml(ROOT / "missions" / "n5.yaml")
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
+    mf = tmp_path / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
+                          "--quiet", "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    try:
+        t0 = time.time()
+        part = out / ".flight.tlog.part"
+        while not (part.exists() and part.stat().st_size > 50_000) and time.time() - t0 < 60:
+            time.sleep(0.1)
+        left = descendants(p.pid)
+        assert len(left) >= 2  # the fork server and the streamer, at least
+        p.kill()
+        p.wait(timeout=10)
+        t_kill = time.time()
+        while time.time() - t_kill < 10:
+            left = [k for k in left if Path(f"/proc/{k}/stat").exists()
+                    and Path(f"/proc/{k}/stat").read_text().split(")")[-1].split()[0] != "Z"]
+            if not left:
+                break
+            time.sleep(0.1)
+        print(f"the flight's processes gone {time.time() - t_kill:.2f} s after SIGKILL")
+    finally:
+        if p.poll() is None:
+            p.kill()
+        for k in descendants(p.pid) + left:
+            try:
+                os.kill(k, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    assert not left, f"processes {left} outlived the killed flight"
+
+
 @pytest.mark.parametrize("args, says", [
     (["--out", "/proc/nonstop-mav"], "--out /proc/nonstop-mav: cannot create directory"),
     (["--out", "EXISTING"], "exists and is not a directory"),

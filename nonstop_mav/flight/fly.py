@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import multiprocessing as mp
+import os
 import queue
 import sys
 import time
@@ -391,7 +392,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                           load_latency_s=m.load_sensors.latency_s, dialect=dialect, wind_replan=opts.wind_replan,
                           wind_budget_s=opts.wind_budget_s)
     proc = ctx.Process(target=run_streamer_process, args=(plan, scfg, results, stop, failsafe),
-                       kwargs={"quiet": not opts.streamer_log}, daemon=True)
+                       kwargs={"quiet": not opts.streamer_log, "owner_pid": os.getpid()}, daemon=True)
     fleet.controller_alive = proc.is_alive
     load_sim = team_load_sim(m, orbit, fleet.dt_s, w, wind, seed, duration)
     watch = StreamerWatch(proc, fleet, say)

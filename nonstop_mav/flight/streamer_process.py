@@ -3,11 +3,11 @@
 Plans are the planner's and the streamer is the MAVLink layer's, which knows none: this is
 where the two meet (the orbit is the streamer's TargetSource, the team's safe action its
 LoweredTargets). The process ends with the flight: when told to, when its parent dies (Linux:
-the kernel's parent-death signal; elsewhere a check of its parent's id), and on SIGTERM (its
-report still sent if it can be within TERM_GRACE_S: a batch system or `timeout` signals the
-whole group, and the flight waits for it). Its
-parent is the flight (spawn) or multiprocessing's fork server (forkserver), which exits when the
-flight does.
+the kernel's parent-death signal; elsewhere a check of its parent's id), when the flight's
+process is gone, and on SIGTERM (its report still sent if it can be within TERM_GRACE_S: a
+batch system or `timeout` signals the whole group, and the flight waits for it). Its parent is
+the flight (spawn) or multiprocessing's fork server (forkserver), which exits once the flight
+and every child it forked have.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import ctypes
 import dataclasses
 import os
 import resource
+import select
 import signal
 import sys
 import threading
@@ -44,14 +45,41 @@ def _die_with_parent() -> None:
 
 
 class _Stop:
-    """is_set(): the flight said stop, SIGTERM came, or the parent is gone (this process was re-parented)."""
+    """is_set(): the flight said stop, SIGTERM came, the parent is gone (this process was
+    re-parented), or the flight's process is gone. The last matters under the fork server: it is
+    this process's parent, and it lives on while this process does (each child holds the
+    server's liveness pipe), so a streamer whose flight was killed in lockstep, its vehicles'
+    clock stopped, streamed on for ever and kept the server alive (seen with a killed sweep
+    worker)."""
 
-    def __init__(self, event, parent_pid: int):
+    def __init__(self, event, parent_pid: int, owner_pid: int | None = None):
         self.event, self.parent_pid = event, parent_pid
         self.terminated = False
+        self.owner_pid = owner_pid
+        self.owner_fd = None  # a pidfd: readable once the owner has exited (no pid reuse to fear)
+        if owner_pid is not None and hasattr(os, "pidfd_open"):
+            try:
+                self.owner_fd = os.pidfd_open(owner_pid)
+            except ProcessLookupError:
+                self.terminated = True
+            except OSError:  # a kernel without pidfds: its pid is polled instead
+                pass
+
+    def owner_gone(self) -> bool:
+        if self.owner_fd is not None:
+            return bool(select.select([self.owner_fd], [], [], 0)[0])
+        if self.owner_pid is None:
+            return False
+        try:
+            os.kill(self.owner_pid, 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:
+            pass
+        return False
 
     def is_set(self) -> bool:
-        return self.terminated or self.event.is_set() or os.getppid() != self.parent_pid
+        return self.terminated or self.event.is_set() or os.getppid() != self.parent_pid or self.owner_gone()
 
     def on_sigterm(self, *_) -> None:
         """Stop streaming and send the report; exit 143 regardless once TERM_GRACE_S has passed
@@ -101,7 +129,7 @@ def stack_adapters(plan, dialect: str) -> list | None:
 
 
 def run_streamer_process(plan, cfg: StreamerConfig, result_queue, stop_event, failsafe: FailsafeConfig | None = None,
-                         ready_event=None, quiet: bool = False) -> None:
+                         ready_event=None, quiet: bool = False, owner_pid: int | None = None) -> None:
     """Entry point of the streamer process; its report goes back on result_queue.
 
     plan: the Plan flown, pickled across by multiprocessing (about 20 kB for n5). Reading back
@@ -112,10 +140,11 @@ def run_streamer_process(plan, cfg: StreamerConfig, result_queue, stop_event, fa
     Ctrl-C reaches the whole process group; the flight decides, and stops this process through
     stop_event, so the report still comes back. failsafe: the companions' rule, which the
     streamer follows when it loses a carrier (None: no companions). quiet: no lines on stderr
-    (what it saw is in its report all the same).
+    (what it saw is in its report all the same). owner_pid: the flight's process, whose end
+    ends this one (None: only the parent is watched).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    stop = _Stop(stop_event, os.getppid())
+    stop = _Stop(stop_event, os.getppid(), owner_pid)
     signal.signal(signal.SIGTERM, stop.on_sigterm)
     _die_with_parent()
     try:
