@@ -26,7 +26,7 @@ ALLOWED = {
     "plots": {"mission", "planner", "sim"},
     "control": {"physics", "paper", "planner", "carriers.autopilot"},  # stack: a companion flies the autopilot's law
     "flight": {"physics", "carriers", "control", "mavlink", "mission", "planner", "plots", "sim", "errors", "files"},
-    "campaign": {"carriers.models", "physics", "flight", "mission", "planner", "plots", "errors", "files"},
+    "campaign": {"carriers.models", "carriers.jsbsim_carrier", "physics", "flight", "mission", "planner", "plots", "errors", "files"},
     "cli": {"campaign", "carriers.factory", "flight", "mission", "mavlink.conventions", "mavlink.dialects", "mavlink.signing",
             "mavlink.streamer", "planner", "plots", "errors", "__init__"},
     "__main__": {"cli"},

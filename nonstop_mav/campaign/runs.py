@@ -20,9 +20,11 @@ import threading
 import time
 from pathlib import Path
 
+from ..carriers.jsbsim_carrier import airframe_model
 from ..carriers.models import TrimError
 from ..files import atomic_writer
-from ..flight.fly import FlyOptions, LinkSpec, fly
+from ..flight.fly import FlyOptions, LinkSpec, fly, streamer_context
+from ..mission import load_mission
 from ..planner.plan import Plan
 from ..planner.plan_file import load_plan
 from .spec import SweepSpec, draw_run
@@ -67,6 +69,22 @@ def write_row(store: Path, row: dict) -> None:
         json.dump(row, f)
 
 
+def warm_worker(mission_path: str) -> str | None:
+    """Before a worker's first run: start the streamer's fork server (it imports the package:
+    0.86 s here) and measure the mission's airframe model (0.14 s), which a worker's first
+    flight otherwise spends while it flies (that run took 1.35 s longer than the next; warmed,
+    0.28 s). A local sweep runs this on every worker while the client plans. None, or why it
+    could not (the runs then find out for themselves)."""
+    try:
+        p = streamer_context().Process(target=os.getpid)
+        p.start()
+        p.join()
+        airframe_model(load_mission(mission_path).aircraft.model)
+    except Exception as e:  # noqa: BLE001 - a warm-up that fails costs its runs time, not their result
+        return f"{type(e).__name__}: {e}"
+    return None
+
+
 def _attempt(store: Path, k: int) -> int:
     """Count this attempt of run k (1 for the first) in the store."""
     path = store / "runs" / f"{k:06d}.attempts"
@@ -76,10 +94,24 @@ def _attempt(store: Path, k: int) -> int:
     return n
 
 
-def _maybe_die(k: int, attempt: int) -> None:
+KILL_AFTER_TLOG_BYTES = 4096
+"""Fault injection (tests): a run named in KILL_ENV kills its worker on its first attempt once
+its flight's .tlog has this many bytes (the carriers are flying), so the kill lands mid-flight
+however fast the worker starts the run."""
+
+
+def _maybe_die(k: int, attempt: int, fdir: Path) -> None:
     kill = {int(x) for x in os.environ.get(KILL_ENV, "").split(",") if x.strip()}
-    if attempt == 1 and k in kill:
-        threading.Timer(1.0, lambda: os._exit(137)).start()
+    if attempt != 1 or k not in kill:
+        return
+
+    def watch() -> None:
+        part = fdir / ".flight.tlog.part"
+        for _ in range(12000):  # a minute
+            if part.exists() and part.stat().st_size >= KILL_AFTER_TLOG_BYTES:
+                os._exit(137)
+            time.sleep(0.005)
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def row_of(k: int, attempt: int, values: dict, s: dict, cpu_s: float | None = None) -> dict:
@@ -110,8 +142,8 @@ def run_one(store: str, spec: SweepSpec, k: int, keep_files: bool = False, out: 
     plan = campaign_plan(store_p)
     draw = draw_run(spec, plan.mission, plan.orbit.b_frd_m, k)
     attempt = _attempt(store_p, k) if out is None else 0
-    _maybe_die(k, attempt)
     fdir = Path(out) if out is not None else store_p / "runs" / f"{k:06d}"
+    _maybe_die(k, attempt, fdir)
     # a route's run flies the whole route (its own length) unless the sweep gives duration_s
     flight_s = None if plan.route is not None and spec.duration_s is None else spec.flight_s(plan.orbit.period_s)
     opts = FlyOptions(duration_s=flight_s, lockstep=True, gcs=None, out=fdir,

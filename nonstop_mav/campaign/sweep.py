@@ -38,7 +38,7 @@ from ..mission import load_mission
 from ..planner.plan_file import save_plan
 from ..planner.route import plan_mission
 from ..plots import plot_sweep
-from .runs import FIGURES, run_one, write_row
+from .runs import FIGURES, run_one, warm_worker, write_row
 from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec
 
 
@@ -138,7 +138,9 @@ def replay_command(mission_path, spec_path, out, k: int) -> str:
     return f"nonstop-mav sweep {shlex.quote(str(mission_path))}{spec} --out {shlex.quote(str(out))} --replay {k}"
 
 
-def _cluster(opts: SweepOptions):
+def _cluster(opts: SweepOptions, mission_path: str | Path | None = None):
+    """(client, cluster): the given scheduler's (cluster None), or a local cluster's, whose
+    workers are warmed for mission_path's flights (runs.warm_worker) before it is handed back."""
     if opts.scheduler is not None:
         try:
             return Client(opts.scheduler, timeout="10s"), None
@@ -149,10 +151,13 @@ def _cluster(opts: SweepOptions):
     workers = opts.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None, silence_logs=50)
-    return Client(cluster), cluster
+    client = Client(cluster)
+    if mission_path is not None:
+        client.run(warm_worker, str(Path(mission_path).resolve()))
+    return client, cluster
 
 
-def _cluster_while_planning(opts: SweepOptions, out: Path, runs: int):
+def _cluster_while_planning(opts: SweepOptions, out: Path, runs: int, mission_path: str | Path):
     """(checked, cluster): checked() for _prepare, which starts a local cluster in the background
     (its workers' start-up overlaps the planning) unless the store holds every run
     already, or connects to the given scheduler at once (an address nobody answers is bad input,
@@ -168,7 +173,7 @@ def _cluster_while_planning(opts: SweepOptions, out: Path, runs: int):
             started.append(done)
             return
         pool = ThreadPoolExecutor(1, thread_name_prefix="nonstop-mav-cluster")
-        started.append(pool.submit(_cluster, opts))
+        started.append(pool.submit(_cluster, opts, mission_path))
         pool.shutdown(wait=False)
 
     def cluster():
@@ -194,7 +199,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         raise InputError("--workers: for the local cluster; a scheduler's workers are started with it")
     if opts.workers is not None and not 1 <= opts.workers <= MAX_WORKERS:
         raise InputError(f"--workers: 1 to {MAX_WORKERS}, got {opts.workers}")
-    checked, background = _cluster_while_planning(opts, out, opts.runs)
+    checked, background = _cluster_while_planning(opts, out, opts.runs, mission_path)
     try:
         m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
     except BaseException:
@@ -211,7 +216,7 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     if not todo:
         _close(started)
     else:
-        client, cluster = started or _cluster(opts)
+        client, cluster = started or _cluster(opts, mission_path)
         try:
             say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
                 f"{len(client.scheduler_info()['workers'])} workers")
