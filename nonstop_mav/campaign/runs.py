@@ -23,7 +23,7 @@ from pathlib import Path
 from ..carriers.jsbsim_carrier import airframe_model
 from ..carriers.models import TrimError
 from ..files import atomic_writer
-from ..flight.fly import FlyOptions, LinkSpec, fly, streamer_context
+from ..flight.fly import FlyOptions, LinkSpec, fly, start_fork_server
 from ..mission import load_mission
 from ..planner.plan import Plan
 from ..planner.plan_file import load_plan
@@ -70,15 +70,14 @@ def write_row(store: Path, row: dict) -> None:
 
 
 def warm_worker(mission_path: str) -> str | None:
-    """Before a worker's first run: start the streamer's fork server (it imports the package:
+    """Before a worker's first run: have the streamer's fork server running (a worker forked
+    from the client's server shares it; one spawned starts its own: it imports the package,
     0.86 s here) and measure the mission's airframe model (0.14 s), which a worker's first
     flight otherwise spends while it flies (that run took 1.35 s longer than the next; warmed,
     0.28 s). A local sweep runs this on every worker while the client plans. None, or why it
     could not (the runs then find out for themselves)."""
     try:
-        p = streamer_context().Process(target=os.getpid)
-        p.start()
-        p.join()
+        start_fork_server()
         airframe_model(load_mission(mission_path).aircraft.model)
     except Exception as e:  # noqa: BLE001 - a warm-up that fails costs its runs time, not their result
         return f"{type(e).__name__}: {e}"

@@ -34,6 +34,7 @@ from distributed import Client, LocalCluster, as_completed
 
 from ..errors import InputError
 from ..files import atomic_writer
+from ..flight.fly import start_fork_server
 from ..mission import load_mission
 from ..planner.plan_file import save_plan
 from ..planner.route import plan_mission
@@ -146,8 +147,13 @@ def _cluster(opts: SweepOptions, mission_path: str | Path | None = None):
             return Client(opts.scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as e:
             raise InputError(f"--scheduler {opts.scheduler!r}: no Dask scheduler answers ({e})") from None
+    # Workers forked from the streamer's fork server (started here, in the client) rather than
+    # spawned: each starts with the package imported and flies its streamers from that same
+    # server, instead of importing everything twice (itself, then a server of its own).
+    method = "forkserver" if start_fork_server() else "spawn"
     dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 1,
-                     "distributed.logging.distributed": "error", **WORKER_QUIET})
+                     "distributed.logging.distributed": "error", "distributed.worker.multiprocessing-method": method,
+                     **WORKER_QUIET})
     workers = opts.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None, silence_logs=50)

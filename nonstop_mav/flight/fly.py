@@ -330,6 +330,19 @@ def streamer_context():
     return mp.get_context("spawn")
 
 
+def start_fork_server() -> bool:
+    """Have the streamer's fork server running (started now if it is not: it imports the
+    package, 0.86 s here); False where there is none (spawn). A process forked from it uses the
+    same server for its own children."""
+    ctx = streamer_context()
+    if ctx.get_start_method() != "forkserver":
+        return False
+    p = ctx.Process(target=os.getpid)
+    p.start()
+    p.join()
+    return True
+
+
 def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     """Fly a plan over MAVLink; returns the summary (the `fly --json` object)."""
     say = log or (lambda s: print(s, file=sys.stderr, flush=True))
