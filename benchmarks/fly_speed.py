@@ -22,7 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+import nonstop_mav  # noqa: F401 - before numpy: the package pins numpy's CPU kernels only if it comes first
+import numpy as np  # noqa: E402
 
 from nonstop_mav.carriers.autopilot.fixed_wing import FixedWingAutopilot
 from nonstop_mav.carriers.base import CarrierState

@@ -1,6 +1,7 @@
-"""Campaign throughput: the same runs of one campaign flown one after another in this process,
-then as a `sweep` on a local Dask cluster (one worker per core); prints runs per hour of each
-(from the mission file to the table and plot: planning and products count both ways) and
+"""Campaign throughput: the same runs of one campaign flown one after another in this process
+(half before, half after the sweep: this machine drifts), and as a `sweep` on a local Dask
+cluster (one worker per core); prints runs per hour of each (from the mission file to the
+table and plot: planning and products count both ways) and
 their ratio, measured in this one run, and checks that both gave the same figures. Also the
 CPU a run costs (its flight and its streamer process, from the rows) and how many cores each
 way keeps busy: a flight one after another already keeps its streamer on a second core, so no
@@ -20,8 +21,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-from fly_speed import bare_jsbsim_rtf  # benchmarks/ is on the path of a script run from it
+import nonstop_mav  # noqa: F401 - first: the package pins numpy's CPU kernels only if numpy is not imported yet, and the
+# sweep's workers (forked from a server that imports the package first) are pinned: unpinned, the serial side's
+# figures differed from the sweep's in the last digits (every run)
+import yaml  # noqa: E402
+from fly_speed import bare_jsbsim_rtf  # noqa: E402 - benchmarks/ is on the path of a script run from it
 
 from nonstop_mav.campaign.runs import FIGURES, run_one
 from nonstop_mav.campaign.spec import DEFAULT_FACTORS, load_spec
@@ -68,19 +72,32 @@ def main() -> None:
         spec_path.write_text(yaml.safe_dump({"seed": 1, "periods": a.periods, "factors": DEFAULT_FACTORS}))
         spec = load_spec(spec_path)
         serial = Path(tmp) / "serial"
+        half = a.runs // 2  # the serial runs in two halves, before and after the sweep: this machine drifts
         t0 = time.perf_counter()
         _prepare(a.mission, spec_path, serial)  # planning counts on both sides: the sweep plans too
-        for k in range(a.runs):
-            run_one(str(serial), spec, k)
-            print(f"serial: {k + 1}/{a.runs} runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-        write_products(serial, spec, a.runs, Path(a.mission).stem)  # the sweep's table and plot too
-        t_serial = time.perf_counter() - t0
+
+        def serial_runs(ks, t_before):
+            t1 = time.perf_counter()
+            for k in ks:
+                run_one(str(serial), spec, k)
+                print(f"serial: {k + 1}/{a.runs} runs, {t_before + time.perf_counter() - t1:.0f} s", file=sys.stderr, flush=True)
+            return time.perf_counter() - t1
+        t_serial = time.perf_counter() - t0 + serial_runs(range(half), time.perf_counter() - t0)
         par = Path(tmp) / "dask"
         t0 = time.perf_counter()
         s = sweep(a.mission, spec_path, SweepOptions(runs=a.runs, out=par, workers=a.workers))
         t_par = time.perf_counter() - t0  # the whole command: planning and the cluster's start included
+        t_serial += serial_runs(range(half, a.runs), t_serial)
+        t0 = time.perf_counter()
+        write_products(serial, spec, a.runs, Path(a.mission).stem)  # the sweep's table and plot too
+        t_serial += time.perf_counter() - t0
         ra, rb = stored_rows(serial), stored_rows(par)
-        same = all(ra[k][f] == rb[k][f] for k in range(a.runs) for f in FIGURES)
+        differ = {k: [f for f in FIGURES if ra[k][f] != rb[k][f]] for k in range(a.runs)}
+        differ = {k: v for k, v in differ.items() if v}
+        for k, fs in differ.items():
+            print(f"run {k} differs in {', '.join(fs)}: one after another {ra[k]['reasons']!r}, in the sweep {rb[k]['reasons']!r}",
+                  file=sys.stderr)
+        same = not differ
         cpu_a, cpu_b = (sum(r[k]["cpu_s"] for k in range(a.runs)) for r in (ra, rb))
     cores = os.cpu_count()
     scaling = machine_scaling(cores)
@@ -91,7 +108,7 @@ def main() -> None:
           f"CPU {cpu_b / a.runs:.2f} s a run, {cpu_b / t_par:.2f} of the {cores} cores busy")
     print(f"  ratio (sweep / serial runs per hour): {t_serial / t_par:.2f}x; the most {cores} cores allow at the serial "
           f"CPU per run: {cores * t_serial / cpu_a:.2f}x; outcomes {s['counts']}")
-    print(f"  figures of every run identical in both: {same}")
+    print(f"  figures of every run identical in both: {same}{'' if same else ' (runs ' + ', '.join(map(str, differ)) + ')'}")
     print(f"  this machine: {cores} bare JSBSim processes at once run at {scaling:.2f} of one alone each; a run's CPU "
           f"in the sweep is {cpu_b / cpu_a:.2f}x its CPU one after another")
 
