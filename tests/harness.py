@@ -9,6 +9,7 @@ import dataclasses
 import math
 import socket
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -161,3 +162,13 @@ def ideal_yaml(path) -> dict:
     """A mission file's YAML with `world: ideal` (see ideal_mission)."""
     with open(path) as f:
         return {**yaml.safe_load(f), "world": "ideal"}
+
+
+def cli_mission(tmp_path):
+    """missions/n5.yaml in the laboratory world with its five carriers on free ports, written to
+    tmp_path/m.yaml (for a `nonstop-mav fly` subprocess)."""
+    d = ideal_yaml(Path(__file__).resolve().parents[1] / "missions" / "n5.yaml")
+    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
+    mf = Path(tmp_path) / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    return mf

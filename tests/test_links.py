@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import yaml
 from attacks import FlightThread, GroundStation, RecordingRelay, command_long, every_attack, mutations, udp_ports
-from harness import free_ports, ideal_yaml
+from harness import cli_mission, free_ports, ideal_yaml
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, LinkSpec, fly
@@ -423,10 +423,7 @@ def children(pid: int) -> list[int]:
 def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path, group):
     """SIGTERM to fly alone (a service manager) or to its whole process group (a batch system,
     `timeout`): the flight ends terminated, its files whole, and the streamer's report kept."""
-    d = ideal_yaml(ROOT / "missions" / "n5.yaml")
-    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
-    mf = tmp_path / "m.yaml"
-    mf.write_text(yaml.safe_dump(d))
+    mf = cli_mission(tmp_path)
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--duration", "600", "--gcs", "off", "--json",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
@@ -476,10 +473,7 @@ def test_a_lockstep_flight_killed_outright_takes_its_streamer_and_fork_server_al
     stops, yet its streamer ends and then the fork server it was forked from; before, the
     streamer (watching only its parent, the fork server) streamed on for ever and held the
     server alive."""
-    d = ideal_yaml(ROOT / "missions" / "n5.yaml")
-    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
-    mf = tmp_path / "m.yaml"
-    mf.write_text(yaml.safe_dump(d))
+    mf = cli_mission(tmp_path)
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
                           "--quiet", "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)

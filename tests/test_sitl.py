@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness import free_ports, ideal_mission, ideal_yaml
+from harness import cli_mission, free_ports, ideal_mission
 from pymavlink import mavutil
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
@@ -287,17 +287,6 @@ def test_bridge_survives_malformed_and_unaddressed_packets():
     assert (31337, M.MAV_RESULT_UNSUPPORTED) in acks and (M.MAV_CMD_DO_SET_MODE, M.MAV_RESULT_ACCEPTED) in acks
     tx.close()
     sock.close()
-
-
-def cli_mission(tmp_path):
-    """missions/n5.yaml with its carriers on free ports, written to tmp_path."""
-    import yaml
-
-    d = ideal_yaml(ROOT / "missions" / "n5.yaml")
-    d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
-    mf = tmp_path / "m.yaml"
-    mf.write_text(yaml.safe_dump(d))
-    return mf
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_the_logs(tmp_path):
