@@ -144,9 +144,10 @@ def test_frames_packed_without_pymavlink_objects_are_pymavlinks_bytes():
     for signed in (True, False):
         ours, theirs, reader = new_parser(3, 1), new_parser(3, 1), new_parser(200, 1)
         if signed:
+            ahead = timestamp_now() + 3_000_000  # 30 s ahead: keep_clock leaves it be
             for m in (ours, theirs):
                 sign_outgoing(m, key, 13)
-                m.signing.timestamp = timestamp_now() + 3_000_000  # 30 s ahead: keep_clock leaves it be
+                m.signing.timestamp = ahead
         ours.seq = theirs.seq = 250
         check = Verifier(key if signed else None)
         for k in range(300):

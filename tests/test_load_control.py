@@ -18,6 +18,7 @@ from nonstop_mav.control import stability as st
 from nonstop_mav.control.load import LoadControlConfig, LoadController
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.flight.inprocess import fly_in_process
+from nonstop_mav.mavlink.conventions import new_parser, parse_datagram
 from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.physics.geodesy import GeodeticOrigin
@@ -369,7 +370,13 @@ def test_every_carrier_gets_the_same_move_for_a_tick_however_far_behind_it_runs(
     s = Streamer(Still(), GeodeticOrigin(47.0, 8.0, 400.0), StreamerConfig(["udpout:127.0.0.1:9", "udpout:127.0.0.1:9"]),
                  log=lambda m: None, load_control=Learning())
     sent = ([], [])
-    s._send = lambda i, msg: sent[i].append({k: v for k, v in msg.to_dict().items() if k != "target_system"})
+    reader = new_parser(200, 1)
+
+    def record(i, frame):
+        (msg,) = parse_datagram(reader, frame)
+        sent[i].append({k: v for k, v in msg.to_dict().items() if k != "target_system"})
+    for i, sock in enumerate(s.socks):  # what each carrier is sent, read back off the wire
+        sock.send = lambda frame, i=i: record(i, frame)
     lag = 4
     for j in range(3000 + lag):  # 60 s at 50 Hz, carrier 1 four ticks behind carrier 0
         for i, k in ((0, j), (1, j - lag)):
