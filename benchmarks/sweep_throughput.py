@@ -1,9 +1,9 @@
 """Campaign throughput: the same runs of one campaign flown one after another in this process
 (half before, half after the sweep: this machine drifts), and as a `sweep` on a local Dask
 cluster (one worker per core); prints runs per hour of each (from the mission file to the
-table and plot: planning and products count both ways) and
-their ratio, measured in this one run, and checks that both gave the same figures. Also the
-CPU a run costs (its flight and its streamer process, from the rows) and how many cores each
+table and plot: planning and products count both ways) and their ratio, measured in this one
+run, and checks that both gave the same figures (naming the runs that differ). Also the CPU a
+run costs (its flight and its streamer process, from the rows) and how many cores each
 way keeps busy: a flight one after another already keeps its streamer on a second core, so no
 sweep can beat it by more than cores x (serial wall per run) / (CPU per run); that bound is
 printed.

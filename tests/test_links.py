@@ -135,7 +135,7 @@ def test_every_hijack_attempt_is_refused_and_changes_nothing(n5_plan, baseline, 
 
 
 def test_frames_packed_without_pymavlink_objects_are_pymavlinks_bytes():
-    """pack_wire (the streamer's setpoints, the carriers' telemetry) gives the bytes pymavlink
+    """pack_wire (the streamer's setpoints) gives the bytes pymavlink
     packs, signed and unsigned, over a sequence-number wrap, with payloads whose trailing bytes
     are zero (MAVLink 2 cuts them; one byte stays of an all-zero payload); pymavlink parses them
     and their signatures check."""
@@ -488,7 +488,7 @@ def test_a_lockstep_flight_killed_outright_takes_its_streamer_and_fork_server_al
         p.kill()
         p.wait(timeout=10)
         t_kill = time.time()
-        while time.time() - t_kill < 10:
+        while time.time() - t_kill < 3.0:  # all gone 0.30 s after the kill here
             left = [k for k in left if Path(f"/proc/{k}/stat").exists()
                     and Path(f"/proc/{k}/stat").read_text().split(")")[-1].split()[0] != "Z"]
             if not left:

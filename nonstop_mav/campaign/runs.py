@@ -69,19 +69,18 @@ def write_row(store: Path, row: dict) -> None:
         json.dump(row, f)
 
 
-def warm_worker(mission_path: str) -> str | None:
+def warm_worker(mission_path: str) -> None:
     """Before a worker's first run: have the streamer's fork server running (a worker forked
     from the client's server shares it; one spawned starts its own: it imports the package,
     0.86 s here) and measure the mission's airframe model (0.14 s), which a worker's first
     flight otherwise spends while it flies (that run took 1.35 s longer than the next; warmed,
-    0.28 s). A local sweep runs this on every worker while the client plans. None, or why it
-    could not (the runs then find out for themselves)."""
+    0.28 s). A local sweep runs this on every worker while the client plans; a warm-up that
+    fails is let be (the runs then find out for themselves)."""
     try:
         start_fork_server()
         airframe_model(load_mission(mission_path).aircraft.model)
-    except Exception as e:  # noqa: BLE001 - a warm-up that fails costs its runs time, not their result
-        return f"{type(e).__name__}: {e}"
-    return None
+    except Exception:  # noqa: BLE001 - a warm-up that fails costs its runs time, not their result
+        pass
 
 
 def _attempt(store: Path, k: int) -> int:

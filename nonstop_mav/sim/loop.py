@@ -83,9 +83,10 @@ def simulate(fleet: Fleet, load_sim: LoadSim, start: Start, duration_s: float, *
 @contextlib.contextmanager
 def _interrupts_between_steps():
     """Ctrl-C ends the loop after the step it arrives in, never inside one: a KeyboardInterrupt
-    raised mid-step left the recorder's columns of unequal lengths, and `fly` then died with a
-    traceback instead of its interrupted summary (seen once in CI). Yields a list that is
-    non-empty once the signal came. Only the main thread's default handler is taken over."""
+    raised mid-step skipped the step's later observers and, inside the recorder, left its
+    columns of unequal lengths (the likely cause of a CI run whose interrupted `fly` exited 1,
+    not 130). Yields a list that is non-empty once the signal came. Only the main thread's
+    default handler is taken over."""
     pending: list[int] = []
     if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         yield pending
