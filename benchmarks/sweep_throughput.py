@@ -6,7 +6,8 @@ run, and checks that both gave the same figures (naming the runs that differ). A
 run costs (its flight and its streamer process, from the rows) and how many cores each
 way keeps busy: a flight one after another already keeps its streamer on a second core, so no
 sweep can beat it by more than cores x (serial wall per run) / (CPU per run); that bound is
-printed.
+printed, and how fast processes run when every core is busy, relative to one alone (bare JSBSim,
+and pure Python: on a shared virtual machine the second was 1.17x-1.6x slower each, the first 2 %).
 
     python benchmarks/sweep_throughput.py [--mission missions/n5.yaml] [--runs 40] [--periods 5]
 """
@@ -38,15 +39,26 @@ def _bare(seconds: float, out) -> None:
     out.put(bare_jsbsim_rtf(seconds))
 
 
-def machine_scaling(cores: int, seconds: float = 10.0) -> float:
-    """How much of `cores` this machine gives CPU-bound simulation: bare JSBSim's real-time
-    factor summed over `cores` processes at once, over `cores` times one process alone (1.0:
-    every core as fast as one alone)."""
+def _interpreter(seconds: float, out) -> None:
+    """Pure-Python work (dict and float churn, as a flight's Python side does) for about
+    `seconds` on the CPU; puts its rate (rounds a CPU second)."""
+    table, rounds, c0 = {}, 0, time.process_time()
+    while time.process_time() - c0 < seconds:
+        for i in range(20000):
+            table[i % 5000] = (i * 3.1, str(i))
+        rounds += 1
+    out.put(rounds / (time.process_time() - c0))
+
+
+def machine_scaling(cores: int, seconds: float = 10.0, work=_bare) -> float:
+    """How much of `cores` this machine gives CPU-bound work: its rate (bare JSBSim's real-time
+    factor, or _interpreter's rounds) summed over `cores` processes at once, over `cores` times
+    one process alone (1.0: every core as fast as one alone)."""
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
 
     def run(k):
-        ps = [ctx.Process(target=_bare, args=(seconds, q)) for _ in range(k)]
+        ps = [ctx.Process(target=work, args=(seconds, q)) for _ in range(k)]
         for p in ps:
             p.start()
         for p in ps:
@@ -100,7 +112,7 @@ def main() -> None:
         same = not differ
         cpu_a, cpu_b = (sum(r[k]["cpu_s"] for k in range(a.runs)) for r in (ra, rb))
     cores = os.cpu_count()
-    scaling = machine_scaling(cores)
+    scaling, python = machine_scaling(cores), machine_scaling(cores, work=_interpreter)
     print(f"{a.runs} runs of {Path(a.mission).stem}, {a.periods:g} periods each, {cores} cores:")
     print(f"  one after another in one process: {t_serial:7.1f} s  {a.runs / t_serial * 3600:6.0f} runs/h; "
           f"CPU {cpu_a / a.runs:.2f} s a run (flight and its streamer), {cpu_a / t_serial:.2f} of the {cores} cores busy")
@@ -109,8 +121,8 @@ def main() -> None:
     print(f"  ratio (sweep / serial runs per hour): {t_serial / t_par:.2f}x; the most {cores} cores allow at the serial "
           f"CPU per run: {cores * t_serial / cpu_a:.2f}x; outcomes {s['counts']}")
     print(f"  figures of every run identical in both: {same}{'' if same else ' (runs ' + ', '.join(map(str, differ)) + ')'}")
-    print(f"  this machine: {cores} bare JSBSim processes at once run at {scaling:.2f} of one alone each; a run's CPU "
-          f"in the sweep is {cpu_b / cpu_a:.2f}x its CPU one after another")
+    print(f"  this machine: {cores} bare JSBSim processes at once run at {scaling:.2f} of one alone each, {cores} pure-Python "
+          f"ones at {python:.2f}; a run's CPU in the sweep is {cpu_b / cpu_a:.2f}x its CPU one after another")
 
 
 if __name__ == "__main__":

@@ -29,6 +29,8 @@ from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, LinkSpec, fly
 from nonstop_mav.mavlink.bridge import MAX_QUEUE, Outlet, VehicleBridge
 from nonstop_mav.mavlink.conventions import (
+    IGNORE_YAW,
+    IGNORE_YAW_RATE,
     MODE_LOITER,
     MODE_MANUAL,
     MODE_OFFBOARD,
@@ -37,9 +39,10 @@ from nonstop_mav.mavlink.conventions import (
     mavlink2,
     new_parser,
     px4_main_sub,
+    tick_ms,
 )
 from nonstop_mav.mavlink.signing import Verifier, new_key, pack_next, pack_wire, sign_outgoing, timestamp_now, write_key
-from nonstop_mav.mavlink.streamer import Streamer, StreamerConfig
+from nonstop_mav.mavlink.streamer import TICK_BLOCK, Streamer, StreamerConfig
 from nonstop_mav.mavlink.udp import LinkImpairment, UdpSocket
 from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import GeodeticOrigin
@@ -168,6 +171,32 @@ def test_frames_packed_without_pymavlink_objects_are_pymavlinks_bytes():
             (msg,) = reader.parse_buffer(got)
             assert msg.get_type() == name and check.check(msg.get_msgbuf(), 3, 1) is None
         assert ours.seq == theirs.seq == (250 + 300) % 256 and ours.signing.timestamp == theirs.signing.timestamp
+
+
+def test_the_streamers_setpoints_carry_the_plans_targets_as_blocks_of_32_ticks_gave_them(n5_realistic_plan):
+    """The streamer evaluates the targets TICK_BLOCK ticks at a time and packs each tick's floats
+    straight from the block: from a first tick off any block boundary, over three blocks, every
+    setpoint's position, velocity and acceleration are the float64s the blocks of 32 ticks gave
+    before (numpy's SIMD loops give a multiple of 32 the same bits; blocks of 1 or 7 differed by
+    up to 5e-13 m), and its bytes are what pack_wire makes of them, so flights stay the same."""
+    plan = n5_realistic_plan
+    n = plan.orbit.n
+    s = Streamer(plan.targets, plan.mission.origin, StreamerConfig(["udpout:127.0.0.1:9"] * n), log=lambda m: None)
+    reference = new_parser(STREAMER_SYSID, STREAMER_COMPID)
+    j0, count = 37, 2 * TICK_BLOCK + 5
+    blocks = [plan.targets.targets(np.array([tick_ms(k, 50.0) / 1000.0 for k in range(j, j + 32)]))
+              for j in range(j0, j0 + count, 32)]
+    cls = mavlink2.MAVLink_set_position_target_local_ned_message
+    for j in range(j0, j0 + count):
+        pos, vel, acc = (a[(j - j0) % 32] for a in blocks[(j - j0) // 32])
+        want_floats = np.concatenate([pos, vel, acc], axis=1)
+        assert np.array_equal(np.array(s._tick(j)[3]), want_floats), j
+        for i in range(n):
+            want = pack_wire(reference, cls, (tick_ms(j, 50.0), *want_floats[i].tolist(), 0.0, 0.0, IGNORE_YAW | IGNORE_YAW_RATE, i + 1, 1,
+                                              mavlink2.MAV_FRAME_LOCAL_NED))
+            assert s._setpoint_frame(i, j) == want, (j, i)
+    for sock in s.socks:
+        sock.close()
 
 
 def test_streamer_trusts_only_signed_plausible_clocks():

@@ -72,6 +72,12 @@ at every datagram (about 270 times a wall second), 5.45 s napping (a flight alon
 way): each wake preempted a flight's simulation and cost it more than the streamer's own work.
 The flight is the same either way: in lockstep its ticks go by the vehicles' clock."""
 LOCKSTEP_NAP_MAX_S = 0.02
+TICK_BLOCK = 512
+"""The streamer evaluates the targets of this many ticks at once (about 10 s at 50 Hz): numpy's
+overhead per call is most of a small block's cost (n5: 16 us a tick in blocks of 32, 5 us in
+blocks of 512 or more). A multiple of 32, so that every tick's floats come out of the same SIMD
+loops as in the blocks of 32 before (bit for bit: the flights are the same; blocks of 1 or 7
+differed in the last bits)."""
 APM_TYPE_MASK = 0b00000111  # SET_ATTITUDE_TARGET: body rates ignored; attitude and thrust used
 
 
@@ -405,30 +411,35 @@ class Streamer:
         return {k: v for k, v in cache.items() if k >= done}
 
     def _tick(self, j: int):
+        """Tick j's targets: (pos, vel, acc) (n, 3) and, per carrier, the nine floats of its
+        setpoint (position, velocity, acceleration) as the wire takes them."""
         if j not in self._ticks:
             if len(self._ticks) > 4096:
                 self._ticks = self._unsent(self._ticks)
-            # Vectorise a block of ticks at once: the targets are evaluated on whole arrays.
-            js = np.arange(j, j + 32)
-            pos, vel, acc = self.targets.targets(np.array([self.tick_time(k) for k in js]))
-            for k_i, k in enumerate(js):
-                self._ticks[int(k)] = (pos[k_i], vel[k_i], acc[k_i])
+            pos, vel, acc = self.targets.targets(np.array([self.tick_time(k) for k in range(j, j + TICK_BLOCK)]))
+            wire = np.concatenate([pos, vel, acc], axis=2).tolist()
+            for k_i in range(TICK_BLOCK):
+                self._ticks[j + k_i] = (pos[k_i], vel[k_i], acc[k_i], wire[k_i])
         return self._ticks[j]
 
     def _setpoint_frame(self, i: int, j: int) -> bytes:
         """Carrier i's setpoint for tick j, packed for the wire (position targets without a
         pymavlink message object: signing.pack_wire)."""
-        pos, vel, acc = self._tick(j)
+        pos, vel, acc, wire = self._tick(j)
+        ms = tick_ms(j, self.cfg.rate_hz)
+        mask = IGNORE_YAW | IGNORE_YAW_RATE
+        if self.load_control is None and self.d.setpoints == "full" and self.cfg.frame == "local":
+            # the plan as it is: the tick's floats straight to the wire
+            return pack_wire(self.mav, M.MAVLink_set_position_target_local_ned_message,
+                             (ms, *wire[i], 0.0, 0.0, mask, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED))
         p, v, a = pos[i], vel[i], acc[i]
         if self.load_control is not None:
             d, rate = self._load_move(j)
             p, v = p + d[i], v + rate[i]
-        ms = tick_ms(j, self.cfg.rate_hz)
         if self.d.setpoints == "attitude":
             return pack_next(self.mav, self._attitude_msg(i, j, ms, p, v, a))
         if self.d.setpoints == "path" and self.controlling:  # PX4: the learnt height lag added
             p = p + np.array([0.0, 0.0, self.stack[i].altitude_offset_m(self.tick_time(j))])
-        mask = IGNORE_YAW | IGNORE_YAW_RATE
         if self.cfg.frame == "global":
             lat, lon, alt = ned_to_geodetic(self.origin, p)
             return pack_wire(self.mav, M.MAVLink_set_position_target_global_int_message,
