@@ -148,8 +148,8 @@ def _cluster(opts: SweepOptions, mission_path: str | Path | None = None):
         except (OSError, TimeoutError, ValueError) as e:
             raise InputError(f"--scheduler {opts.scheduler!r}: no Dask scheduler answers ({e})") from None
     # Workers forked from the streamer's fork server (started here, in the client) rather than
-    # spawned: each starts with the package imported and flies its streamers from that same
-    # server, instead of importing everything twice (itself, then a server of its own).
+    # spawned: each starts with the package imported. Each still starts a fork server of its
+    # own for its streamers (warm_worker, while the client plans).
     method = "forkserver" if start_fork_server() else "spawn"
     dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 1,
                      "distributed.logging.distributed": "error", "distributed.worker.multiprocessing-method": method,

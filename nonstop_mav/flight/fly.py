@@ -332,8 +332,8 @@ def streamer_context():
 
 def start_fork_server() -> bool:
     """Have the streamer's fork server running (started now if it is not: it imports the
-    package, 0.86 s here); False where there is none (spawn). A process forked from it uses the
-    same server for its own children."""
+    package, 0.86 s here); False where there is none (spawn). A process forked from it has no
+    handle on it: called there, it starts that process's own server."""
     ctx = streamer_context()
     if ctx.get_start_method() != "forkserver":
         return False
