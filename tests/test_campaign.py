@@ -180,6 +180,38 @@ def test_a_small_sweep_on_a_local_dask_cluster(small_sweep):
     assert not (out / "runs" / "000000").exists()  # flight files kept only on request
 
 
+CLUSTER_PROBE = """
+import json
+from nonstop_mav.campaign.sweep import SweepOptions, _close, _cluster
+
+
+def probe(dask_worker):
+    pcs = dask_worker.periodic_callbacks
+    return {"monitor_ms": pcs["monitor"].callback_time, "memory_ms": pcs["memory_monitor"].callback_time,
+            "profiler": "profile" in pcs or "profile-cycle" in pcs}
+
+
+if __name__ == "__main__":
+    client, cluster = _cluster(SweepOptions(workers=1))
+    try:
+        (w,) = client.run(probe).values()
+        w["nanny_memory_ms"] = [n.periodic_callbacks["memory_monitor"].callback_time for n in cluster.workers.values()]
+        print(json.dumps(w))
+    finally:
+        _close((client, cluster))
+"""
+
+
+def test_the_local_clusters_workers_keep_their_housekeeping_off_the_flights_cpu(tmp_path):
+    """The live worker and nanny of a local cluster (not only the config the client set): no
+    profiler, the system monitor every 10 s and the memory monitors every 2 s (Dask's 0.5 s and
+    0.1 s took 2.2 % of two cores from the flights here)."""
+    r = subprocess.run([sys.executable, "-c", CLUSTER_PROBE], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    w = json.loads(r.stdout.strip().splitlines()[-1])
+    assert w == {"monitor_ms": 10000, "memory_ms": 2000, "profiler": False, "nanny_memory_ms": [2000]}, w
+
+
 def test_a_worker_killed_mid_run_is_retried_once_and_reported(small_sweep):
     spec, out, r = small_sweep
     s = json.loads(r.stdout)
