@@ -73,8 +73,9 @@ def warm_worker(mission_path: str) -> None:
     """Before a worker's first run: start the worker's own streamer fork server (it imports the
     package, 0.86 s here; a worker forked from the client's server cannot use that one) and
     measure the mission's airframe model (0.14 s), which a worker's first flight otherwise
-    spends while it flies (that run took 1.35 s longer than the next; warmed, 0.28 s). A local sweep runs this on every worker while the client plans; a warm-up that
-    fails is let be (the runs then find out for themselves)."""
+    spends while it flies (that run took 1.35 s longer than the next; warmed, 0.28 s). A local
+    sweep runs this on every worker while the client plans; a warm-up that fails is let be (the
+    runs then find out for themselves)."""
     try:
         start_fork_server()
         airframe_model(load_mission(mission_path).aircraft.model)

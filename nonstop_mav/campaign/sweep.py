@@ -66,9 +66,9 @@ WORKER_QUIET = {"distributed.worker.profile.enabled": False, "distributed.admin.
 each 10 ms), the GIL monitor and the 20 ms event-loop tick take the worker's GIL from the flight
 that runs in it, and a campaign reads none of what they record; the system monitor (every 0.5 s,
 disks included) and the memory monitors of workers and nannies (every 0.1 s) run on CPU the
-flights need. With the last three slowed, a worker's own threads used 0.08 s of CPU in 20 s of
-a sweep instead of 0.20-0.27 s, and the client (scheduler and nannies) 0.17 s instead of 0.38 s:
-2.2 % of two cores down to 0.8 %. A flight's memory (about 0.3 GB) needs no checks each 0.1 s."""
+flights need. With the last three slowed, a worker's own threads used 0.07-0.09 s of CPU in 20 s
+of a sweep instead of 0.20-0.27 s, and the client (scheduler and nannies) 0.15-0.17 s instead of
+0.38 s: 2.2 % of two cores down to 0.8 %. A flight's memory (about 0.3 GB) needs no checks each 0.1 s."""
 
 
 def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1,
