@@ -230,8 +230,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def format_sweep(s: dict) -> str:
     c = s["counts"]
     rate = f", {s['runs_per_hour']:.0f} runs/h" if s["runs_per_hour"] else ""
-    lines = [f"sweep {s['mission']}: {s['status']}; {s['stored']} of {s['runs']} runs stored "
-             f"({', '.join(f'{v} {k}' for k, v in c.items() if v)}); {s['wall_time_s']:.0f} s{rate}"]
+    counts = ', '.join(f'{v} {k}' for k, v in c.items() if v)
+    lines = [f"sweep {s['mission']}: {s['status']}; {s['stored']} of {s['runs']} runs stored"
+             f"{f' ({counts})' if counts else ''}; {s['wall_time_s']:.0f} s{rate}"]
     if s["retried"]:
         lines.append(f"  flown more than once (a worker died, or the sweep was stopped mid-run): runs {', '.join(map(str, s['retried']))}")
     if s["failed"]:
@@ -415,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+_TRACKER_QUIET = "ignore::UserWarning:multiprocessing.resource_tracker"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     try:
@@ -425,6 +429,10 @@ def main(argv: list[str] | None = None) -> int:
         ap.print_help()
         return 2
     warnings.simplefilter("ignore")  # findings reach the user through the reports, not as warnings
+    # and the resource tracker (a process multiprocessing starts with these flags) cleans up
+    # after a sweep's workers stopped by a signal without two lines about leaked semaphores
+    if _TRACKER_QUIET not in sys.warnoptions:
+        sys.warnoptions.append(_TRACKER_QUIET)
     try:
         return args.func(args)
     except InputError as e:

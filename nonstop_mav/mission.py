@@ -16,14 +16,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.interpolate import PchipInterpolator
 
 from .carriers.model_error import ModelErrorConfig
 from .carriers.models import AircraftModelError, available_models, model_figures, search_path
 from .carriers.sensing import LoadSensorConfig, SensorConfig
 from .errors import InputError
-from .files import read_text
+from .files import parse_yaml, read_text
 from .mavlink.dialects import DIALECTS
 from .mavlink.conventions import GCS_DEFAULT, LOAD_SYSID, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
 from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
@@ -405,13 +404,7 @@ def load_mission(path: str | Path, world: str | None = None) -> Mission:
     in that world instead of its own (`--world`; the ideal world does not check the lines)."""
     path = Path(path)
     text = read_text(path, "mission file")
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
+    data = parse_yaml(text, path)
     if world is not None and isinstance(data, dict):
         data = _with_world(data, world)
     return parse_mission(data)

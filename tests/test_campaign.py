@@ -9,19 +9,25 @@ import math
 import os
 import dataclasses
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from distributed import Client, LocalCluster
 from harness import ideal_yaml
+
+import nonstop_mav.campaign.sweep as sweep_module
 
 from nonstop_mav.campaign.runs import FIGURES, KILL_ENV
 from nonstop_mav.campaign.spec import draw_run, parse_spec
+from nonstop_mav.campaign.sweep import _await_workers, _lock
 from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.fly import FlyOptions, fly
@@ -64,6 +70,7 @@ factors:
     ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),
     ("load_control: yes please", "load_control: on, off or mission"),
     ("load_control: [on]", "load_control: on, off or mission"),
+    ("seed: 1\nperiods: 2\nseed: 2", "line 3, column 1: the key 'seed' is given twice"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, says, N5):
     spec = tmp_path / "s.yaml"
@@ -240,6 +247,93 @@ def test_a_store_of_another_campaign_is_refused(small_sweep, tmp_path, N5):
     assert r.returncode == 2 and "holds another campaign" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_a_store_is_flown_by_one_sweep_at_a_time(small_sweep, N5):
+    """Two sweeps on one store would each fly every missing run (and count each other's
+    attempts as retries): the second is refused before it plans, naming the first."""
+    spec, out, _ = small_sweep
+    with _lock(out):
+        r = _sweep([N5, "--spec", spec, "--runs", 6, "--out", out])
+    assert r.returncode == 2 and f"another sweep (pid {os.getpid()}) is flying this store" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and sorted(_rows(out)) == [0, 1, 2, 3]
+
+
+def test_a_replay_beyond_the_stored_runs_is_refused(small_sweep, N5, capsys):
+    spec, out, _ = small_sweep
+    assert main(["sweep", str(N5), "--spec", str(spec), "--out", str(out), "--replay", "9"]) == 2
+    assert "--replay 9: the store holds runs 0-3" in capsys.readouterr().err
+    assert not (out / "replay-000009").exists()
+
+
+def test_a_directory_that_is_not_a_store_is_left_alone(tmp_path, N5, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "results.csv").write_text("my own results\n")
+    spec = tmp_path / "short.yaml"
+    spec.write_text(SHORT)
+    assert main(["sweep", str(N5), "--spec", str(spec), "--runs", "2", "--out", str(mine)]) == 2
+    assert "holds no campaign and is not empty" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["results.csv"] and (mine / "results.csv").read_text() == "my own results\n"
+
+
+def _listen(answer: bytes | None) -> tuple[socket.socket, threading.Thread]:
+    """A TCP listener on 127.0.0.1 that is no Dask scheduler: it answers every connection with
+    `answer`, or (None) accepts and stays silent."""
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+    held = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            held.append(c)
+            if answer is not None:
+                c.sendall(answer)
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    return srv, t
+
+
+@pytest.mark.parametrize("answer, says", [
+    (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4, "speaks another protocol"),
+    (None, "nothing answered as one in 2 s"),
+])
+def test_a_scheduler_address_where_no_dask_scheduler_answers_is_one_line(tmp_path, N5, capsys, monkeypatch, answer, says):
+    """A web server's answer, read as a Dask frame, asked for exabytes (a traceback, exit 1), and
+    a listener that never speaks held the sweep until killed: Dask's 10 s covers the connection."""
+    monkeypatch.setattr(sweep_module, "CONNECT_S", 2.0)
+    srv, _ = _listen(answer)
+    spec = tmp_path / "short.yaml"
+    spec.write_text(SHORT)
+    t0 = time.perf_counter()
+    try:
+        rc = main(["sweep", str(N5), "--spec", str(spec), "--runs", "2", "--out", str(tmp_path / "o"),
+                   "--scheduler", f"tcp://127.0.0.1:{srv.getsockname()[1]}"])
+    finally:
+        srv.close()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "no Dask scheduler answers" in err[0] and says in err[0], err
+    assert time.perf_counter() - t0 < 10.0  # measured 1.1 s and 2.1 s: refused before planning
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_scheduler_without_workers_is_waited_for_aloud():
+    """A scheduler whose workers have not joined (a batch system's jobs still queued): the sweep
+    says so every so often instead of waiting in silence, and goes on once one joins."""
+    said: list[str] = []
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+        t = threading.Thread(target=_await_workers, args=(client, cluster.scheduler_address, said.append, 0.3), daemon=True)
+        t.start()
+        time.sleep(1.0)
+        assert t.is_alive() and len(said) >= 2 and "no worker has joined" in said[0], said
+        cluster.scale(1)
+        t.join(timeout=30)
+        assert not t.is_alive()
+
+
 def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
@@ -263,6 +357,26 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
     again = _rows(out)
     for k, row in first.items():  # what was stored stays, untouched
         assert again[k] == row
+
+
+def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path, N5):
+    """Its runs are handed to Dask a few at a time: submitting all 10^5 took tens of seconds
+    before the first run finished, and cancelling them 49 s after Ctrl-C, flying meanwhile."""
+    spec = tmp_path / "short.yaml"
+    spec.write_text(SHORT)
+    out = tmp_path / "store"
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 100_000, "--out", out, "--workers", 2]
+    p = subprocess.Popen(list(map(str, args)), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and "sweep: 2/100000 runs" not in (line := p.stderr.readline()):
+        assert line or p.poll() is None, "the sweep ended before its second run"
+    p.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    _, stderr = p.communicate(timeout=120)
+    took = time.perf_counter() - t0
+    assert p.returncode == 130, stderr[-2000:]
+    assert took < 3.5, took  # measured 1.4 s (the realistic world 3.3 s; 49 s with every run submitted at once)
+    assert 2 <= len(_rows(out)) <= 6  # the runs in flight at the Ctrl-C at most
 
 
 def test_the_shipped_sweep_file_draws_what_it_says(N5):

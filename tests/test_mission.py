@@ -118,6 +118,21 @@ def test_not_a_mapping_and_bad_yaml(tmp_path):
         load_mission(tmp_path)
 
 
+def test_a_key_given_twice_is_refused_with_its_line(tmp_path):
+    """PyYAML keeps the last of two equal keys without a word: a second `mass_kg` would fly."""
+    text = (ROOT / "missions" / "n5.yaml").read_text()
+    twice = tmp_path / "twice.yaml"
+    twice.write_text(text + "\nseed: 99\n")  # n5.yaml gives its seed already
+    line = len(text.splitlines()) + 2
+    with pytest.raises(InputError, match=rf"twice.yaml: not valid YAML at line {line}, column 1: the key 'seed' is given twice"):
+        load_mission(twice)
+    merged = tmp_path / "merged.yaml"  # a YAML merge key's values may be overridden: that is no key given twice
+    merged.write_text(text.replace("load:", "base: &b {x: 1}\nother: {<<: *b, x: 2}\nload:", 1))
+    with pytest.raises(InputError, match="other: unknown") as e:
+        load_mission(merged)
+    assert "given twice" not in str(e.value)
+
+
 def test_thrust_limits_come_from_the_model_over_airspeed():
     """Absent from the mission, the along-track limits are the model's figures (figures.yaml:
     excess 4.79 .. 0.88, braking 1.31 .. 3.05 m/s^2 from 14 to 25 m/s) less the 45 % reserve; a

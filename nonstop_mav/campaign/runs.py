@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 import socket
@@ -75,7 +76,10 @@ def warm_worker(mission_path: str) -> None:
     measure the mission's airframe model (0.14 s), which a worker's first flight otherwise
     spends while it flies (that run took 1.35 s longer than the next; warmed, 0.28 s). A local
     sweep runs this on every worker while the client plans; a warm-up that fails is let be (the
-    runs then find out for themselves)."""
+    runs then find out for themselves). Also quiets the worker's Dask loggers: forked from a
+    server that imported Dask at its default (info), a worker stopped with its sweep (a batch
+    system's SIGTERM to the group) printed a closed connection's traceback."""
+    logging.getLogger("distributed").setLevel(logging.ERROR)
     try:
         start_fork_server()
         airframe_model(load_mission(mission_path).aircraft.model)

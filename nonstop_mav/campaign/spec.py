@@ -40,10 +40,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ..errors import InputError
-from ..files import read_text
+from ..files import parse_yaml, read_text
 from ..flight.fly import World
 from ..mission import Mission
 from ..physics.air import SEVERITY_WIND_AT_20FT_MPS, AirConfig, TurbulenceConfig
@@ -214,12 +213,7 @@ def load_spec(path: str | Path | None) -> SweepSpec:
     """The sweep file at `path` (None: the defaults)."""
     if path is None:
         return parse_spec(None)
-    try:
-        data = yaml.safe_load(read_text(path, "sweep file"))
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" (line {mark.line + 1})" if mark is not None else ""
-        raise InputError(f"{path}: not valid YAML{at}") from None
+    data = parse_yaml(read_text(path, "sweep file"), path)
     if data is None:
         raise InputError(f"{path}: the sweep file is empty (leave out --spec for the built-in campaign)")
     return parse_spec(data)

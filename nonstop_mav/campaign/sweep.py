@@ -3,7 +3,8 @@
 The store (--out DIR) holds campaign.json (the mission, the sweep and their fingerprint),
 plan.json (the one plan every run flies), runs/K.json (one row per finished run) and, at the
 end, results.csv (one row per run: its factors and figures) and sweep.png. A campaign
-restarted on the same store runs only what is missing; a store of another campaign is refused.
+restarted on the same store runs only what is missing; a store of another campaign, a
+directory that holds other things, and a store another sweep is flying (its `lock`) are refused.
 
 Runs execute on a Dask cluster: a local one by default (one single-threaded worker process per
 core, bound to 127.0.0.1), or any running scheduler (--scheduler ADDRESS). A run whose worker
@@ -16,12 +17,16 @@ DASK_DISTRIBUTED__WORKER__DAEMON=False in the workers' environment.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
+import itertools
 import json
 import math
 import os
 import shlex
 import sys
+import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -36,7 +41,7 @@ from ..errors import InputError
 from ..files import atomic_writer
 from ..flight.fly import start_fork_server
 from ..mission import load_mission
-from ..planner.plan_file import save_plan
+from ..planner.plan_file import load_plan, save_plan
 from ..planner.route import plan_mission
 from ..plots import plot_sweep
 from .runs import FIGURES, run_one, warm_worker, write_row
@@ -85,6 +90,8 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
         raise InputError(f"--out {out}: exists and is not a directory")
     meta_path = out / "campaign.json"
     fresh = not meta_path.exists()
+    if fresh and out.is_dir() and any(out.iterdir()):
+        raise InputError(f"--out {out}: a directory that holds no campaign and is not empty; choose another --out")
     if not fresh:
         try:
             old = json.loads(meta_path.read_text())
@@ -94,6 +101,8 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
             raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
         if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
+    if not fresh and (out / "plan.json").exists():
+        load_plan(out / "plan.json")  # the store's plan is what its runs fly: a damaged one is said now
     if checked is not None:
         checked()
     plan = plan_mission(m)
@@ -102,16 +111,36 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
     for k in range(runs):  # every draw checked before anything is written or flown
         draw_run(spec, m, plan.orbit.b_frd_m, k)
     try:
-        (out / "runs").mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(f"--out {out}: cannot create the store ({e.strerror})") from None
-    if fresh or not (out / "plan.json").exists():
-        save_plan(plan, out / "plan.json")  # a new store: whatever plan.json was there is not this campaign's
-    if fresh:
+    if fresh:  # first: the file that makes the directory a store (a store without it is refused)
         with atomic_writer(meta_path) as f:
             json.dump({"fingerprint": fp, "mission": str(mission_path), "spec_file": None if spec_path is None else str(spec_path),
                        "spec": spec.as_dict()}, f, indent=1)
+    (out / "runs").mkdir(exist_ok=True)
+    if fresh or not (out / "plan.json").exists():
+        save_plan(plan, out / "plan.json")
     return m, spec, plan, fp
+
+
+def _lock(out: Path):
+    """Hold the store for this sweep (an open file under an exclusive lock, released when the
+    process ends): two sweeps on one store would fly every run twice and count the attempts of
+    both. InputError if another sweep holds it."""
+    f = open(Path(out) / "lock", "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        holder = f.read().strip() or "another process"
+        f.close()
+        raise InputError(f"--out {out}: another sweep ({holder}) is flying this store; wait for it or choose another --out") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"pid {os.getpid()}")
+    f.flush()
+    return f
 
 
 def stored_rows(out: Path) -> dict[int, dict]:
@@ -143,14 +172,53 @@ def replay_command(mission_path, spec_path, out, k: int) -> str:
     return f"nonstop-mav sweep {shlex.quote(str(mission_path))}{spec} --out {shlex.quote(str(out))} --replay {k}"
 
 
+CONNECT_S = 20.0
+"""How long --scheduler's address may take to answer as a Dask scheduler (Dask's own 10 s
+timeout covers the connection, not a listener that accepts and never speaks)."""
+
+
+def _connect(address: str) -> Client:
+    """A client of the Dask scheduler at address, or InputError in one line: nobody there, a
+    service that is not Dask's (a web server's answer decoded as a frame asked for exabytes),
+    or silence past CONNECT_S."""
+    box: dict = {}
+
+    def attempt():
+        try:
+            box["client"] = Client(address, timeout="10s")
+        except BaseException as e:  # noqa: BLE001 - whatever it was, it is said in one line below
+            box["error"] = e
+    t = threading.Thread(target=attempt, name="nonstop-mav-connect", daemon=True)
+    t.start()
+    t.join(CONNECT_S)
+    if "client" in box:
+        return box["client"]
+    e = box.get("error")
+    if e is None:
+        why = f"nothing answered as one in {CONNECT_S:g} s"
+    elif isinstance(e, (OSError, TimeoutError, ValueError)):
+        why = str(e).splitlines()[0] if str(e) else type(e).__name__
+    else:
+        why = f"the service there speaks another protocol: {type(e).__name__}"
+    raise InputError(f"--scheduler {address!r}: no Dask scheduler answers ({why})")
+
+
+def _await_workers(client: Client, address: str, say, every_s: float = 60.0) -> None:
+    """Return once the scheduler has a worker, saying every every_s that it has none yet (a
+    batch system's workers may queue for a while; Ctrl-C stops, the store keeps what is flown)."""
+    while not client.scheduler_info()["workers"]:
+        say(f"sweep: no worker has joined {address} yet; waiting (start them with `dask worker {address}`; Ctrl-C stops)")
+        try:
+            client.wait_for_workers(1, timeout=every_s)
+        except TimeoutError:
+            pass
+
+
 def _cluster(opts: SweepOptions, mission_path: str | Path | None = None):
     """(client, cluster): the given scheduler's (cluster None), or a local cluster's, whose
     workers are warmed for mission_path's flights (runs.warm_worker) before it is handed back."""
     if opts.scheduler is not None:
-        try:
-            return Client(opts.scheduler, timeout="10s"), None
-        except (OSError, TimeoutError, ValueError) as e:
-            raise InputError(f"--scheduler {opts.scheduler!r}: no Dask scheduler answers ({e})") from None
+        return _connect(opts.scheduler), None
     # Workers forked from the streamer's fork server (started here, in the client) rather than
     # spawned: each starts with the package imported. Each still starts a fork server of its
     # own for its streamers (warm_worker, while the client plans).
@@ -209,9 +277,21 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         raise InputError("--workers: for the local cluster; a scheduler's workers are started with it")
     if opts.workers is not None and not 1 <= opts.workers <= MAX_WORKERS:
         raise InputError(f"--workers: 1 to {MAX_WORKERS}, got {opts.workers}")
+    with contextlib.ExitStack() as held:  # the store's lock, from before planning (a store that exists) to the table
+        if (out / "campaign.json").is_file():
+            held.enter_context(_lock(out))
+        return _fly_campaign(mission_path, spec_path, opts, out, say, held)
+
+
+def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, held: contextlib.ExitStack) -> dict:
+    """sweep's work once its options are checked: plan, fly what is missing, write the products.
+    A new store is locked (into held) as soon as it is made."""
     checked, background = _cluster_while_planning(opts, out, opts.runs, mission_path)
     try:
+        fresh = not (out / "campaign.json").is_file()
         m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
+        if fresh:
+            held.enter_context(_lock(out))
     except BaseException:
         _close(background())
         raise
@@ -230,11 +310,26 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         try:
             say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
                 f"{len(client.scheduler_info()['workers'])} workers")
-            futs = {client.submit(run_one, str(out.resolve()), spec, k, opts.keep_files, key=f"run-{fp}-{k}", retries=1, pure=False): k
-                    for k in todo}
+            if opts.scheduler is not None:
+                _await_workers(client, opts.scheduler, say)
+            waiting = iter(todo)
+            futs: dict = {}
+            running = as_completed()
+
+            def submit_more():
+                """Keep two runs per worker thread at the scheduler, not the whole campaign: a
+                campaign of 10^5 runs starts at once and stops at once (its futures took tens of
+                seconds to submit and to cancel), and workers that join later are counted."""
+                room = max(4, 2 * sum(client.nthreads().values())) - running.count()
+                for k in itertools.islice(waiting, max(room, 0)):
+                    f = client.submit(run_one, str(out.resolve()), spec, k, opts.keep_files, key=f"run-{fp}-{k}", retries=1, pure=False)
+                    futs[f] = k
+                    running.add(f)
+            submit_more()
             n_done = 0
-            for fut in as_completed(futs):
-                k = futs[fut]
+            for fut in running:
+                k = futs.pop(fut)
+                submit_more()
                 try:
                     row = fut.result()
                 except Exception as e:  # raised twice, or its worker died twice: the run is failed
@@ -328,6 +423,10 @@ def replay(mission_path: str | Path, spec_path: str | Path | None, out: Path, k:
         raise InputError(f"--replay: a run number (0 or more), got {k}")
     if not (Path(out) / "campaign.json").exists():
         raise InputError(f"--out {out}: no campaign is stored there to replay")
+    stored_runs = stored_rows(Path(out))
+    if k not in stored_runs and k > max(stored_runs, default=-1):  # a run inside the range but not flown yet is flown
+        held = f"runs 0-{max(stored_runs)}" if stored_runs else "no run yet"
+        raise InputError(f"--replay {k}: the store holds {held}; a run beyond them is flown by the sweep (--runs {k + 1})")
     _, spec, _, _ = _prepare(mission_path, spec_path, Path(out))
     fdir = Path(out) / f"replay-{k:06d}"
     row = run_one(str(out), spec, k, out=str(fdir))
