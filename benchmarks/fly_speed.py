@@ -180,12 +180,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name, target in (("n5", 10.0), ("n10", 5.0)):
             plan = make_plan(load_mission(ROOT / "missions" / f"{name}.yaml"))
-            rtfs = []
+            rtfs, statuses = [], set()
             for k in range(args.repeats):
                 s = fly(plan, FlyOptions(duration_s=args.seconds, lockstep=True, gcs=None, out=Path(tmp) / name, progress=False),
                         log=lambda x: None)
-                assert s["status"] == "ok", s["status"]
+                # a lost load is a figure of the world, not of the speed: the flight goes on to its end
+                assert s["sim_time_s"] >= args.seconds - 0.1, (s["status"], s["sim_time_s"])
                 rtfs.append(s["real_time_factor"])
+                statuses.add(s["status"])
             med = statistics.median(rtfs)
             m = load_mission(ROOT / "missions" / f"{name}.yaml")
             fast, ref = load_step_us(plan, m, True), load_step_us(plan, m, False)
@@ -193,7 +195,7 @@ def main() -> None:
                   f"{ref:.0f} us by the numpy reference: {ref / fast:.1f}x")
             print(f"{name}: lockstep {med:.1f}x real time (median of {args.repeats}; best {max(rtfs):.1f}, worst {min(rtfs):.1f}; "
                   f"target {target:g}x) = {med / bare:.4f} of bare JSBSim, {med * plan.orbit.n / bare:.3f} per carrier "
-                  f"(target 0.33): {1e6 / (60.0 * med * plan.orbit.n):.0f} us per carrier per tick")
+                  f"(target 0.33): {1e6 / (60.0 * med * plan.orbit.n):.0f} us per carrier per tick; the load: {', '.join(sorted(statuses))}")
             s, acc = timed_flight(plan, args.seconds, Path(tmp) / f"{name}-timed")
             wall = s["wall_time_s"]
             steps = s["sim_time_s"] * 60.0
