@@ -375,7 +375,7 @@ def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path
     _, stderr = p.communicate(timeout=120)
     took = time.perf_counter() - t0
     assert p.returncode == 130, stderr[-2000:]
-    assert took < 3.5, took  # measured 1.4 s (the realistic world 3.3 s; 49 s with every run submitted at once)
+    assert took < 8.0, took  # measured 1.4-3.7 s as this machine ran fast or slow (49 s with every run submitted at once)
     assert 2 <= len(_rows(out)) <= 6  # the runs in flight at the Ctrl-C at most
 
 
