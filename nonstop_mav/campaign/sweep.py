@@ -128,7 +128,10 @@ def _lock(out: Path):
     """Hold the store for this sweep (an open file under an exclusive lock, released when the
     process ends): two sweeps on one store would fly every run twice and count the attempts of
     both. InputError if another sweep holds it."""
-    f = open(Path(out) / "lock", "a+")
+    try:
+        f = open(Path(out) / "lock", "a+")
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot open the store's lock ({e.strerror})") from None
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
