@@ -275,7 +275,7 @@ def test_a_directory_that_is_not_a_store_is_left_alone(tmp_path, N5, capsys):
     assert sorted(p.name for p in mine.iterdir()) == ["results.csv"] and (mine / "results.csv").read_text() == "my own results\n"
 
 
-def _listen(answer: bytes | None) -> tuple[socket.socket, threading.Thread]:
+def _listen(answer: bytes | None) -> socket.socket:
     """A TCP listener on 127.0.0.1 that is no Dask scheduler: it answers every connection with
     `answer`, or (None) accepts and stays silent."""
     srv = socket.socket()
@@ -292,9 +292,8 @@ def _listen(answer: bytes | None) -> tuple[socket.socket, threading.Thread]:
             held.append(c)
             if answer is not None:
                 c.sendall(answer)
-    t = threading.Thread(target=serve, daemon=True)
-    t.start()
-    return srv, t
+    threading.Thread(target=serve, daemon=True).start()
+    return srv
 
 
 @pytest.mark.parametrize("answer, says", [
@@ -305,7 +304,7 @@ def test_a_scheduler_address_where_no_dask_scheduler_answers_is_one_line(tmp_pat
     """A web server's answer, read as a Dask frame, asked for exabytes (a traceback, exit 1), and
     a listener that never speaks held the sweep until killed: Dask's 10 s covers the connection."""
     monkeypatch.setattr(sweep_module, "CONNECT_S", 2.0)
-    srv, _ = _listen(answer)
+    srv = _listen(answer)
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
     t0 = time.perf_counter()
@@ -316,7 +315,7 @@ def test_a_scheduler_address_where_no_dask_scheduler_answers_is_one_line(tmp_pat
         srv.close()
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "no Dask scheduler answers" in err[0] and says in err[0], err
-    assert time.perf_counter() - t0 < 10.0  # measured 1.1 s and 2.1 s: refused before planning
+    assert time.perf_counter() - t0 < 4.5  # measured 0.03 s and 2.0 s (CONNECT_S 2 s): refused before planning
     assert not (tmp_path / "o").exists()
 
 

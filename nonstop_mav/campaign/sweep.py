@@ -41,10 +41,10 @@ from ..errors import InputError
 from ..files import atomic_writer
 from ..flight.fly import start_fork_server
 from ..mission import load_mission
-from ..planner.plan_file import load_plan, save_plan
+from ..planner.plan_file import save_plan
 from ..planner.route import plan_mission
 from ..plots import plot_sweep
-from .runs import FIGURES, run_one, warm_worker, write_row
+from .runs import FIGURES, campaign_plan, run_one, warm_worker, write_row
 from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec
 
 
@@ -102,7 +102,7 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
         if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
     if not fresh and (out / "plan.json").exists():
-        load_plan(out / "plan.json")  # the store's plan is what its runs fly: a damaged one is said now
+        campaign_plan(out)  # the store's plan is what its runs fly: a damaged one is said now (and kept for a replay)
     if checked is not None:
         checked()
     plan = plan_mission(m)
@@ -281,20 +281,20 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
     if opts.workers is not None and not 1 <= opts.workers <= MAX_WORKERS:
         raise InputError(f"--workers: 1 to {MAX_WORKERS}, got {opts.workers}")
     with contextlib.ExitStack() as held:  # the store's lock, from before planning (a store that exists) to the table
-        if (out / "campaign.json").is_file():
+        fresh = not (out / "campaign.json").is_file()
+        if not fresh:
             held.enter_context(_lock(out))
-        return _fly_campaign(mission_path, spec_path, opts, out, say, held)
+        return _fly_campaign(mission_path, spec_path, opts, out, say, held if fresh else None)
 
 
-def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, held: contextlib.ExitStack) -> dict:
+def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, lock_when_made: contextlib.ExitStack | None) -> dict:
     """sweep's work once its options are checked: plan, fly what is missing, write the products.
-    A new store is locked (into held) as soon as it is made."""
+    A new store is locked (into lock_when_made) as soon as it is made."""
     checked, background = _cluster_while_planning(opts, out, opts.runs, mission_path)
     try:
-        fresh = not (out / "campaign.json").is_file()
         m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
-        if fresh:
-            held.enter_context(_lock(out))
+        if lock_when_made is not None:
+            lock_when_made.enter_context(_lock(out))
     except BaseException:
         _close(background())
         raise
@@ -315,7 +315,7 @@ def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, h
                 f"{len(client.scheduler_info()['workers'])} workers")
             if opts.scheduler is not None:
                 _await_workers(client, opts.scheduler, say)
-            waiting = iter(todo)
+            waiting, store = iter(todo), str(out.resolve())
             futs: dict = {}
             running = as_completed()
 
@@ -325,7 +325,7 @@ def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, h
                 seconds to submit and to cancel), and workers that join later are counted."""
                 room = max(4, 2 * sum(client.nthreads().values())) - running.count()
                 for k in itertools.islice(waiting, max(room, 0)):
-                    f = client.submit(run_one, str(out.resolve()), spec, k, opts.keep_files, key=f"run-{fp}-{k}", retries=1, pure=False)
+                    f = client.submit(run_one, store, spec, k, opts.keep_files, key=f"run-{fp}-{k}", retries=1, pure=False)
                     futs[f] = k
                     running.add(f)
             submit_more()
@@ -426,14 +426,14 @@ def replay(mission_path: str | Path, spec_path: str | Path | None, out: Path, k:
         raise InputError(f"--replay: a run number (0 or more), got {k}")
     if not (Path(out) / "campaign.json").exists():
         raise InputError(f"--out {out}: no campaign is stored there to replay")
-    stored_runs = stored_rows(Path(out))
-    if k not in stored_runs and k > max(stored_runs, default=-1):  # a run inside the range but not flown yet is flown
-        held = f"runs 0-{max(stored_runs)}" if stored_runs else "no run yet"
+    rows = stored_rows(Path(out))
+    if k > max(rows, default=-1):  # a run inside the range but not flown yet is flown
+        held = f"runs 0-{max(rows)}" if rows else "no run yet"
         raise InputError(f"--replay {k}: the store holds {held}; a run beyond them is flown by the sweep (--runs {k + 1})")
     _, spec, _, _ = _prepare(mission_path, spec_path, Path(out))
     fdir = Path(out) / f"replay-{k:06d}"
     row = run_one(str(out), spec, k, out=str(fdir))
-    stored = stored_rows(Path(out)).get(k)
+    stored = rows.get(k)  # a replay writes no row
     diffs = None
     if stored is not None and stored["status"] != "failed":
         diffs = {f: [stored.get(f), row.get(f)] for f in FIGURES if _differs(stored.get(f), row.get(f))}
