@@ -734,13 +734,13 @@ def _parse_sensors(r: _Reader, v: Any) -> SensorConfig | None:
 
 
 def _parse_air(r: _Reader, v: Any) -> AirConfig:
-    """air: {turbulence: mapping | none, gust: mapping | none}; turbulence defaults to the
-    light Dryden turbulence of TurbulenceConfig, no gust."""
+    """air: {turbulence: mapping | none, gust: mapping | none}; turbulence defaults to
+    DEFAULT_TURBULENCE (the intensity of the mission's mean wind), no gust."""
     if v in ("none", None):
         return AirConfig(None, None)
     d = r.section(v, "air", (), ("turbulence", "gust"))
     if d is None:
-        return AirConfig(TurbulenceConfig(), None)
+        return AirConfig(DEFAULT_TURBULENCE, None)
     turb = d.get("turbulence", {})
     turb = None if turb in ("none", None) else _parse_dataclass(r, turb, "air.turbulence", DEFAULT_TURBULENCE)
     gust = d.get("gust")
@@ -760,9 +760,9 @@ def _parse_air(r: _Reader, v: Any) -> AirConfig:
     return AirConfig(turb, GustConfig(*map(float, vals), tuple(float(x) for x in vel)))
 
 
-DEFAULT_TURBULENCE = TurbulenceConfig(model="dryden", severity="light")
-"""The air of a mission that names none: light Dryden turbulence (MIL-F-8785C: the intensity of
-a 15 kt wind at 20 ft), what a calm day at 40 m above ground still has."""
+DEFAULT_TURBULENCE = TurbulenceConfig(model="dryden", severity="wind")
+"""The air of a mission that names none: Dryden turbulence of the intensity the mission's own
+mean wind implies (MIL-F-8785C's profile: TurbulenceConfig "wind"), in one frozen field."""
 
 
 def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:

@@ -16,9 +16,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.signal import welch
 
-from nonstop_mav.physics.air import MIN_ADVECTION_MPS, TurbulenceConfig, dryden_parameters, dryden_psd
+from nonstop_mav.physics.air import MIN_ADVECTION_MPS, TurbulenceConfig, dryden_parameters, dryden_psd, w20_from_mean_wind
 from nonstop_mav.physics.turbulence import (
-    FT_M, N_SHELLS, FieldSpec, TurbulenceField, _uv_height_scale, energy_spectrum, fast_cos, w20_from_mean_wind,
+    FT_M, N_SHELLS, FieldSpec, TurbulenceField, _uv_height_scale, energy_spectrum, fast_cos,
 )
 
 H_REF = 100.0

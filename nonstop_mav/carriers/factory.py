@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..physics.air import AirConfig, turbulence_seed
+from ..physics.flight_air import FlightAir
 from ..physics.geodesy import GeodeticOrigin
 from .base import Carrier
 from .ideal import IdealCarrier, KinematicCarrier
@@ -27,13 +28,14 @@ KINEMATIC_DT_S = 1.0 / 120.0
 def make_carriers(kind: str, n: int, *, model: str, origin: GeodeticOrigin, wind_ned_mps=np.zeros(3),
                   dt_s: float | None = None, sensors: SensorConfig | None = None,
                   model_error: ModelErrorConfig | None = None, seed: int = 0, air: AirConfig | None = None,
-                  autopilot: dict | None = None) -> list[Carrier]:
+                  autopilot: dict | None = None, flight_air: FlightAir | None = None) -> list[Carrier]:
     """n carriers: "jsbsim" (the aircraft model with its autopilot), "ideal" (the paper's point
     mass) or "kinematic" (a perfect tracker). dt_s overrides the kind's control step. For
     "jsbsim": sensors (None: the autopilots fly on the truth) and model_error (None: the
     autopilots' model is the plant's); carrier i draws its noise and model error from the seed
-    stream [seed, i] (reproducible, independent per carrier); air: turbulence (seeded per carrier,
-    physics.air.turbulence_seed) and a gust over the steady wind (None: the steady wind alone);
+    stream [seed, i] (reproducible, independent per carrier); air: turbulence and a gust over the
+    steady wind (None: the steady wind alone): every carrier flies through flight_air's one field
+    when it has one, else its own generator (seeded per carrier, physics.air.turbulence_seed);
     autopilot: AutopilotConfig fields of a flight stack's semantics (mavlink.dialects.autopilot_fields;
     only the JSBSim carriers have an autopilot)."""
     if kind == "jsbsim":
@@ -43,7 +45,7 @@ def make_carriers(kind: str, n: int, *, model: str, origin: GeodeticOrigin, wind
                for i in range(n)]
         if air is not None:
             for i, c in enumerate(out):
-                c.set_air(air, turbulence_seed(seed, i))
+                c.set_air(air, turbulence_seed(seed, i), flight_air)
         return out
     if autopilot:
         raise ValueError(f"{kind} carriers have no autopilot to fly a flight stack's semantics (only jsbsim)")

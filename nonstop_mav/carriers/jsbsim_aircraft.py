@@ -192,6 +192,7 @@ class JSBSimAircraft:
         self._w["ic_terrain"].set_double_value(origin.alt_m / FT_M)
         self.time_s = 0.0
         self._turb: DrydenPoint | None = None  # our own turbulence (generator "own")
+        self._field = None  # the flight's one turbulence field: (x, y, z, t) -> NED m/s (set_turbulence_field)
         self._jsb_turb_type = 0  # JSBSim's own turbulence model (generator "jsbsim"), 0: off
         self._gust: GustConfig | None = None
         self._turb_ned_mps = (0.0, 0.0, 0.0)  # own turbulence's latest value (m/s NED)
@@ -266,6 +267,7 @@ class JSBSimAircraft:
             raise ValueError(f"turbulence generator {generator!r} not 'own' or 'jsbsim'")
         cfg = TurbulenceConfig(model, severity, wind_at_20ft_mps)
         self._turb, self._jsb_turb_type, self._turb_ned_mps, self._quiet = None, 0, (0.0, 0.0, 0.0), False
+        self._field = None
         if model != "none" and generator == "own":
             wind = tuple(v * FT_M for v in self._wind_ft)
             h_m = self._w["hagl"].get_double_value() * FT_M
@@ -281,6 +283,28 @@ class JSBSimAircraft:
         self._w["turb_type"].set_double_value(self._jsb_turb_type)
         self._extra_ft = self._extra_at(self.time_s)
         self._apply_wind()
+
+    def set_turbulence_field(self, sampler) -> None:
+        """Fly through the flight's one turbulence field: sampler(x_m, y_m, z_m, t_s) -> the
+        turbulence (NED, m/s) at a point (local NED, m) and flight time (s), evaluated every step
+        at the CG (None: none). Replaces this aircraft's own generator."""
+        self._turb, self._jsb_turb_type, self._quiet = None, 0, False
+        self._w["turb_type"].set_double_value(0)
+        self._field = sampler
+        if sampler is not None:
+            x, y, z = self._pos_ned()
+            self._turb_ned_mps = tuple(sampler(x, y, z, self.time_s))
+        else:
+            self._turb_ned_mps = (0.0, 0.0, 0.0)
+        self._extra_ft = self._extra_at(self.time_s)
+        self._apply_wind()
+
+    def _pos_ned(self) -> tuple[float, float, float]:
+        """The CG's position (local NED, m) from JSBSim's ECEF position (three reads)."""
+        r, R, e0 = self._r, self._R, self._ecef0_ft
+        dx, dy, dz = (r["ex"].get_double_value() - e0[0], r["ey"].get_double_value() - e0[1], r["ez"].get_double_value() - e0[2])
+        return (FT_M * (R[0][0] * dx + R[0][1] * dy + R[0][2] * dz), FT_M * (R[1][0] * dx + R[1][1] * dy + R[1][2] * dz),
+                FT_M * (R[2][0] * dx + R[2][1] * dy + R[2][2] * dz))
 
     def set_gust(self, start_s: float, rise_s: float, hold_s: float, fall_s: float, velocity_ned_mps) -> None:
         """A discrete 1 - cos gust (physics.air.GustConfig) on this aircraft's clock (time_s, the
@@ -404,8 +428,11 @@ class JSBSimAircraft:
         if self._quiet:
             self._w["turb_type"].set_double_value(self._jsb_turb_type)
             self._quiet = False
-        if self._turb is not None or self._gust is not None:
-            if self._turb is not None:
+        if self._turb is not None or self._gust is not None or self._field is not None:
+            if self._field is not None:
+                x, y, z = self._pos_ned()
+                self._turb_ned_mps = self._field(x, y, z, t_next)
+            elif self._turb is not None:
                 self._turb_ned_mps = self._turb.step_ned(self.dt_s, self._r["vt"].get_double_value() * FT_M,
                                                          self._w["hagl"].get_double_value() * FT_M)
             ex = self._extra_at(t_next)
@@ -446,6 +473,13 @@ class JSBSimAircraft:
             elevon_rad=(el, er),
             wind_ned_mps=(twn * FT_M, twe * FT_M, twd * FT_M),
         )
+
+    def imu(self) -> tuple[float, float, float, float, float, float]:
+        """Body rates (rad/s, FRD) and specific force (m/s^2, FRD) now: what an IMU samples,
+        read alone (7 properties) between the control steps."""
+        r, m = self._r, self._r["mass"].get_double_value()
+        return (r["p"].get_double_value(), r["q"].get_double_value(), r["r"].get_double_value(),
+                r["fx"].get_double_value() / m * FT_M, r["fy"].get_double_value() / m * FT_M, r["fz"].get_double_value() / m * FT_M)
 
     def get(self, prop: str) -> float:
         """Any JSBSim property, unconverted (for tests and diagnostics only)."""

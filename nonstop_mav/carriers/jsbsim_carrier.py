@@ -29,6 +29,7 @@ from typing import Callable
 import numpy as np
 
 from ..physics.air import AirConfig
+from ..physics.flight_air import FlightAir
 from ..physics.constants import GRAVITY_MPS2
 from ..physics.geodesy import GeodeticOrigin
 from ..physics.rotations import euler_to_R_rows
@@ -116,6 +117,14 @@ def default_autopilot_config(fig: ModelFigures) -> AutopilotConfig:
 def fixed_wing_autopilot(airframe: AirframeModel, fig: ModelFigures) -> Controller:
     """The default controller: the project's fixed-wing autopilot with the model's limits."""
     return FixedWingAutopilot(airframe, default_autopilot_config(fig))
+
+
+def _accel_ned(R, f_frd) -> tuple[float, float, float]:
+    """The acceleration over ground (NED, m/s^2) an accelerometer's specific force f_frd
+    (body FRD, m/s^2) means at attitude R (body to NED, rows): R f + g."""
+    return (R[0][0] * f_frd[0] + R[0][1] * f_frd[1] + R[0][2] * f_frd[2],
+            R[1][0] * f_frd[0] + R[1][1] * f_frd[1] + R[1][2] * f_frd[2],
+            R[2][0] * f_frd[0] + R[2][1] * f_frd[1] + R[2][2] * f_frd[2] + GRAVITY_MPS2)
 
 
 @dataclass(frozen=True)
@@ -219,17 +228,51 @@ class JSBSimCarrier(Carrier):
         lost its load within 5 s); overrides set_cable_anchor."""
         self._planned_pull = pull
 
+    _damper = None
+
+    def set_line_damper(self, stiffness_n_per_m: float, gain: float, hp_tau_s: float, lp_tau_s: float = 0.1) -> None:
+        """EXPERIMENT: move the hook along the planned pull against the load cell's tension error,
+        high-passed (a spring-dashpot in series with the line)."""
+        self._damper = [float(stiffness_n_per_m), float(gain), float(hp_tau_s), float(lp_tau_s), None, 0.0, 0.0]
+
+    def _line_damper(self, meas) -> None:
+        k, g, tau, tn, y, w, _ = self._damper
+        F = meas.hook_force_ned_n
+        T_meas = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
+        P = self._planned_pull(meas.time_s)
+        Tp = math.sqrt(P[0] * P[0] + P[1] * P[1] + P[2] * P[2])
+        dT = T_meas - Tp
+        dt = self.dt_s
+        if y is None:
+            y, w = dT, dT
+        ydot = (dT - y) / tn
+        y += ydot * dt
+        wdot = (y - w) / tau
+        w += wdot * dt
+        hp, hpdot = y - w, ydot - wdot
+        u = (P[0] / Tp, P[1] / Tp, P[2] / Tp) if Tp > 0 else (0.0, 0.0, 0.0)  # toward the load
+        z, zd = g * hp / k, g * hpdot / k  # tension high: toward the load
+        self._damper[4], self._damper[5] = y, w
+        self.controller.set_target_offset((z * u[0], z * u[1], z * u[2]), (zd * u[0], zd * u[1], zd * u[2]))
+
     def set_cable_anchor(self, anchor_ned_m) -> None:
         """The cable's far end (NED): the load cell's tension is taken along the line from the
         estimated hook to it. Until set, the direction of the planned force at reset."""
         self._anchor = None if anchor_ned_m is None else np.asarray(anchor_ned_m, float).copy()
 
-    def set_air(self, air: AirConfig, seed: int) -> None:
-        """Turbulence (seeded with `seed`) and a gust over the steady wind, in the aircraft's
-        JSBSim world; a controller on the truth then reads the local wind (turbulence included),
-        one on sensors estimates it."""
+    def set_air(self, air: AirConfig, seed: int, flight_air: FlightAir | None = None) -> None:
+        """Turbulence and a gust over the steady wind, in the aircraft's JSBSim world: the
+        flight's one field (flight_air) when it has one, else this aircraft's own generator seeded
+        with `seed` (the turbulence's intensity resolved as flight_air has it, or named); a
+        controller on the truth then reads the local wind (turbulence included), one on sensors
+        estimates it."""
         t = air.turbulence
-        if t is not None:
+        if flight_air is not None and flight_air.one_field:
+            self.aircraft.set_turbulence_field(flight_air.turbulence_at)
+        elif t is not None:
+            t = flight_air.turbulence if flight_air is not None and flight_air.turbulence is not None else t
+            if t.model != "none":
+                t = t.resolved(self.wind_ned_mps, max(-self.aircraft.read().pos_ned_m[2], 1.0))
             self.aircraft.set_turbulence(t.model, t.severity, seed, t.wind_at_20ft_mps)
         if air.gust is not None:
             g = air.gust
@@ -248,10 +291,15 @@ class JSBSimCarrier(Carrier):
         # hold the planned state as the target until the first setpoint arrives
         self.controller.set_setpoint(time_s, pos_ned_m, vel_ned_mps, acc_ned_mps2, arrival_time_s=time_s)
         self._observe()
-        # the preload sets the controller's integrators on the settled (true) trimmed state
-        self.controller.preload(self._commands, self._measurement())
+        # The preload sets the controller's integrators as a settled flight in this state would
+        # have them: the commands the aircraft is trimmed at, against what the controller
+        # measures (its estimate when it flies on sensors, not the truth).
         if self.sensors is not None:
             self._start_sensing()
+            meas = self._nav_measurement()
+        else:
+            meas = self._measurement()
+        self.controller.preload(self._commands, meas)
         self._state = self._carrier_state()
         return self._state
 
@@ -263,6 +311,7 @@ class JSBSimCarrier(Carrier):
         nf = float(np.linalg.norm(F))
         self._force_dir0 = F / nf if nf > 0.0 else np.zeros(3)
         self._suite = SensorSuite(self.sensors, self._seeds[1], self.dt_s, self._truth())
+        self._imu_last = self.aircraft.imu()
         self.nav = NavFilter(self.sensors, self.dt_s, self.airframe.hook_frd_m, math.radians(self.origin.lat_deg),
                              self.origin.alt_m, self.estimator_config)
         self.nav.initialise(s.time_s, s.pos_ned_m, s.vel_ned_mps, s.rpy_rad, self.wind_ned_mps,
@@ -294,15 +343,29 @@ class JSBSimCarrier(Carrier):
         else:
             self._tension_meas = self._suite.load_cell(math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
             meas = self._nav_measurement()
+        if self._damper is not None and self._planned_pull is not None:
+            self._line_damper(meas)
         c = self.controller.update(meas)
         self._air_wind = meas.wind_ned_mps
         self._commands = c
         self.aircraft.set_controls(c.aileron, c.elevator, c.rudder, c.throttle)
-        for _ in range(self.fdm_steps):
-            self.aircraft.step()
-        self._observe()
-        if self._suite is not None:
-            self._readings = self._suite.sample(self._truth())
+        if self._suite is None:
+            for _ in range(self.fdm_steps):
+                self.aircraft.step()
+            self._observe()
+        else:
+            # the IMU integrates over the whole step, JSBSim's steps inside it included: a mean of
+            # the step's end points alone aliases the turbulence's fast lift changes into the
+            # filter's velocity (light turbulence: 0.04 m of height error instead of 0.006)
+            acc = [0.5 * v for v in self._imu_last]
+            for k in range(self.fdm_steps):
+                self.aircraft.step()
+                if k < self.fdm_steps - 1:
+                    acc = [a + v for a, v in zip(acc, self.aircraft.imu())]
+            self._observe()
+            now = self.aircraft.imu()
+            self._imu_last = now
+            self._readings = self._suite.sample(self._truth((*(a + 0.5 * v for a, v in zip(acc, now)),), self.fdm_steps))
             self.nav.step(self._readings)
         self._state = self._carrier_state()
         return self._state
@@ -331,13 +394,15 @@ class JSBSimCarrier(Carrier):
         return Measurement(time_s=s.time_s, hook_pos_ned_m=pos, hook_vel_ned_mps=vel, vel_ned_mps=s.vel_ned_mps,
                            rpy_rad=s.rpy_rad, pqr_rps=s.pqr_rps, airspeed_mps=s.airspeed_mps, qbar_pa=s.qbar_pa,
                            alpha_rad=s.alpha_rad, beta_rad=s.beta_rad,
-                           wind_ned_mps=s.wind_ned_mps if self._gusty else self.wind_ned_mps, hook_force_ned_n=self._hook_force)
+                           wind_ned_mps=s.wind_ned_mps if self._gusty else self.wind_ned_mps, hook_force_ned_n=self._hook_force,
+                           accel_ned_mps2=_accel_ned(euler_to_R_rows(*s.rpy_rad), s.specific_force_frd_mps2))
 
-    def _truth(self) -> Truth:
-        """What the sensors see (the CG state JSBSim computed)."""
+    def _truth(self, imu_sum=None, steps: int = 1) -> Truth:
+        """What the sensors see (the CG state JSBSim computed); imu_sum: the trapezoid sum of the
+        IMU's samples over the step's `steps` JSBSim steps (None: only the end points known)."""
         s = self._obs[0]
         return Truth(s.time_s, s.pos_ned_m, s.vel_ned_mps, euler_to_R_rows(*s.rpy_rad), s.pqr_rps,
-                     s.specific_force_frd_mps2, s.qbar_pa)
+                     s.specific_force_frd_mps2, s.qbar_pa, None if imu_sum is None else tuple(v / steps for v in imu_sum))
 
     def _nav_measurement(self) -> Measurement:
         """The controller's inputs from the estimator, the sensors and the plan only: hook,
@@ -377,9 +442,11 @@ class JSBSimCarrier(Carrier):
         vb_air = (V * ca * cb, V * sb, V * sa * cb)
         vg = nav._v
         w = tuple(vg[i] - (Rr[i][0] * vb_air[0] + Rr[i][1] * vb_air[1] + Rr[i][2] * vb_air[2]) for i in range(3))
+        fb, ba = self._readings.accel_mps2, nav._ba
         return Measurement(time_s=nav.time_s, hook_pos_ned_m=hp, hook_vel_ned_mps=hv, vel_ned_mps=tuple(vg),
                            rpy_rad=nav.rpy_rad, pqr_rps=nav._omega, airspeed_mps=V, qbar_pa=qbar, alpha_rad=alpha,
-                           beta_rad=beta, wind_ned_mps=w, hook_force_ned_n=F)
+                           beta_rad=beta, wind_ned_mps=w, hook_force_ned_n=F,
+                           accel_ned_mps2=_accel_ned(Rr, (fb[0] - ba[0], fb[1] - ba[1], fb[2] - ba[2])))
 
     def _synthetic_beta(self, qbar_pa: float, cable_ned_n, airspeed_mps: float) -> float:
         """The sideslip without a vane, as _synthetic_alpha does it: the side force the lateral

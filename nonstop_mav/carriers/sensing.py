@@ -165,13 +165,17 @@ class LoadSensorConfig:
     # roll, pitch and heading of a small dual-antenna GNSS/INS: 0.2 deg (assumption; such units'
     # datasheets give 0.05-0.5 deg, not verified here)
     attitude_sigma_deg: float = 0.2
+    # its angular rate, measured with the pose (the INS's bias-corrected gyro, averaged to the
+    # output rate): MEMS gyro noise as the carriers' (BMI088, 0.014 dps/sqrt(Hz)) over 10 Hz plus a
+    # residual bias, 0.05 deg/s (assumption)
+    rate_sigma_dps: float = 0.05
     rate_hz: float = 10.0
     latency_s: float = 0.1  # solution computed, packed and sent: assumption
     link_loss_frac: float = 0.0
 
     @staticmethod
     def perfect() -> "LoadSensorConfig":
-        return LoadSensorConfig(0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
+        return LoadSensorConfig(0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
 
 
 def _rtk_suite() -> SensorConfig:
@@ -209,7 +213,9 @@ def airspeeds_from_dp(dp_pa: float, rho_kgpm3: float) -> tuple[float, float]:
 class Truth(NamedTuple):
     """What the sensors see of the aircraft at one instant: CG position and velocity (NED),
     R_ned_from_frd (rows), body rates (FRD), specific force (FRD, what an accelerometer measures)
-    and the dynamic pressure the pitot feels."""
+    and the dynamic pressure the pitot feels; imu_mean: the body rates and specific force (6,
+    FRD) averaged over the control step just flown, as an IMU that integrates at its own rate
+    reports them (None: the trapezoid of the step's end points is taken)."""
 
     time_s: float
     pos_ned_m: tuple[float, float, float]
@@ -218,6 +224,7 @@ class Truth(NamedTuple):
     pqr_rps: tuple[float, float, float]
     specific_force_frd_mps2: tuple[float, float, float]
     qbar_pa: float
+    imu_mean: tuple | None = None
 
 
 class GnssFix(NamedTuple):
@@ -321,7 +328,8 @@ class SensorSuite:
         now = np.array([*truth.pqr_rps, *truth.specific_force_frd_mps2])
         n = self._rng_imu.standard_normal(12)
         self._imu_gm = self._gm_a * self._imu_gm + self._gm_c * n[6:]
-        meas = (0.5 * (self._last + now) + self._imu_gm + self._bias0 + self._white * n[:6]).tolist()
+        mean = 0.5 * (self._last + now) if truth.imu_mean is None else np.asarray(truth.imu_mean)
+        meas = (mean + self._imu_gm + self._bias0 + self._white * n[:6]).tolist()
         self._last = now
         gyro, accel = meas[:3], meas[3:]
         # GNSS: sampled on its clock, delivered after its latency
@@ -372,13 +380,14 @@ class SensorSuite:
 
 class LoadReading(NamedTuple):
     """One output of the load's GNSS/INS: valid at valid_s, delivered at deliver_s (s, the flight's
-    clock); position, velocity and attitude NED."""
+    clock); position, velocity, attitude and angular rate (rad/s), NED, all of the same instant."""
 
     valid_s: float
     deliver_s: float
     pos_ned_m: np.ndarray
     vel_ned_mps: np.ndarray
     R_ned_from_frd: np.ndarray
+    omega_ned_rps: np.ndarray
 
 
 class LoadSensor:
@@ -392,16 +401,19 @@ class LoadSensor:
         self.next_s = 0.0
         self.queue: list[LoadReading] = []
 
-    def sample(self, time_s: float, pos_ned_m, vel_ned_mps, R_ned_from_frd) -> None:
+    def sample(self, time_s: float, pos_ned_m, vel_ned_mps, R_ned_from_frd, omega_ned_rps=(0.0, 0.0, 0.0)) -> None:
+        """The true state at time_s (NED; omega_ned_rps the load's angular rate) makes a reading
+        when one is due."""
         c = self.cfg
         if time_s + 1e-9 < self.next_s:
             return
         self.next_s = max(self.next_s + 1.0 / c.rate_hz, time_s)
-        n = self.rng.standard_normal(9)
+        n = self.rng.standard_normal(12)
         pos = np.asarray(pos_ned_m, float) + n[:3] * (c.horizontal_sigma_m, c.horizontal_sigma_m, c.vertical_sigma_m)
         vel = np.asarray(vel_ned_mps, float) + n[3:6] * c.velocity_sigma_mps
-        R = rotvec_to_R(n[6:] * math.radians(c.attitude_sigma_deg)) @ np.asarray(R_ned_from_frd, float)  # error in NED
-        self.queue.append(LoadReading(time_s, time_s + c.latency_s, pos, vel, R))
+        R = rotvec_to_R(n[6:9] * math.radians(c.attitude_sigma_deg)) @ np.asarray(R_ned_from_frd, float)  # error in NED
+        omega = np.asarray(omega_ned_rps, float) + n[9:] * math.radians(c.rate_sigma_dps)
+        self.queue.append(LoadReading(time_s, time_s + c.latency_s, pos, vel, R, omega))
 
     def delivered(self, time_s: float) -> list[LoadReading]:
         out = []

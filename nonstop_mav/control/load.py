@@ -5,13 +5,17 @@ cable: xi = X(s) e, with X = K^-1 dW/de (planner.stiffness; 6 x n, metres and ra
 pose per metre along each cable, NED) at the orbit's phase s. The controller turns that around:
 from the measured pose error xi it moves each hook along its cable by
 
-    z(t) = z_R(s(t)) + z_D(t)      z_R per phase, learnt (the orbit's own error, steady offsets
-                                   in its mean), z_D = -d X^+ xi' (optional damping, off by default)
+    z(t) = z_R(s(t)) + z_F(t)      z_R per phase, learnt (what repeats: the orbit's own error)
+    z_F = -X^+(s) (kp xi + ki integral(xi) dt + d xi')      feedback (what does not repeat)
 
 X^+ the weighted least-squares inverse (a rotation weighed by the load's radius against a
-shift). A plain integrator of constant moves does not belong here: the cable directions turn
-with the orbit, so a constant move's mean effect is not what X^+ at each phase inverts (it
-made n5's 5.0 deg RMS 6.5 deg); the table, phase by phase, is the consistent form.
+shift). The feedback's integral is of the pose error (NED), not of the moves: the cable
+directions turn with the orbit, so a constant move's mean effect is not what X^+ at each phase
+inverts (an integrator of moves made n5's 5.0 deg RMS 6.5 deg), while a pose correction mapped
+through X^+ at each phase is. The feedback acts on the pose predicted for the setpoint's time
+from the newest measurement and its rates (the sensor's latency and the link's taken back), and
+its gains are designed on control.stability's frozen-phase model of the loop (docs/guidance.md):
+the load's slowest modes, the carriers' tracking and the delays.
 
 The repetitive table z_R(s) is the integral of the error seen at that phase, one period after
 the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
@@ -61,8 +65,9 @@ in the laboratory: 2.19 deg RMS at 0.5, 1.81 at 0.8; the hold's loop keeps conve
 
 @dataclass(frozen=True)
 class LoadControlConfig:
-    """Gains and limits. damping_s: d, metres of move per m/s of the load's velocity (0: off;
-    0.5 s took n5 in light turbulence from 14.3 to 11.3 deg RMS in-process, 1.5 s lost it);
+    """Gains and limits. damping_s: d, metres of move per m/s of the load's velocity (0: off);
+    feedback_kp, feedback_ki_per_s: the feedback's proportional (m of move per m of pose error)
+    and integral gains (per second); integral_limit_m: its integral's bound;
     learning_gain: the share of a period's error the repetitive table takes back per period;
     harmonics: of the repetitive table; lag_s: how far ahead the table is applied; bins: phase
     bins of the table; rotation_weight_m_per_rad: how much a radian of tilt counts against a
@@ -73,6 +78,9 @@ class LoadControlConfig:
     describes, a gust's excursion that would wind the table up: it is held as it is)."""
 
     damping_s: float = 0.0
+    feedback_kp: float = 0.0
+    feedback_ki_per_s: float = 0.0
+    integral_limit_m: float = 0.5  # the integral's pose error (m, and radians times the rotation weight) held inside this
     learning_gain: float = 0.5
     harmonics: int = 2
     lag_s: float = 0.5
@@ -86,7 +94,8 @@ class LoadControlConfig:
 
     def __post_init__(self):
         ok = (all(np.isfinite(v) and v >= 0.0 for v in (self.damping_s, self.lag_s, self.stale_s, self.learn_within_deg,
-                                                          self.learn_within_m, self.rotation_weight_m_per_rad))
+                                                          self.learn_within_m, self.rotation_weight_m_per_rad,
+                                                          self.feedback_kp, self.feedback_ki_per_s, self.integral_limit_m))
               and 0.0 < self.learning_gain < 2.0 and self.fade_s > 0.0 and self.harmonics >= 0
               and self.bins >= 2 * self.harmonics + 2 and (self.limit_m is None or self.limit_m > 0.0))
         if not ok:
@@ -117,8 +126,12 @@ class LoadController:
         else:  # the route's, grid point by grid point of its unwrapped phase as the flight reaches them
             self._route_geometry: dict[int, tuple[np.ndarray, ...]] = {}
         n = self.orbit.n
-        self.z_damp = np.zeros(n)
         self.z_rep = np.zeros((cfg.bins, n))
+        # the feedback's state: the newest measurement's time (s), pose error and its rate (6,
+        # NED: m, rad, and per second), and the integral of the weighted pose error (6,)
+        self._fb: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.integral = np.zeros(6)
+        self._W = np.array([1.0, 1.0, 1.0] + [cfg.rotation_weight_m_per_rad] * 3)
         self._last_meas_t: float | None = None
         self._last_meas_s: float | None = None  # its phase (an orbit's wrapped, a route's unwrapped)
         self.events: list[tuple[float, str]] = []
@@ -254,8 +267,14 @@ class LoadController:
         self.measurements += 1
         inv = self._geometry(s)[0][0]
         e = inv @ xi  # (n,) the along-cable errors that explain xi
-        if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
-            self.z_damp = -cfg.damping_s * (inv @ np.concatenate([vel_ned_mps, omega_ned_rps]))
+        rate = None
+        if vel_ned_mps is not None and omega_ned_rps is not None:
+            rate = np.concatenate([np.asarray(vel_ned_mps, float) - self._goal_velocity(time_s), omega_ned_rps])
+        if self._feeds_back:
+            if cfg.feedback_ki_per_s > 0.0:
+                lim = cfg.integral_limit_m / self._W
+                self.integral = np.clip(self.integral + xi * dt, -lim, lim)
+            self._fb = (float(time_s), xi, np.zeros(6) if rate is None else rate)
         # the repetitive table: at the phase whose move this error answers, the share of the
         # error a period's worth of samples takes back, smoothed to its first harmonics
         P = self.orbit.period_s
@@ -280,6 +299,33 @@ class LoadController:
         spec = np.fft.rfft(self.z_rep, axis=0)
         spec[cfg.harmonics + 1:] = 0.0
         self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
+
+    @property
+    def _feeds_back(self) -> bool:
+        c = self.cfg
+        return c.feedback_kp > 0.0 or c.feedback_ki_per_s > 0.0 or c.damping_s > 0.0
+
+    def _goal_velocity(self, time_s: float) -> np.ndarray:
+        """The goal's velocity (NED m/s) at time_s: what the load should move at (a route's held
+        pose moves with its legs; a ramped goal shift with its ramp)."""
+        if self.route is None:
+            return np.zeros(3)
+        h = 0.05
+        a, b = (self.route.at_route_phase(self._phase(np.array([t])))[1][0] for t in (time_s - h, time_s + h))
+        return (b - a) / (2 * h)
+
+    def _feedback(self, t_s: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The feedback's moves along the cables (T, n) at times t_s (their phases s): from the
+        pose predicted for each time from the newest measurement and its rate."""
+        cfg = self.cfg
+        if self._fb is None:
+            return np.zeros((len(t_s), self.orbit.n))
+        t_m, xi, rate = self._fb
+        ahead = np.clip(t_s - t_m, 0.0, cfg.stale_s)[:, None]
+        xi_t = xi + ahead * rate
+        u = cfg.feedback_kp * xi_t + cfg.feedback_ki_per_s * self.integral + cfg.damping_s * rate
+        inv = self._geometry(s)[0]  # (T, n, 6)
+        return -np.einsum("tnk,tk->tn", inv, u)
 
     def _clip(self, z: np.ndarray, s: np.ndarray, tally: int) -> np.ndarray:
         """Each move inside its window at its phase: the limit, and the tension range if given;
@@ -318,7 +364,7 @@ class LoadController:
         f = (x - np.floor(x))[:, None]
         rep = (1 - f) * self.z_rep[i0] + f * self.z_rep[(i0 + 1) % self.cfg.bins]
         fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
-        z = fade * (self.z_damp[None] + rep)
+        z = fade * (rep + (self._feedback(t_s, s) if self._feeds_back else 0.0))
         if self._goal is not None:  # the tilt's feedforward: what X^+ moves for it
             z = z + self._ramp(t_s)[:, None] * (self._geometry(s)[0][..., 3:] @ self._goal[3])
         return self._clip(z, s, len(t_s) if tally is None else tally)
@@ -339,17 +385,19 @@ class LoadController:
             c = c + self._ramp(t_s)[:, None, None] * self._goal[2]
         return c
 
-    def move_and_rate(self, t_s: np.ndarray, h_s: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
-        """Every hook's move (T, n, 3), NED m, and its rate (m/s, a central difference over 2 h_s),
-        in one evaluation: what a setpoint adds to the plan's position and velocity."""
+    def move_and_rate(self, t_s: np.ndarray, h_s: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every hook's move (T, n, 3), NED m, its rate (m/s) and its acceleration (m/s^2), central
+        differences over 2 h_s, in one evaluation: what a setpoint adds to the plan's position,
+        velocity and acceleration (the moves' acceleration fed forward like the orbit's)."""
         t_s = np.atleast_1d(np.asarray(t_s, float))
         T = len(t_s)
         c = self.correction(np.concatenate([t_s, t_s - h_s, t_s + h_s]), tally=T)
-        return c[:T], (c[2 * T:] - c[T:2 * T]) / (2 * h_s)
+        mid, lo, hi = c[:T], c[T:2 * T], c[2 * T:]
+        return mid, (hi - lo) / (2 * h_s), (hi - 2.0 * mid + lo) / (h_s * h_s)
 
     def targets(self, t_s: np.ndarray):
-        """The plan's hook targets with the moves: (pos, vel, acc), each (T, n, 3); the velocity
-        gains the moves' rate, the acceleration is the plan's (a TargetSource)."""
+        """The plan's hook targets with the moves: (pos, vel, acc), each (T, n, 3), the moves'
+        rate and acceleration added (a TargetSource)."""
         pos, vel, acc = (self.orbit if self.route is None else self.route).targets(t_s)
-        d, rate = self.move_and_rate(t_s)
-        return pos + d, vel + rate, acc
+        d, rate, dd = self.move_and_rate(t_s)
+        return pos + d, vel + rate, acc + dd

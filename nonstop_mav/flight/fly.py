@@ -59,7 +59,7 @@ from ..planner.lines import PlannedPull
 from ..planner.plan import Plan
 from ..planner.plan_file import save_plan
 from ..plots import plot_flight
-from ..sim.air import LoadAir
+from ..sim.air import LoadAir, flight_air
 from ..sim.load import LoadSim, StepRecord
 from ..sim.log import FlightLog, write_csv
 from ..sim.loop import Progress, planned_start, simulate
@@ -187,13 +187,16 @@ def flight_duration_s(plan: Plan, duration_s: float | None) -> float:
 def team_carriers(m: Mission, orbit, kind: str = "jsbsim", wind_ned_mps=None, seed: int | None = None,
                   dialect: str = "generic") -> list:
     """The mission's carriers as a flight flies them: its sensors, model error and air (seeded
-    by `seed`, default the mission's), in the given steady wind (default the mission's), each
+    by `seed`, default the mission's; the flight's one turbulence field, sim.air.flight_air, which
+    team_load_sim builds the same from the same seed), in the given steady wind (default the mission's), each
     told the pull its plan puts on it (its load cell's direction, or the whole pull without one),
     their autopilots flying the semantics of the flight stack `dialect` (mavlink/dialects.py)."""
     wind = np.asarray(m.wind_ned_mps if wind_ned_mps is None else wind_ned_mps, float)
+    seed = m.seed if seed is None else seed
     carriers = make_carriers(kind, m.n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=wind, sensors=m.sensors,
-                             model_error=m.model_error, seed=m.seed if seed is None else seed, air=m.air,
-                             autopilot=autopilot_fields(get_dialect(dialect)))
+                             model_error=m.model_error, seed=seed, air=m.air,
+                             autopilot=autopilot_fields(get_dialect(dialect)),
+                             flight_air=flight_air(m.air, wind, getattr(orbit, "hold", orbit), seed))  # a route's air: its first hold's
     pull = PlannedPull(orbit)
     for i, c in enumerate(carriers):
         c.set_planned_pull(pull.of(i))
@@ -203,7 +206,9 @@ def team_carriers(m: Mission, orbit, kind: str = "jsbsim", wind_ned_mps=None, se
 def team_load_sim(m: Mission, orbit, dt_s: float, world: World | None = None, wind_ned_mps=None, seed: int | None = None,
                   duration_s: float = 3600.0) -> LoadSim:
     """The load and its lines as a flight simulates them, the world's truth (World: the true
-    attachments, stiffness and mass) in place of the plan's; the load's air over duration_s."""
+    attachments, stiffness and mass) in place of the plan's, in the flight's one air (the field
+    team_carriers' carriers fly through; the independent model: the load's own generator over
+    duration_s)."""
     w = world or World()
     wind = np.asarray(m.wind_ned_mps if wind_ned_mps is None else wind_ned_mps, float)
     b_true = orbit.b_frd_m if w.attachments_frd_m is None else np.asarray(w.attachments_frd_m, float)
@@ -217,8 +222,13 @@ def team_load_sim(m: Mission, orbit, dt_s: float, world: World | None = None, wi
         # line's own compliance, a few percent of the whole, kept)
         scale = float(w.stiffness_n_per_m) / orbit.cables.stiffness_n_per_m
         lines = dataclasses.replace(lines, elastic=dataclasses.replace(lines.elastic, stiffness_length_n=lines.elastic.stiffness_length_n * scale))
-    load_air = LoadAir(m.air, wind, -float(orbit.load_pos_ned_m[2]), m.seed if seed is None else seed, 0.0, duration_s + 1.0)
-    return LoadSim(load, b_true, cables, dt_s, wind, lines=lines, load_air=load_air)
+    seed = m.seed if seed is None else seed
+    air = flight_air(m.air, wind, orbit, seed)
+    load_air = None
+    if not air.one_field:  # the independent model: the load's own generator, at its height, of the flight's intensity
+        load_air = LoadAir(dataclasses.replace(m.air, turbulence=air.turbulence), wind, -float(orbit.load_pos_ned_m[2]), seed,
+                           0.0, duration_s + 1.0)
+    return LoadSim(load, b_true, cables, dt_s, wind, lines=lines, load_air=load_air, air_field=air)
 
 
 def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, float] | None = None):
@@ -227,16 +237,13 @@ def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, fl
     is dead in that window (fault injection)."""
     def observe(rec: StepRecord) -> None:
         ld = rec.load
-        R = None
         if rec.time_s + 1e-9 >= sensor.next_s:
             R = quat_to_R(ld.quat_wxyz)
-            sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R)
+            sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
         for r in sensor.delivered(rec.time_s):
             if down is not None and down[0] <= rec.time_s < down[1]:
                 continue
-            R = quat_to_R(ld.quat_wxyz) if R is None else R
-            # the angular rate as measured now (NED): the INS's gyro, without the pose's latency
-            node.send(rec.time_s, r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_quat(r.R_ned_from_frd), R @ ld.omega_frd_rps)
+            node.send(rec.time_s, r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_quat(r.R_ned_from_frd), r.omega_ned_rps)
     return observe
 
 

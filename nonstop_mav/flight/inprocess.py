@@ -47,9 +47,10 @@ def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: Targ
         def observe(rec: StepRecord) -> None:
             ld = rec.load
             if rec.time_s + 1e-9 >= sensor.next_s:
-                sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, quat_to_R(ld.quat_wxyz))
+                R = quat_to_R(ld.quat_wxyz)
+                sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
             for r in sensor.delivered(rec.time_s):
-                controller.observe(r.valid_s, r.pos_ned_m, r.R_ned_from_frd, r.vel_ned_mps, quat_to_R(ld.quat_wxyz) @ ld.omega_frd_rps)
+                controller.observe(r.valid_s, r.pos_ned_m, r.R_ned_from_frd, r.vel_ned_mps, r.omega_ned_rps)
 
         observers.append(observe)
     return simulate(fleet, load_sim, planned_start(orbit), duration_s, targets=plan, observers=tuple(observers))

@@ -434,8 +434,8 @@ class Streamer:
                              (ms, *wire[i], 0.0, 0.0, mask, carrier_sysid(i), 1, M.MAV_FRAME_LOCAL_NED))
         p, v, a = pos[i], vel[i], acc[i]
         if self.load_control is not None:
-            d, rate = self._load_move(j)
-            p, v = p + d[i], v + rate[i]
+            d, rate, dd = self._load_move(j)
+            p, v, a = p + d[i], v + rate[i], a + dd[i]
         if self.d.setpoints == "attitude":
             return pack_next(self.mav, self._attitude_msg(i, j, ms, p, v, a))
         if self.d.setpoints == "path" and self.controlling:  # PX4: the learnt height lag added
@@ -471,16 +471,17 @@ class Streamer:
         va = self.stack[i].airspeed(t_j + 0.5 * PHASE_HOLD_PERIOD_S, np.array([self._tick(int(k))[1][i] for k in ahead]))
         self._send(i, self.mav.param_set_encode(carrier_sysid(i), 1, b"FW_AIRSPD_TRIM", va, M.MAV_PARAM_TYPE_REAL32))
 
-    def _load_move(self, j: int) -> tuple[np.ndarray, np.ndarray]:
-        """The load controller's hook moves at tick j and their rate, (n, 3) NED (m, m/s): computed
-        when tick j is first sent, so every carrier's setpoint of a tick carries the same move."""
+    def _load_move(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The load controller's hook moves at tick j, their rate and acceleration, (n, 3) NED (m,
+        m/s, m/s^2): computed when tick j is first sent, so every carrier's setpoint of a tick
+        carries the same move."""
         if j not in self._moves:
             if len(self._moves) > 1024:
                 self._moves = self._unsent(self._moves)
             if self.cfg.lockstep:
                 self._feed_load_control(self.tick_time(j))
-            d, rate = self.load_control.move_and_rate(np.array([self.tick_time(j)]))
-            self._moves[j] = (d[0], rate[0])
+            d, rate, dd = self.load_control.move_and_rate(np.array([self.tick_time(j)]))
+            self._moves[j] = (d[0], rate[0], dd[0])
         return self._moves[j]
 
     def _send_tick(self, i: int, j: int) -> None:

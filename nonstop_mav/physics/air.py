@@ -13,7 +13,9 @@ and W20 the wind at 20 ft,
     L_w = h,             L_u = L_v = h / (0.177 + 0.000823 h)^1.2.
 
 Severity -> W20: light 15 kt, moderate 30 kt, severe 45 kt (MIL-F-8785C fig. 11; JSBSim's
-FGWinds.h lists 25, 50, 75 ft/s with severity indices 3, 4, 6). The axes are the mean wind's:
+FGWinds.h lists 25, 50, 75 ft/s with severity indices 3, 4, 6); "wind" (the default): the W20 the
+day's own mean wind implies through the standard's mean-wind profile (w20_from_mean_wind), so a
+calm day is calm and a breezy one as turbulent as its breeze. The axes are the mean wind's:
 u along the horizontal mean wind, v horizontal to its right, w down. The spectra, one-sided in
 the temporal frequency omega (rad/s) seen by a point moving through the frozen field at speed V
 (tau = L / V), integrate to sigma^2 over omega in [0, inf):
@@ -28,6 +30,7 @@ the stationary distribution, so there is no start-up transient.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -39,11 +42,16 @@ _KT_MPS = 1852.0 / 3600.0
 SEVERITY_WIND_AT_20FT_MPS = {"light": 15.0 * _KT_MPS, "moderate": 30.0 * _KT_MPS, "severe": 45.0 * _KT_MPS}
 """MIL-F-8785C fig. 11: the wind at 20 ft that defines each low-altitude intensity (m/s)."""
 
-SEVERITY_POE_INDEX = {"light": 3, "moderate": 4, "severe": 6}
+SEVERITIES = ("wind", *SEVERITY_WIND_AT_20FT_MPS)
+SEVERITY_POE_INDEX = {"wind": 3, "light": 3, "moderate": 4, "severe": 6}
 """JSBSim's atmosphere/turbulence/milspec/severity (MIL-F-8785C fig. 7 exceedance curves 1e-2,
-1e-3, 1e-5); JSBSim uses it only above 1000 ft."""
+1e-3, 1e-5); JSBSim uses it only above 1000 ft (a mean wind's own turbulence: light's curve)."""
 
 TURBULENCE_MODELS = ("none", "dryden", "tustin")
+TURBULENCE_FIELDS = ("one", "independent")
+"""How the team meets the turbulence: "one" frozen field every carrier, line segment and the load
+sample (physics.turbulence); "independent": a point generator per carrier and one at the load,
+the lines blending the two (the earlier model, kept for comparison)."""
 MIN_ADVECTION_MPS = 1.0
 """Advection speed used for a still point in calm mean wind (Taylor's hypothesis needs a speed;
 1 m/s makes the field evolve on a time scale L / 1 m/s rather than freeze)."""
@@ -51,25 +59,48 @@ MIN_ADVECTION_MPS = 1.0
 
 @dataclass(frozen=True)
 class TurbulenceConfig:
-    """model: "none", "dryden" or "tustin"; severity: "light", "moderate" or "severe";
-    wind_at_20ft_mps: overrides the severity's wind at 20 ft (m/s) for the low-altitude intensity."""
+    """model: "none", "dryden" or "tustin"; severity: "wind" (from the mean wind, MIL-F-8785C's
+    profile; resolved() gives the W20 for a flight), "light", "moderate" or "severe";
+    wind_at_20ft_mps: names the intensity outright (the wind at 20 ft, m/s), over the severity;
+    field: "one" (one frozen field for the whole team) or "independent" (a generator per carrier,
+    for comparison); z0_m: the ground's roughness length for the "wind" severity."""
 
     model: str = "dryden"
-    severity: str = "moderate"
+    severity: str = "wind"
     wind_at_20ft_mps: float | None = None
+    field: str = "one"
+    z0_m: float = 0.15 * _FT_M
 
     def __post_init__(self) -> None:
         if self.model not in TURBULENCE_MODELS:
             raise ValueError(f"turbulence model {self.model!r} not one of {TURBULENCE_MODELS}")
-        if self.severity not in SEVERITY_WIND_AT_20FT_MPS:
-            raise ValueError(f"turbulence severity {self.severity!r} not one of {tuple(SEVERITY_WIND_AT_20FT_MPS)}")
+        if self.severity not in SEVERITIES:
+            raise ValueError(f"turbulence severity {self.severity!r} not one of {SEVERITIES}")
         if self.wind_at_20ft_mps is not None and not self.wind_at_20ft_mps >= 0.0:
             raise ValueError(f"wind_at_20ft_mps must be >= 0, got {self.wind_at_20ft_mps}")
+        if self.field not in TURBULENCE_FIELDS:
+            raise ValueError(f"turbulence field {self.field!r} not one of {TURBULENCE_FIELDS}")
+        if not 0.0 < self.z0_m < 3.0 * _FT_M:
+            raise ValueError(f"z0_m must be in (0, 3 ft = 0.914 m), got {self.z0_m}")
 
     @property
     def w20_mps(self) -> float:
-        """The wind at 20 ft (m/s) that sets the intensity."""
-        return SEVERITY_WIND_AT_20FT_MPS[self.severity] if self.wind_at_20ft_mps is None else float(self.wind_at_20ft_mps)
+        """The wind at 20 ft (m/s) that sets the intensity; ValueError for the "wind" severity not
+        yet resolved() for a flight's mean wind."""
+        if self.wind_at_20ft_mps is not None:
+            return float(self.wind_at_20ft_mps)
+        if self.severity == "wind":
+            raise ValueError("turbulence from the mean wind: resolved() it for the flight's wind and height first")
+        return SEVERITY_WIND_AT_20FT_MPS[self.severity]
+
+    def resolved(self, mean_wind_ned_mps, height_m: float) -> "TurbulenceConfig":
+        """This config with its W20 named: for the "wind" severity, what a horizontal mean wind
+        (NED, m/s) at height_m (m above ground, the team's) implies (w20_from_mean_wind); others
+        as they are."""
+        if self.wind_at_20ft_mps is not None or self.severity != "wind":
+            return self
+        speed = math.hypot(float(mean_wind_ned_mps[0]), float(mean_wind_ned_mps[1]))
+        return dataclasses.replace(self, wind_at_20ft_mps=w20_from_mean_wind(speed, height_m, self.z0_m))
 
 
 @dataclass(frozen=True)
@@ -98,6 +129,38 @@ class AirConfig:
 
     turbulence: TurbulenceConfig | None = None
     gust: GustConfig | None = None
+
+
+# --- the mean wind's profile ------------------------------------------------------------------------------
+
+Z0_CATEGORY_C_M = 0.15 * _FT_M
+"""MIL-F-8785C's roughness length for Category C (terminal) flight phases, 0.15 ft (m)."""
+Z0_OTHER_M = 2.0 * _FT_M
+"""MIL-F-8785C's roughness length for all other flight phases, 2.0 ft (m)."""
+
+
+def w20_from_mean_wind(speed_mps: float, height_m: float, z0_m: float = Z0_CATEGORY_C_M) -> float:
+    """The wind at 20 ft (m/s) that a mean wind of speed_mps at height_m above ground implies.
+
+    MIL-F-8785C 3.7.3.2 (wind shear, in the low-altitude disturbance model 3.7.3): the mean wind
+    grows with height as u(h) = W20 ln(h / z0) / ln(20 ft / z0) for 3 ft < h < 1000 ft, z0 = 0.15 ft
+    for Category C flight phases (take-off, approach, landing) and 2.0 ft otherwise. (The formula,
+    its range and both z0 are as MathWorks' Aerospace Blockset "Wind Shear Model" documents them
+    from the standard; the paragraph number as several independent implementations cite it; the
+    standard's own text was not at hand.) Returns speed_mps ln(20 ft / z0) / ln(h / z0), the height
+    clipped into [3 ft, 1000 ft].
+
+    Default z0 = 0.15 ft (4.6 cm): the carriers are small UAVs flying tens to a few hundred metres
+    above open ground at terminal-area heights and speeds; 4.6 cm is the roughness length of open,
+    flat, short-grass terrain (an airfield's surroundings), 2 ft (0.6 m) that of rough country or
+    suburbs. It is also the cautious choice: for a given wind at flight height the smoother ground
+    implies the larger W20 and so the stronger turbulence (1.41x at 100 m).
+    """
+    h_m = min(max(float(height_m), 3.0 * _FT_M), 1000.0 * _FT_M)
+    z0 = float(z0_m)
+    if not 0.0 < z0 < 3.0 * _FT_M:
+        raise ValueError(f"z0_m must be in (0, 3 ft), got {z0_m}")
+    return float(speed_mps) * math.log(20.0 * _FT_M / z0) / math.log(h_m / z0)
 
 
 # --- Dryden parameters and spectra -----------------------------------------------------------------------

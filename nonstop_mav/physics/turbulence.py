@@ -131,38 +131,6 @@ def _jit(f):
         return njit(f)
 
 
-# --- the mean wind's profile ------------------------------------------------------------------------------
-
-Z0_CATEGORY_C_M = 0.15 * FT_M
-"""MIL-F-8785C's roughness length for Category C (terminal) flight phases, 0.15 ft (m)."""
-Z0_OTHER_M = 2.0 * FT_M
-"""MIL-F-8785C's roughness length for all other flight phases, 2.0 ft (m)."""
-
-
-def w20_from_mean_wind(speed_mps: float, height_m: float, z0_m: float = Z0_CATEGORY_C_M) -> float:
-    """The wind at 20 ft (m/s) that a mean wind of speed_mps at height_m above ground implies.
-
-    MIL-F-8785C 3.7.3.2 (wind shear, in the low-altitude disturbance model 3.7.3): the mean wind
-    grows with height as u(h) = W20 ln(h / z0) / ln(20 ft / z0) for 3 ft < h < 1000 ft, z0 = 0.15 ft
-    for Category C flight phases (take-off, approach, landing) and 2.0 ft otherwise. (The formula,
-    its range and both z0 are as MathWorks' Aerospace Blockset "Wind Shear Model" documents them
-    from the standard; the paragraph number as several independent implementations cite it; the
-    standard's own text was not at hand.) Returns speed_mps ln(20 ft / z0) / ln(h / z0), the height
-    clipped into [3 ft, 1000 ft].
-
-    Default z0 = 0.15 ft (4.6 cm): the carriers are small UAVs flying tens to a few hundred metres
-    above open ground at terminal-area heights and speeds; 4.6 cm is the roughness length of open,
-    flat, short-grass terrain (an airfield's surroundings), 2 ft (0.6 m) that of rough country or
-    suburbs. It is also the cautious choice: for a given wind at flight height the smoother ground
-    implies the larger W20 and so the stronger turbulence (1.41x at 100 m).
-    """
-    h_m = min(max(float(height_m), 3.0 * FT_M), 1000.0 * FT_M)
-    z0 = float(z0_m)
-    if not 0.0 < z0 < 3.0 * FT_M:
-        raise ValueError(f"z0_m must be in (0, 3 ft), got {z0_m}")
-    return float(speed_mps) * math.log(20.0 * FT_M / z0) / math.log(h_m / z0)
-
-
 # --- the specification --------------------------------------------------------------------------------------
 
 

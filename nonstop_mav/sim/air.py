@@ -1,14 +1,17 @@
-"""The air the load (and the load end of every line) sees: the steady wind, the same Dryden
-turbulence statistics the carriers fly in, and the discrete gust on the flight's clock.
+"""The air of a flight as the simulation builds it: one frozen field for the whole team (the
+default, physics.flight_air), or, for comparison, independent point generators.
 
-The carriers' turbulence is generated inside each JSBSim aircraft (carriers.jsbsim_aircraft,
-seeded per carrier) and reported in CarrierState.wind_ned_mps; the load's is a
-physics.air.DrydenPoint at the load's height, advected by the mean wind (Taylor's frozen
-turbulence; a still load in calm air sees it pass at the generator's minimum advection speed).
-The lines blend the two along their length (sim.chain). Realisations at the load and at each
-carrier are independent (seeded apart): the carriers are 30 to 250 m from the load, comparable
-to or beyond the low-altitude length scales, so their correlation is weak but not zero -- a
-stated simplification.
+flight_air(air, wind, orbit, seed): the flight's FlightAir, the turbulence's intensity taken at
+the team's mean hook height (MIL-F-8785C's laws are an aircraft's: the carriers' height is what
+the intensity belongs to). The same mission and seed give the same air bit for bit, however many
+times it is built.
+
+LoadAir is the independent model's air at the load: a physics.air.DrydenPoint at the load's
+height, advected by the mean wind (Taylor's frozen turbulence; a still load in calm air sees it
+pass at the generator's minimum advection speed), seeded apart from every carrier's own
+generator (carriers.jsbsim_aircraft), the lines blending the two along their length (sim.chain).
+Independent realisations at points 30 to 120 m apart, where the scale lengths are about 250 m
+(u, v) and 94 m (w), overstate the differential gusts: that is the model the one field replaces.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..physics.air import AirConfig, DrydenPoint, gust_velocity_ned_mps, turbulence_seed
+from ..physics.flight_air import FlightAir
+from ..planner.kinematics import Orbit
 
 GRID_S = 0.05
 """The load's turbulence is tabulated at this step and interpolated linearly: its shortest time
@@ -47,3 +52,16 @@ class LoadAir:
         if self.air.gust is not None:
             v = v + gust_velocity_ned_mps(t_s, self.air.gust)
         return v
+
+
+def team_height_m(orbit: Orbit, samples: int = 64) -> float:
+    """The carriers' mean height above ground over one period of the orbit (m): where the
+    turbulence's intensity and scale lengths are taken."""
+    t = orbit.period_s * np.arange(samples) / samples
+    return float(np.mean(-orbit.targets(t)[0][..., 2]))
+
+
+def flight_air(air: AirConfig, wind_ned_mps, orbit: Orbit, seed: int) -> FlightAir:
+    """The flight's air (see the module docstring): one field, or (turbulence.field:
+    independent) none for the carriers and the load to generate their own."""
+    return FlightAir.of(air, wind_ned_mps, team_height_m(orbit), seed)

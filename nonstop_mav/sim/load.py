@@ -27,6 +27,7 @@ import numpy as np
 from ..carriers.base import CarrierState
 from ..physics.cable import CableSpec, tension_n
 from ..physics.line import LineModel
+from ..physics.flight_air import FlightAir
 from ..physics.rotations import cross, quat_to_R, skew
 from ..planner.stiffness import cable_damping_matrix, cable_stiffness_terms, fastest_rate
 from .cables import cable_tensions
@@ -116,19 +117,27 @@ class LoadSim:
     auto_substeps_lines, at start).
 
     lines: every cable as a lumped-mass chain of line and elastic (None: the straight massless
-    cables of `cables`, which a line model leaves unused); load_air(t): the air's velocity over
-    ground at the load at time t (NED m/s; None: the steady wind_ned_mps), for the load's drag
-    and the load end of every chain. The carriers' ends of the chains see
-    CarrierState.wind_ned_mps (None: the steady wind). Both airs are taken at the step's ends and
-    interpolated linearly over it (a 60 Hz step resolves any turbulence a line notices).
+    cables of `cables`, which a line model leaves unused); air_field: the flight's one air
+    (physics.flight_air.FlightAir with a field): the load and every line segment's middle sample
+    it where they are; without one, load_air(t): the air's velocity over ground at the load at
+    time t (NED m/s; None: the steady wind_ned_mps), for the load's drag and the load end of every
+    chain, whose carriers' ends see CarrierState.wind_ned_mps (None: the steady wind), the air
+    between blended along the line (the independent generators' model). The airs are taken at the
+    step's ends and interpolated linearly over it (a 60 Hz step resolves any turbulence a line
+    notices); a segment's air at the step's end is sampled where the segment was at its start
+    (it moves 0.3 m in a step, the field's shortest waves are metres).
 
     compiled: step the lines with sim.kernels (numba: every substep of a step in one call)
     instead of the numpy arithmetic, which stays as the reference (the two agree to round-off)."""
 
     def __init__(self, load: LoadParams, b_frd_m: np.ndarray, cables: CableSpec, dt_s: float,
                  wind_ned_mps=(0.0, 0.0, 0.0), substeps: int | None = None, lines: LineModel | None = None,
-                 load_air: Callable[[float], np.ndarray] | None = None, compiled: bool = True):
+                 load_air: Callable[[float], np.ndarray] | None = None, compiled: bool = True,
+                 air_field: FlightAir | None = None):
         self.load, self.b = load, np.asarray(b_frd_m, float)
+        self.air_field = air_field if air_field is not None and air_field.one_field else None
+        self._load_pos = None  # where the load samples the field (its position at the step's start)
+        self._mids = None  # every segment's middle (n, S + 1, 3) at the step's start, for the field
         self.cables = cables
         self.dt_s = float(dt_s)
         self.wind = np.asarray(wind_ned_mps, float)
@@ -173,7 +182,11 @@ class LoadSim:
         if self.chain is not None:
             y = load_state.as_vector()
             hook_pv = np.concatenate([np.asarray(hook_pos_ned_m, float), np.asarray(hook_vel_ned_mps, float)], axis=-1)
-            air = self.chain.air_mid(self._load_wind(self.time_s), np.broadcast_to(self.wind, (self.chain.n, 3)))
+            if self.air_field is not None:
+                self._load_pos = y[0:3].copy()
+                air = self._segment_air(self._chord_mids(y, hook_pv[:, :3]), self.time_s)
+            else:
+                air = self.chain.air_mid(self._load_wind(self.time_s), np.broadcast_to(self.wind, (self.chain.n, 3)))
             return self._balanced(y, hook_pv, air, hook_acc_ned_mps2)[0].hook_force_n
         attach, attach_v = self._attachments(load_state.as_vector())
         T, u, _ = cable_tensions(attach, attach_v, np.asarray(hook_pos_ned_m, float), np.asarray(hook_vel_ned_mps, float), self.cables)
@@ -198,7 +211,21 @@ class LoadSim:
         return self._last
 
     def _load_wind(self, t: float) -> np.ndarray:
+        if self.air_field is not None:
+            pos = self.y[0:3] if self._load_pos is None else self._load_pos
+            return self.air_field.velocity_ned_mps(pos, t)[0]
         return self.wind if self.load_air is None else np.asarray(self.load_air(t), float)
+
+    def _chord_mids(self, y, hook_p: np.ndarray) -> np.ndarray:
+        """(n, S + 1, 3): the segments' middles on the straight chords from the attachments (the
+        load in y) to the hooks (n, 3), spaced as the chain's unstretched arc length."""
+        a = self._attachments(y)[0]
+        return a[:, None, :] + self.chain.frac_mid * (hook_p - a)[:, None, :]
+
+    def _segment_air(self, mids: np.ndarray, t: float) -> np.ndarray:
+        """(n, S + 1, 3): the field's air (wind, turbulence, gust; NED m/s) at every segment's
+        middle mids (n, S + 1, 3) at flight time t."""
+        return self.air_field.velocity_ned_mps(mids.reshape(-1, 3), t).reshape(mids.shape)
 
     def _hook_winds(self, states: list[CarrierState]) -> np.ndarray:
         """(n, 3): the air each carrier sees (its wind_ned_mps, else the steady wind)."""
@@ -218,8 +245,14 @@ class LoadSim:
         p = np.array([s.hook_pos_ned_m for s in states], float)
         v = np.array([s.hook_vel_ned_mps for s in states], float)
         self._hooks = (p, v)
-        self._w_hook, self._w_load = self._hook_winds(states), self._load_wind(self.time_s)
-        air = self.chain.air_mid(self._w_load, self._w_hook)
+        if self.air_field is not None:
+            self._load_pos = y_load[0:3].copy()
+            self._mids = self._chord_mids(y_load, p)
+            self._w_hook, self._w_load = None, self._load_wind(self.time_s)
+            air = self._segment_air(self._mids, self.time_s)
+        else:
+            self._w_hook, self._w_load = self._hook_winds(states), self._load_wind(self.time_s)
+            air = self.chain.air_mid(self._w_load, self._w_hook)
         self._air2 = 2.0 * air  # twice the air at every segment, as the step's start takes it
         f, pv = self._balanced(y_load, np.concatenate([p, v], axis=-1), air, hook_acc)
         self.y = np.concatenate([y_load, pv[:, 1:-1].ravel()])
@@ -386,8 +419,14 @@ class LoadSim:
         p0, v0 = self._hooks
         p1 = np.array([s.hook_pos_ned_m for s in new_states], float)
         v1 = np.array([s.hook_vel_ned_mps for s in new_states], float)
-        wh1, wl1 = self._hook_winds(new_states), self._load_wind(self.time_s + self.dt_s)
-        air0, air1 = self._air2, 2.0 * self.chain.air_mid(wl1, wh1)
+        t1 = self.time_s + self.dt_s
+        if self.air_field is not None:
+            wh1, wl1 = None, self._load_wind(t1)
+            air1 = 2.0 * self._segment_air(self._mids, t1)
+        else:
+            wh1, wl1 = self._hook_winds(new_states), self._load_wind(t1)
+            air1 = 2.0 * self.chain.air_mid(wl1, wh1)
+        air0 = self._air2
         wl0 = self._w_load
         if self._compiled is not None:
             if self._herm_array is None:
@@ -400,6 +439,9 @@ class LoadSim:
         self._hooks = (p1, v1)
         self._w_hook, self._w_load, self._air2 = wh1, wl1, air1
         pv = self._points(self.y, np.concatenate([p1, v1], axis=-1), np.empty_like(self._pv))
+        if self.air_field is not None:
+            self._load_pos = self.y[0:3].copy()
+            self._mids = 0.5 * (pv[:, 1:, :3] + pv[:, :-1, :3])
         if self._compiled is not None:
             F, H, T, taut = self._compiled.forces(pv, air1)
             self._record(ChainForces(F, None, H, T, taut), new_states)

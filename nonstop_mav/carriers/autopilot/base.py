@@ -30,7 +30,9 @@ class Measurement(NamedTuple):
     hook_pos_ned_m, hook_vel_ned_mps: the tow hook; vel_ned_mps: CG over ground; rpy_rad,
     pqr_rps: attitude (3-2-1) and body rates (FRD); airspeed_mps (true), qbar_pa (dynamic
     pressure, what the pitot measures), alpha_rad, beta_rad; wind_ned_mps: wind estimate;
-    hook_force_ned_n: the cable force on the carrier (load cell).
+    hook_force_ned_n: the cable force on the carrier (load cell); accel_ned_mps2: the CG's
+    acceleration over ground as the accelerometer measures it (its specific force turned to NED,
+    plus gravity; None: not measured, and a controller must do without).
     """
 
     time_s: float
@@ -45,6 +47,7 @@ class Measurement(NamedTuple):
     beta_rad: float
     wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     hook_force_ned_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    accel_ned_mps2: tuple[float, float, float] | None = None
 
 
 class Commands(NamedTuple):

@@ -11,8 +11,14 @@ carrier). It implements autopilot.base.Controller. The structure, outermost firs
    When setpoints stop for `setpoint_timeout_s`, mode LOITER: a circle around the last target
    at a safe airspeed, flown as a path (no phase), in the direction the carrier was turning.
 2. Guidance. The commanded acceleration is the target's, plus PID on the position error in the
-   target's path axes (along-track, cross-track, vertical), so a constant offset on an orbit is
-   integrated away in the axis it belongs to. Along-track error matters most for the load.
+   target's path axes (along-track, cross-track, vertical), plus the acceleration loop's
+   integrator: the measured acceleration (accelerometer turned to NED, plus gravity) is driven to
+   the commanded one per path axis, so a gust, the cable's pull or the model's error in lift,
+   drag or thrust is taken out at the acceleration loop's bandwidth (incremental, INDI-style),
+   not through the position error. The gains are designed on the linear model of path_loop.py
+   (docs/guidance.md: poles, margins, what they do at the orbit's harmonics and the load's
+   modes). Integrators stop while a limit (bank, angle of attack, throttle, the airspeed
+   envelope, the acceleration limit) holds the demand back: no wind-up.
 3. Force split. The specific force the airframe must produce is a_cmd - g - F_hook / m (the cable
    force is fed forward, as a load cell at the hook would measure it). Its component along the
    air-relative velocity is the total-energy-rate demand, met by thrust (plus the drag the model
@@ -21,7 +27,10 @@ carrier). It implements autopilot.base.Controller. The structure, outermost firs
    pitch (angle of attack) controls its split between height and speed, as in TECS, but in one
    vector equation that also holds in climbing turns with a cable pulling.
 4. Attitude. Bank about the air velocity and angle of attack are held by proportional loops that
-   produce body-rate commands, on top of the rotation rate of the commanded flight path. Rolling
+   produce body-rate commands, on top of the rotation rate of the commanded flight path and the
+   bank rate the target's own motion asks for (the feed-forward of the plan's changing turn; a
+   feed-forward of the whole command's rate, feedback included, made the bank loop resonate at
+   1 Hz with a gain of 2). Rolling
    about the air velocity (not the body axis) is the turn coordination of a rudderless airframe;
    the rudder output damps sideslip for airframes that have one.
 5. Rates. Dynamic inversion of the airframe's own moment model (the published coefficients)
@@ -49,18 +58,22 @@ from .vec import add, clip, cross3, dot, mul_t, norm, scale, unit
 class AutopilotConfig:
     """Gains (1/s, 1/s^2, 1/s^3) and limits (rad, m/s, normalised)."""
 
-    # guidance, per path axis (along, cross, vertical): natural frequency about 0.6 rad/s
-    kp_path: tuple[float, float, float] = (0.40, 0.40, 0.40)
-    kd_path: tuple[float, float, float] = (1.10, 1.10, 1.10)
-    ki_path: tuple[float, float, float] = (0.04, 0.04, 0.04)
+    # guidance, per path axis (along, cross, vertical): PID on the hook's position and the
+    # acceleration loop's integrator ka (path_loop.py, docs/guidance.md: crossover GUIDANCE_DESIGN)
+    kp_path: tuple[float, float, float] = (2.2, 1.4, 2.2)
+    kd_path: tuple[float, float, float] = (2.5, 2.0, 2.5)
+    ki_path: tuple[float, float, float] = (0.22, 0.14, 0.22)
+    ka_path: tuple[float, float, float] = (3.0, 3.0, 4.0)
     integral_limit_m: float = 25.0
     integral_zone_m: float = 3.0
+    accel_integral_limit_mps2: float = 3.0  # the most the acceleration loop may add (a fifth of g and some)
     accel_limit_mps2: float = 12.0
     # attitude (wind-axis bank, angle of attack) and body rates
-    k_bank: float = 3.0
-    k_alpha: float = 5.0
+    k_bank: float = 8.0
+    k_alpha: float = 8.0
+    rate_ff: str = "target"  # the bank rate fed forward: the target's own ("target") or the whole command's ("command": LEGACY_GUIDANCE)
     rate_ff_tau_s: float = 0.1
-    k_rate: tuple[float, float, float] = (14.0, 14.0, 4.0)
+    k_rate: tuple[float, float, float] = (24.0, 24.0, 4.0)
     ki_rate: tuple[float, float] = (0.5, 0.5)
     rate_integral_limit_rad: float = 0.1
     k_rudder_beta: float = 1.0
@@ -104,6 +117,15 @@ class AutopilotConfig:
         return DemandLimits(self.bank_max_rad, self.alpha_min_rad, self.alpha_max_rad, self.cl_min)
 
 
+LEGACY_GUIDANCE = {"kp_path": (0.40, 0.40, 0.40), "kd_path": (1.10, 1.10, 1.10), "ki_path": (0.04, 0.04, 0.04),
+                   "ka_path": (0.0, 0.0, 0.0), "k_bank": 3.0, "k_alpha": 5.0, "k_rate": (14.0, 14.0, 4.0), "rate_ff": "command"}
+"""The guidance before docs/guidance.md's design (main 7c1c752), for comparison: the path loop at
+0.08 Hz (poles about -0.16 and -0.47 +/- 0.17j rad/s, on n5's first orbit harmonics), no
+acceleration loop, bank 3/s and angle of attack 5/s with the whole command's rates fed forward."""
+GUIDANCES = {"designed": {}, "legacy": LEGACY_GUIDANCE}
+"""The carrier guidance a mission or campaign may name (AutopilotConfig fields over the defaults)."""
+
+
 class Target(NamedTuple):
     """A target point at one instant (NED)."""
 
@@ -139,15 +161,17 @@ class _State:
     loiter_center: tuple | None = None
     loiter_dir: float = 1.0
     int_path: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    int_accel: list = field(default_factory=lambda: [0.0, 0.0, 0.0])  # the acceleration loop's D, path axes (m/s^2)
     int_rate: list = field(default_factory=lambda: [0.0, 0.0])
     thrust_n: float = 0.0
     elevator_rad: float = 0.0
     throttle_offset: float = 0.0
     bank_offset: float = 0.0
     alpha_offset: float = 0.0
-    prev_cmd: tuple | None = None
+    prev_bank_ff: float | None = None
     bank_rate_ff: float = 0.0
     alpha_rate_ff: float = 0.0
+    prev_cmd: tuple | None = None  # the last command's bank and angle of attack (rate_ff "command")
     last_time: float | None = None
     att: tuple | None = None  # attitude target (roll_rad, pitch_rad, throttle)
     att_arrival: float = -1e9
@@ -197,7 +221,7 @@ class FixedWingAutopilot(Controller):
         s.sp_time = float(time_s)
         s.sp_arrival = float(time_s if arrival_time_s is None else arrival_time_s)
         if s.mode != "OFFBOARD":
-            s.int_path = [0.0, 0.0, 0.0]
+            s.int_path, s.int_accel = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         s.mode = "OFFBOARD"
         s.att = None
 
@@ -211,6 +235,13 @@ class FixedWingAutopilot(Controller):
                  clip(float(throttle), cfg.throttle_min, cfg.throttle_max))
         s.att_arrival = float(time_s if arrival_time_s is None else arrival_time_s)
         s.mode = "OFFBOARD"
+
+    def set_target_offset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2=(0.0, 0.0, 0.0)) -> None:
+        """An offset added to every target from the next update on (NED; m, m/s, m/s^2): the
+        carrier's own corrections on top of the setpoints (JSBSimCarrier's line damper)."""
+        self._offset = (tuple(pos_ned_m), tuple(vel_ned_mps), tuple(acc_ned_mps2))
+
+    _offset = None
 
     def target(self, t: float, meas: Measurement | None = None) -> Target:
         """The target at time t in OFFBOARD mode: the setpoint extrapolated along its motion
@@ -284,7 +315,7 @@ class FixedWingAutopilot(Controller):
         turn = rel[0] * meas.vel_ned_mps[1] - rel[1] * meas.vel_ned_mps[0]
         s.loiter_dir = 1.0 if turn >= 0.0 else -1.0
         s.loiter_center = center
-        s.int_path = [0.0, 0.0, 0.0]
+        s.int_path, s.int_accel = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         s.mode = "LOITER"
 
     # --- the control law ---
@@ -304,28 +335,34 @@ class FixedWingAutopilot(Controller):
         elif s.mode == "INIT":
             self._enter_loiter(meas)
         tgt = self._loiter_target(meas) if s.mode == "LOITER" else self.target(t, meas)
+        if self._offset is not None and s.mode == "OFFBOARD" and tgt.pos_ned_m is not None:
+            dp, dv, da = self._offset
+            tgt = Target(add(tgt.pos_ned_m, dp), add(tgt.vel_ned_mps, dv), add(tgt.acc_ned_mps2, da))
         if s.mode == "OFFBOARD" and norm(tgt.vel_ned_mps) < cfg.min_target_speed_mps and tgt.pos_ned_m is not None:
             # A (nearly) stationary point cannot be held by a fixed wing: circle it instead.
             s.loiter_center = tgt.pos_ned_m
             tgt = self._loiter_target(meas)
 
-        # 2. guidance in path axes
+        # 2. guidance in path axes: PID on the position error over the target's acceleration,
+        # plus the acceleration loop's integrator
         ax = path_axes(tgt.vel_ned_mps, meas.vel_ned_mps)
         e_p = add(tgt.pos_ned_m, meas.hook_pos_ned_m, -1.0) if tgt.pos_ned_m is not None else (0.0, 0.0, 0.0)
         e_v = add(tgt.vel_ned_mps, meas.hook_vel_ned_mps, -1.0)
-        a_cmd = tgt.acc_ned_mps2
-        lim = cfg.integral_limit_m
+        a_guid = tgt.acc_ned_mps2
         e_path = []
         for i in range(3):
             ep, ev = dot(e_p, ax[i]), dot(e_v, ax[i])
             e_path.append(ep)
-            if tgt.pos_ned_m is not None and s.mode == "OFFBOARD" and abs(ep) < cfg.integral_zone_m:
-                # integrate only near the target: a large capture error must not wind it up
-                s.int_path[i] = clip(s.int_path[i] + ep * dt, -lim, lim)
             a_i = cfg.kp_path[i] * ep + cfg.kd_path[i] * ev + cfg.ki_path[i] * s.int_path[i]
-            a_cmd = add(a_cmd, ax[i], a_i)
+            a_guid = add(a_guid, ax[i], a_i)
+        accel_loop = meas.accel_ned_mps2 is not None and s.mode == "OFFBOARD"
+        a_cmd = a_guid
+        if accel_loop:
+            for i in range(3):
+                a_cmd = add(a_cmd, ax[i], s.int_accel[i])
         na = norm(a_cmd)
-        if na > cfg.accel_limit_mps2:
+        held = na > cfg.accel_limit_mps2  # a limit holds the demand back: the integrators wait
+        if held:
             a_cmd = scale(a_cmd, cfg.accel_limit_mps2 / na)
 
         # 3. force split: thrust along the air velocity, lift across it
@@ -338,8 +375,10 @@ class FixedWingAutopilot(Controller):
         # airspeed envelope first: a speed deficit is an along-track demand that overrides position
         if V < cfg.airspeed_min_mps:
             f_req = add(f_req, xw, cfg.k_airspeed_floor * (cfg.airspeed_min_mps - V))
+            held = True
         elif V > cfg.airspeed_max_mps:
             f_req = add(f_req, xw, -cfg.k_airspeed_ceiling * (V - cfg.airspeed_max_mps))
+            held = True
         # A rudderless turn carries sideslip: its side force (published C_Y terms) and the thrust
         # line, now off the air velocity, push sideways across the lift plane. The lift vector
         # only has to supply the rest.
@@ -356,16 +395,36 @@ class FixedWingAutopilot(Controller):
         d = solve_demand(model, cfg.demand_limits, f_req, a_cmd, v_air, meas.qbar_pa, s.thrust_n, s.elevator_rad)
         s.thrust_n, s.elevator_rad = d.thrust_n, d.elevator_rad
         self.last_demand = d  # what a companion turns into an attitude target
-        throttle = clip(model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset, cfg.throttle_min, cfg.throttle_max)
+        throttle_raw = model.thrust_map.throttle_for(V, d.thrust_n) + s.throttle_offset
+        throttle = clip(throttle_raw, cfg.throttle_min, cfg.throttle_max)
+        lim = cfg.demand_limits
+        held = (held or throttle != throttle_raw or abs(d.bank_rad) >= lim.bank_max_rad - 1e-9
+                or d.alpha_rad >= lim.alpha_max_rad - 1e-9 or d.alpha_rad <= lim.alpha_min_rad + 1e-9)
+        self._dbg = (held, throttle != throttle_raw, abs(d.bank_rad) >= lim.bank_max_rad - 1e-9, d.alpha_rad >= lim.alpha_max_rad - 1e-9 or d.alpha_rad <= lim.alpha_min_rad + 1e-9, a_guid, meas.accel_ned_mps2, ax, tuple(s.int_accel))
+        if not held and dt > 0.0 and tgt.pos_ned_m is not None and s.mode == "OFFBOARD":
+            il, al = cfg.integral_limit_m, cfg.accel_integral_limit_mps2
+            for i in range(3):
+                if abs(e_path[i]) < cfg.integral_zone_m:  # only near the target: a capture error must not wind it up
+                    s.int_path[i] = clip(s.int_path[i] + e_path[i] * dt, -il, il)
+                if accel_loop:
+                    s.int_accel[i] = clip(s.int_accel[i] + cfg.ka_path[i] * dot(add(a_guid, meas.accel_ned_mps2, -1.0), ax[i]) * dt, -al, al)
 
         # 4. attitude: measured wind-axis bank from the body's lift direction
         mu_meas = math.atan2(-dot(lift_dir, d.y_wind0), dot(lift_dir, d.z_wind0))
-        # the commands' own rates feed forward (an orbit of changing curvature banks continuously)
-        if dt > 0.0 and s.prev_cmd is not None:
-            k = min(1.0, dt / cfg.rate_ff_tau_s)
-            s.bank_rate_ff += k * (_wrap(d.bank_rad - s.prev_cmd[0]) / dt - s.bank_rate_ff)
-            s.alpha_rate_ff += k * ((d.alpha_rad - s.prev_cmd[1]) / dt - s.alpha_rate_ff)
-        s.prev_cmd = (d.bank_rad, d.alpha_rad)
+        # the bank the target's own motion asks for (its acceleration against gravity, in its path
+        # axes) changes along an orbit of changing curvature: its rate is fed forward
+        k = min(1.0, dt / cfg.rate_ff_tau_s) if dt > 0.0 else 0.0
+        if cfg.rate_ff == "target":
+            g_t = (tgt.acc_ned_mps2[0], tgt.acc_ned_mps2[1], tgt.acc_ned_mps2[2] - GRAVITY_MPS2)
+            bank_ff = math.atan2(dot(g_t, ax[1]), -dot(g_t, ax[2]))
+            if dt > 0.0 and s.prev_bank_ff is not None:
+                s.bank_rate_ff += k * (_wrap(bank_ff - s.prev_bank_ff) / dt - s.bank_rate_ff)
+            s.prev_bank_ff = bank_ff
+        else:  # the whole command's rates, feedback included (LEGACY_GUIDANCE: it resonates at 1 Hz)
+            if dt > 0.0 and s.prev_cmd is not None:
+                s.bank_rate_ff += k * (_wrap(d.bank_rad - s.prev_cmd[0]) / dt - s.bank_rate_ff)
+                s.alpha_rate_ff += k * ((d.alpha_rad - s.prev_cmd[1]) / dt - s.alpha_rate_ff)
+            s.prev_cmd = (d.bank_rad, d.alpha_rad)
         mu_dot = cfg.k_bank * _wrap(d.bank_rad + s.bank_offset - mu_meas) + s.bank_rate_ff
         alpha_dot = cfg.k_alpha * (d.alpha_rad + s.alpha_offset - meas.alpha_rad) + s.alpha_rate_ff
         omega_c = add(d.omega_ned_rps, xw, mu_dot)
@@ -436,9 +495,9 @@ class FixedWingAutopilot(Controller):
         """Set the integrators so the next update(meas) returns `commands` (a trimmed start):
         whatever the moment and thrust models miss at the trim point starts out integrated."""
         s = self._s
-        s.int_rate, s.int_path, s.throttle_offset = [0.0, 0.0], [0.0, 0.0, 0.0], 0.0
+        s.int_rate, s.int_path, s.int_accel, s.throttle_offset = [0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.0
         s.bank_offset = s.alpha_offset = s.bank_rate_ff = s.alpha_rate_ff = 0.0
-        s.prev_cmd = None
+        s.prev_bank_ff, s.prev_cmd = None, None
         for _ in range(2):  # the second pass sees the warm-started force split the next update will
             s.last_time = None
             c = self.update(meas)
