@@ -9,6 +9,7 @@ load:
   inertia_kgm2: [1.5, 1.5, 2.9]
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
+  drag_area_m2: 0.08                # C_D A: a 30 x 30 x 20 cm payload broadside (C_D 1.05) and its thin 2.4 m ring
   attachments_frd_m:
     - [1.2, 0.0, 0.0]
     - [0.970820, 0.705342, 0.0]
@@ -40,19 +41,23 @@ aircraft:
   tension_min_n: 2
   separation_min_m: 10
   altitude_min_agl_m: 30
-wind: {ned_mps: [0, 0, 0]}
+# The day: a light breeze, 3 m/s from the west at the team's height (about 2 m/s at 10 m:
+# Beaufort 2, leaves rustle), and the turbulence that breeze brings over open grass (MIL-F-8785C's
+# profile from the mean wind, physics.air: sigma_u 0.27, sigma_w 0.19 m/s at 90 m). A light
+# severity in calm air is not a day that happens: light is the turbulence of a 15 kt wind at 20 ft.
+wind: {ned_mps: [0, 3, 0]}
 design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 20}
 flight: {duration_s: 120, setpoint_rate_hz: 50}
 # The simulated world (the defaults, written out): RTK GNSS, IMU, baro, pitot, magnetometer and a
 # tow-hook load cell through each autopilot's estimator; each autopilot's airframe model off the
-# plant by a seeded few percent; light Dryden turbulence. `world: ideal` (or `fly --world ideal`)
-# gives the laboratory world for comparison.
+# plant by a seeded few percent; Dryden turbulence of the day's breeze in one frozen field for the
+# whole team. `world: ideal` (or `fly --world ideal`) gives the laboratory world for comparison.
 world: realistic
 sensors: rtk
 model_error: {mass_sigma_frac: 0.02, lift_slope_sigma_frac: 0.04, drag_sigma_frac: 0.08, thrust_sigma_frac: 0.05}
-air: {turbulence: {model: dryden, severity: light}}
-# The closed-loop load controller (control/load.py; `fly --load-control on`): the team corrects
-# its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its own link
-# (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default). Off by default: it
-# holds the load to 0.2 deg where the error repeats every orbit, not yet in turbulence.
-load_control: off
+air: {turbulence: {model: dryden, severity: wind, field: one}}
+# The closed-loop load controller (control/load.py; `fly --load-control off` for comparison): the
+# team corrects its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its
+# own link (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default), learning what
+# repeats every orbit.
+load_control: on

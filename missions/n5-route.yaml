@@ -3,7 +3,7 @@
 # The attachments are the paper's n = 5 geometry (section V), sampled once with seed 5 and
 # written out: b_i = [Rz(2 pi i / 5 + 0.2 r) [1.2, 0], r'] with r in [-0.2, 0] rad and r' in
 # [0, 1] m above the centre of mass (FRD z = -r'). Everything else is scaled to small electric
-# fixed-wing carriers: 50 to 120 m cables with a compliant (bungee) section, so that a metre
+# fixed-wing carriers: 50 to 80 m cables with a compliant (bungee) section, so that a metre
 # of carrier error changes the tension by 5 N instead of yanking the aircraft.
 name: n5-route
 seed: 5
@@ -13,6 +13,7 @@ load:
   inertia_kgm2: [0.06, 0.06, 0.10]
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
+  drag_area_m2: 0.05                # C_D A: a 25 x 25 x 15 cm payload broadside (C_D 1.05) and its thin spreader frame
   attachments_frd_m:
     - [1.2, -0.009, -0.383]
     - [0.38, 1.138, -0.408]
@@ -20,7 +21,11 @@ load:
     - [-0.991, -0.677, -0.049]
     - [0.327, -1.154, -0.999]
 cables:
-  length_m: {min: 60, max: 120}     # unstretched; the designer picks one per carrier
+  # unstretched; the designer picks one per carrier. Why no longer: the line's drag in a gust turns
+  # the pull at the load by about rho d C_D V L / 6 per m/s (0.12 N at 100 m), and n5's load, on
+  # five soft lines, answers that. In the day's breeze (4 seeds, 6 periods, open loop) 60-120 m
+  # lines held it to 2.96 deg RMS (12 deg at worst), 50-80 m to 1.59 deg (5.7 deg).
+  length_m: {min: 50, max: 80}
   stiffness_n_per_m: 5
   damping_ns_per_m: 1.5
   # The line itself (the realistic world; `world: ideal` flies straight massless lines): these
@@ -43,22 +48,26 @@ aircraft:
   # figures over airspeed (figures.yaml: excess 4.79 to 0.88 m/s^2 and braking 1.31 to 3.05 m/s^2
   # from 14 to 25 m/s, from its propeller data and drag) less the default propulsion_reserve of
   # 45 %, kept for the autopilot's corrections
-wind: {ned_mps: [0, 0, 0]}
+# The day: a light breeze, 3 m/s from the west at the team's height (about 2 m/s at 10 m:
+# Beaufort 2, leaves rustle), and the turbulence that breeze brings over open grass (MIL-F-8785C's
+# profile from the mean wind, physics.air: sigma_u 0.27, sigma_w 0.19 m/s at 90 m). A light
+# severity in calm air is not a day that happens: light is the turbulence of a 15 kt wind at 20 ft.
+wind: {ned_mps: [0, 3, 0]}
 design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 40}
 flight: {setpoint_rate_hz: 50}   # duration_s not given: the route's own length
 # The simulated world (the defaults, written out): RTK GNSS, IMU, baro, pitot, magnetometer and a
 # tow-hook load cell through each autopilot's estimator; each autopilot's airframe model off the
-# plant by a seeded few percent; light Dryden turbulence. `world: ideal` (or `fly --world ideal`)
-# gives the laboratory world for comparison.
+# plant by a seeded few percent; Dryden turbulence of the day's breeze in one frozen field for the
+# whole team. `world: ideal` (or `fly --world ideal`) gives the laboratory world for comparison.
 world: realistic
 sensors: rtk
 model_error: {mass_sigma_frac: 0.02, lift_slope_sigma_frac: 0.04, drag_sigma_frac: 0.08, thrust_sigma_frac: 0.05}
-air: {turbulence: {model: dryden, severity: light}}
-# The closed-loop load controller (control/load.py; `fly --load-control on`): the team corrects
-# its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its own link
-# (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default). Off by default: it
-# holds the load to 0.2 deg where the error repeats every orbit, not yet in turbulence.
-load_control: off
+air: {turbulence: {model: dryden, severity: wind, field: one}}
+# The closed-loop load controller (control/load.py; `fly --load-control off` for comparison): the
+# team corrects its hooks along the cables from the load's own GNSS/INS pose, sent at 10 Hz on its
+# own link (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default), learning what
+# repeats every orbit.
+load_control: on
 # The route (planner/route.py): hold two periods, carry the load 500 m north at 3 m/s over
 # ground, hold two periods there. Each carrying leg is planned as a hold in the frame moving with
 # the load (the air then blows at the wind less the load's velocity) on the hold's own lines; the

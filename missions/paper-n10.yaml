@@ -20,6 +20,7 @@ load:
   inertia_kgm2: [0.01, 0.01, 0.01]
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
+  drag_area_m2: 0                 # the paper's load feels no air
   attachments_frd_m:
     - [1.2, 0.0, 0.0]
     - [0.9708203932499369, 0.7053423027509678, 0.0]

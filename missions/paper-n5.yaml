@@ -17,6 +17,7 @@ load:
   inertia_kgm2: [0.01, 0.01, 0.01]
   position_ned_m: [0, 0, -40]
   attitude_rpy_deg: [0, 0, 0]
+  drag_area_m2: 0                 # the paper's load feels no air
   attachments_frd_m:
     - [1.1995024753882713, -0.03455157792937463, -0.07163954720466492]
     - [0.3953313907272194, 1.1330106316825461, -0.0989666758185318]

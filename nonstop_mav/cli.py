@@ -105,7 +105,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(format_table(plan, searched))
         if written:
             print(f"wrote {', '.join(str(out / w) for w in written)}")
-    return 0 if plan.feasible else 1
+    return 0 if plan.holds_in_air else 1
 
 
 _TERMINATED = False
@@ -304,6 +304,7 @@ def format_flight(s: dict) -> str:
         f" (requested {s['setpoint_rate_hz']['requested']:g})",
         f"  link losses {len(s['link_losses'])}; refused {sum(s['refused'].values())} packets; final modes {', '.join(s['final_modes'])}",
         *_promise_lines(s.get("plan_check")),
+        *_air_lines(s.get("air")),
         *_route_flown_lines(s.get("route")),
         *_load_control_lines(s.get("load_control")),
         f"  wrote {', '.join(s['files'].values())}",
@@ -329,6 +330,17 @@ def _route_flown_lines(rt: dict | None) -> list[str]:
     end = "to its end" if rt["flown_to_s"] >= rt["planned_duration_s"] else (
         f"CUT SHORT at {rt['flown_to_s']:.1f} s of its {rt['planned_duration_s']:.1f} s")
     return [f"  route flown {end}: the load carried {rt['carried_m']:.1f} m of the route's {rt['route_length_m']:.1f} m"]
+
+
+def _air_lines(air: dict | None) -> list[str]:
+    """The load's errors as the plan predicted them in the mission's air, beside the flown ones."""
+    if air is None:
+        return []
+    pr, fl = air["predicted"], air["flown"]
+    return [f"  the plan predicted in this air (sigma_u {pr['sigma_u_mps']:.2f} m/s): {pr['attitude_rms_deg']:.2f} deg and "
+            f"{pr['position_rms_m']:.3f} m RMS, {pr['attitude_max_deg']:.1f} deg and {pr['position_max_m']:.2f} m at worst; flown "
+            f"{fl['attitude_rms_deg']:.2f} deg and {fl['position_rms_m']:.3f} m RMS, {fl['attitude_max_deg']:.1f} deg and "
+            f"{fl['position_max_m']:.2f} m at worst"]
 
 
 def _promise_lines(pc: dict | None) -> list[str]:

@@ -26,7 +26,7 @@ from .files import parse_yaml, read_text
 from .mavlink.dialects import DIALECTS
 from .mavlink.conventions import GCS_DEFAULT, LOAD_SYSID, SETPOINT_RATE_HZ_DEFAULT, parse_udp_endpoint
 from .paper.geometry import GeometryError, Lemma1Warning, make_grasp
-from .physics.air import AirConfig, GustConfig, TurbulenceConfig
+from .physics.air import AirConfig, GustConfig, TurbulenceConfig, dryden_parameters
 from .physics.geodesy import GeodeticOrigin
 from .physics.line import ElasticSpec, LineSpec, elastic_length_m
 from .physics.rotations import euler_to_R
@@ -159,30 +159,68 @@ class AircraftConfig:
     excess_thrust_max_mps2: AirspeedLimit  # (max thrust - drag) / m: climbing and speeding up
     braking_max_mps2: AirspeedLimit  # (drag - lowest thrust) / m: how fast it can shed energy
     propulsion_reserve: float = 0.45
+    stall_floor_mps: float = 0.0  # the autopilot's stall margin, 1.15 x the model's stall speed (0: unknown)
 
 
 @dataclass(frozen=True)
 class TrackingBudget:
     """How far from its plan each carrier may fly while every limit must still hold: its hook
-    along_cable_m along its cable and across_cable_m across it (m), its airspeed airspeed_mps off
-    the planned one (m/s), its bank bank_deg beyond the planned one (deg). The defaults are what
-    the X8 carriers measurably do in the simulated world on soft (5 N/m) lines, calm or windy:
-    the worst carrier and instant after the first period in benchmarks/mission_set.py's flights
-    (0.213 m along and 0.345 m across in ring6-soft-wind, 0.10 m/s, 2.4 deg; n5 and n10 alone,
-    benchmarks/tracking_budget.py: 0.204 m, 0.220 m, 0.07 m/s, 2.4 deg) with about 1.3x
-    headroom. On 20 N/m lines in wind (ring5-medium-wind) they fly 0.219 m along and 0.256 m
-    across, inside it.
+    along_cable_m along its cable and across_cable_m across it (m), its airspeed against the mean
+    wind airspeed_mps off the planned one (m/s), its bank bank_deg beyond the planned one (deg).
+
+    The defaults are of_air: what the X8 carriers with the designed guidance (docs/guidance.md)
+    measurably fly in the mission's air, with headroom. along_cable_m 0.26 holds the load
+    controller's moves (their limit) and the carriers' own error (0.03-0.05 m at worst in the
+    light breeze, benchmarks/tracking_budget.py); across_cable_m 0.45 (0.04-0.09 m measured up
+    to sigma_u 0.6 m/s); airspeed_mps 0.13 against the mean wind (0.05-0.06 m/s: gusts are the
+    air's, not the tracking's, judged against the stall margin instead, GUST_SIGMAS); bank_deg the
+    bank the guidance spends beyond the plan on gusts, 3 + 7 sigma_u deg (measured 3.2 deg in calm
+    air, 5.0 at sigma_u 0.29, 6.4 at 0.56, 11.6 at 1.1 m/s).
     "nominal" (all zero) is the orbit itself, for comparison. check_orbit holds the plan to it;
-    the designer does not yet plan for it (a plan it cannot keep is refused, with advice)."""
+    the designer plans for it (a plan it cannot keep is refused, with advice)."""
 
     along_cable_m: float = 0.26
     across_cable_m: float = 0.45
     airspeed_mps: float = 0.13
-    bank_deg: float = 3.5
+    bank_deg: float = 3.0
+    gust_mps: float = 0.0  # the gust (m/s) below the planned airspeed the stall margin must still cover
 
     @staticmethod
     def nominal() -> "TrackingBudget":
         return TrackingBudget(0.0, 0.0, 0.0, 0.0)
+
+    @staticmethod
+    def of_air(sigma_u_mps: float) -> "TrackingBudget":
+        """The budget in air of horizontal turbulence sigma_u_mps (m/s, at the team's height)."""
+        s = float(sigma_u_mps)
+        return TrackingBudget(bank_deg=round(3.0 + BANK_DEG_PER_SIGMA * s, 2), gust_mps=round(GUST_SIGMAS * s, 3))
+
+
+BANK_DEG_PER_SIGMA = 7.0
+"""The bank (deg) the designed guidance spends beyond the plan per m/s of the air's sigma_u, at
+worst over a flight (TrackingBudget.of_air)."""
+STALL_MARGIN = 1.15
+"""The autopilot's airspeed floor over the model's stall speed (carriers.jsbsim_carrier's default
+autopilot limits)."""
+GUST_SIGMAS = 4.0
+"""A gust the plan allows for: this many sigma_u below the planned airspeed, the instantaneous
+airspeed must keep the autopilot's stall margin (1.15 times the stall speed)."""
+
+
+def air_sigma_u_mps(air: AirConfig, wind_ned_mps, height_m: float) -> float:
+    """The air's horizontal turbulence sigma (m/s) at height_m (m above ground): MIL-F-8785C's
+    sigma_u of its resolved intensity (0 without turbulence)."""
+    t = air.turbulence
+    if t is None or t.model == "none":
+        return 0.0
+    return float(dryden_parameters(height_m, t.resolved(wind_ned_mps, height_m).w20_mps)[0][0])
+
+
+def planning_height_m(load: "LoadConfig", cables: "CableConfig") -> float:
+    """Where the plan takes the air's intensity before it knows the orbit (m above ground): the
+    load's height plus 0.7 of the mean cable length (lines about 45 deg up)."""
+    L = cables.length_m if cables.length_m is not None else np.asarray(cables.length_range_m, float)
+    return float(-load.position_ned_m[2] + 0.7 * float(np.mean(L)))
 
 
 @dataclass(frozen=True)
@@ -197,6 +235,7 @@ class DesignConfig:
     tilt_sensitivity_max_deg_per_m: float = 60.0  # load tilt per metre of carrier error along a cable
     period_s: float | str | None = None
     tracking_budget: TrackingBudget = TrackingBudget()
+    tracking_budget_source: str = "air"  # "air": TrackingBudget.of_air for the mission's air; "mission": as written; "nominal"
 
 
 @dataclass(frozen=True)
@@ -455,6 +494,7 @@ def parse_mission(data: Any) -> Mission:
                 wind = v
 
     design = DesignConfig()
+    budget_overrides: dict[str, float] = {}
     if "design" in top:
         dd = r.section(top["design"], "design", (), ("method", "harmonics", "time_law_harmonics", "tilt_sensitivity_max_deg_per_m", "period_s",
                                                          "tracking_budget"))
@@ -477,7 +517,9 @@ def parse_mission(data: Any) -> Mission:
                 else:
                     period = r.number(dd, "period_s", "design", gt=0, le=3600)
             budget = TrackingBudget()
+            budget_source = "air"
             if "tracking_budget" in dd:
+                budget_source = "nominal" if dd["tracking_budget"] == "nominal" else "mission"
                 if dd["tracking_budget"] == "nominal":
                     budget = TrackingBudget.nominal()
                 elif isinstance(dd["tracking_budget"], str):
@@ -485,13 +527,13 @@ def parse_mission(data: Any) -> Mission:
                 else:
                     names = tuple(f.name for f in fields(TrackingBudget))
                     bd = r.section(dd["tracking_budget"], "design.tracking_budget", (), names)
-                    if bd is not None:
-                        vals = [r.number(bd, f, "design.tracking_budget", default=getattr(budget, f), ge=0, le=100) for f in names]
-                        if all(v is not None for v in vals):
-                            budget = TrackingBudget(*map(float, vals))
+                    if bd is not None:  # the values given; the rest from the air (below)
+                        vals = {f: r.number(bd, f, "design.tracking_budget", ge=0, le=100) for f in names if f in bd}
+                        if all(v is not None for v in vals.values()):
+                            budget_overrides = {f: float(v) for f, v in vals.items()}
             design = DesignConfig(method=method or "fixed-wing", harmonics=h, time_law_harmonics=th if th is not None else 2,
                                   tilt_sensitivity_max_deg_per_m=float(tilt or DesignConfig.tilt_sensitivity_max_deg_per_m),
-                                  period_s=period, tracking_budget=budget)
+                                  period_s=period, tracking_budget=budget, tracking_budget_source=budget_source)
 
     flight = FlightConfig()
     if "flight" in top:
@@ -571,6 +613,9 @@ def parse_mission(data: Any) -> Mission:
     route = _parse_route(r, top["route"]) if "route" in top else None
     if r.errors:
         raise InputError(r.errors)
+    if design.tracking_budget_source != "nominal":  # what the carriers fly in this air (TrackingBudget.of_air), with the mission's own values
+        budget = TrackingBudget.of_air(air_sigma_u_mps(air, wind, planning_height_m(load, cables)))
+        design = dataclasses.replace(design, tracking_budget=dataclasses.replace(budget, **budget_overrides))
     return Mission(name=name, seed=int(seed), origin=origin, load=load, cables=cables, aircraft=aircraft,
                    wind_ned_mps=wind, design=design, flight=flight, source=data, world=world, sensors=sensors,
                    model_error=model_error, air=air, load_sensors=load_sensors or LoadSensorConfig(), load_control=load_control,
@@ -765,13 +810,26 @@ DEFAULT_TURBULENCE = TurbulenceConfig(model="dryden", severity="wind")
 mean wind implies (MIL-F-8785C's profile: TurbulenceConfig "wind"), in one frozen field."""
 
 
+LOAD_DRAG_AREA_2KG_M2 = 0.05
+"""C_D A of the shipped 2 kg load (m^2): a 25 x 25 x 15 cm payload broadside (C_D 1.05, about
+0.04 m^2; Hoerner's cube) and its thin spreader frame (about 0.01 m^2)."""
+
+
+def default_drag_area_m2(mass_kg: float) -> float:
+    """The load's C_D A when a mission names none (m^2): the shipped 2 kg load's, scaled as a load
+    of its density (area as the mass to the 2/3)."""
+    return LOAD_DRAG_AREA_2KG_M2 * (mass_kg / 2.0) ** (2.0 / 3.0)
+
+
 def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
     n_err = len(r.errors)
     d = r.section(d, "load", ("mass_kg", "inertia_kgm2", "position_ned_m", "attitude_rpy_deg", "attachments_frd_m"), ("drag_area_m2",))
     if d is None:
         return None
     mass = r.number(d, "mass_kg", "load", ge=1e-3, le=1e3)
-    drag = r.number(d, "drag_area_m2", "load", default=0.0, ge=0, le=100)
+    drag = r.number(d, "drag_area_m2", "load", default=None, ge=0, le=100)
+    if drag is None and mass is not None and "drag_area_m2" not in d:
+        drag = default_drag_area_m2(float(mass))
     J = None
     if "inertia_kgm2" in d:
         v = d["inertia_kgm2"]
@@ -933,7 +991,8 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
                           flight_path_angle_max_deg=float(fpa), tension_max_n=float(tmax), separation_min_m=float(sep),
                           altitude_min_agl_m=float(alt), tension_min_n=float(0.1 * tmax if tmin is None else tmin),
                           mass_kg=float(mass), excess_thrust_max_mps2=thrust, braking_max_mps2=brake,
-                          propulsion_reserve=float(reserve))
+                          propulsion_reserve=float(reserve),
+                          stall_floor_mps=STALL_MARGIN * figures.stall_speed_mps if figures is not None else 0.0)
 
 
 def _airspeed_limit(r: _Reader, d: dict, key: str, figures, figure: str, keep: float) -> AirspeedLimit | None:

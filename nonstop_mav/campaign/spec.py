@@ -43,9 +43,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import parse_yaml, read_text
-from ..flight.fly import World
+from ..flight.fly import GUIDANCES, World
 from ..mission import Mission
-from ..physics.air import SEVERITY_WIND_AT_20FT_MPS, AirConfig, TurbulenceConfig
+from ..physics.air import SEVERITY_WIND_AT_20FT_MPS, TURBULENCE_FIELDS, AirConfig, TurbulenceConfig
 
 FACTORS = {
     "wind_speed_mps": (0.0, 30.0),
@@ -110,6 +110,8 @@ class SweepSpec:
     duration_s: float | None = None
     factors: dict[str, Distribution] = field(default_factory=dict)
     load_control: str = "mission"
+    guidance: str = "designed"  # the carriers' guidance (GUIDANCES: "legacy" for comparison)
+    turbulence_field: str = "one"  # "independent": a point generator per carrier (physics.air.TURBULENCE_FIELDS), for comparison
 
     def flight_s(self, period_s: float) -> float:
         return float(self.duration_s) if self.duration_s is not None else float(self.periods) * period_s
@@ -119,6 +121,10 @@ class SweepSpec:
              "factors": {k: {d.kind: list(d.args)} for k, d in sorted(self.factors.items())}}
         if self.load_control != "mission":  # (so the stores of campaigns without it keep their fingerprint)
             d["load_control"] = self.load_control
+        if self.guidance != "designed":
+            d["guidance"] = self.guidance
+        if self.turbulence_field != "one":
+            d["turbulence_field"] = self.turbulence_field
         return d
 
 
@@ -173,9 +179,16 @@ def parse_spec(data: Any) -> SweepSpec:
     if not isinstance(data, dict):
         raise InputError(f"sweep file: a mapping of seed, periods or duration_s, factors; got {type(data).__name__}")
     _names(data, "sweep file")
-    unknown = sorted(set(data) - {"seed", "periods", "duration_s", "factors", "load_control"})
+    keys = ("seed", "periods", "duration_s", "factors", "load_control", "guidance", "turbulence_field")
+    unknown = sorted(set(data) - set(keys))
     if unknown:
-        raise InputError(f"{unknown[0]}: unknown sweep key (seed, periods, duration_s, factors, load_control)")
+        raise InputError(f"{unknown[0]}: unknown sweep key ({', '.join(keys)})")
+    guidance = data.get("guidance", "designed")
+    if not isinstance(guidance, str) or guidance not in GUIDANCES:
+        raise InputError(f"guidance: one of {', '.join(GUIDANCES)}, got {guidance!r}")
+    tfield = data.get("turbulence_field", "one")
+    if not isinstance(tfield, str) or tfield not in TURBULENCE_FIELDS:
+        raise InputError(f"turbulence_field: one of {', '.join(TURBULENCE_FIELDS)}, got {tfield!r}")
     lc = data.get("load_control", "mission")
     if isinstance(lc, bool):  # YAML 1.1 reads a bare on/off as a boolean
         lc = "on" if lc else "off"
@@ -206,7 +219,7 @@ def parse_spec(data: Any) -> SweepSpec:
         if name not in FACTORS:
             raise InputError(f"factors.{name}: unknown factor ({', '.join(FACTORS)})")
         factors[name] = _distribution(name, v)
-    return SweepSpec(seed, periods, duration, factors, lc)
+    return SweepSpec(seed, periods, duration, factors, lc, guidance, tfield)
 
 
 def load_spec(path: str | Path | None) -> SweepSpec:
@@ -266,7 +279,12 @@ def draw_run(spec: SweepSpec, m: Mission, b_frd_m: np.ndarray, k: int) -> RunDra
         model_error = _scaled(m.model_error, values["model_error_scale"], ("sigma",))
     if "turbulence_wind_at_20ft_mps" in values:
         air = AirConfig(_turbulence(m, values["turbulence_wind_at_20ft_mps"]), m.air.gust)
-    world = World(wind, mass, attach, stiffness, seed, sensors, model_error, air)
+    if spec.turbulence_field != "one":
+        base = air if air is not None else m.air
+        if base.turbulence is not None:
+            air = AirConfig(dataclasses.replace(base.turbulence, field=spec.turbulence_field), base.gust)
+    world = World(wind, mass, attach, stiffness, seed, sensors, model_error, air,
+                  None if spec.guidance == "designed" else spec.guidance)
     return RunDraw(k, values, world, values.get("link_loss", 0.0))
 
 

@@ -42,6 +42,7 @@ from typing import Callable
 import numpy as np
 
 from ..carriers.companion import FailsafeConfig, descent_m
+from ..carriers.autopilot.fixed_wing import GUIDANCES
 from ..carriers.factory import make_carriers
 from ..errors import InputError
 from ..carriers.sensing import LoadSensor
@@ -55,6 +56,7 @@ from ..mavlink.streamer import StreamerConfig
 from ..mavlink.udp import LinkImpairment, UdpSocket
 from ..mission import Mission
 from ..physics.rotations import R_to_euler, R_to_quat, quat_to_R, rotation_angle_deg
+from ..planner.air_response import predict
 from ..planner.lines import PlannedPull
 from ..planner.plan import Plan
 from ..planner.plan_file import save_plan
@@ -92,7 +94,8 @@ class World:
     load's mass (kg) and attachment points (load FRD, m), the lines' axial stiffness (N/m), the
     seed of the sensors' noise, the model error and the turbulence, and the sensors
     (carriers.sensing.SensorConfig), model error (carriers.model_error.ModelErrorConfig) and air
-    (physics.air.AirConfig) themselves (None: the mission's)."""
+    (physics.air.AirConfig) themselves (None: the mission's), and the carriers' guidance
+    (carriers.autopilot.fixed_wing.GUIDANCES; None: the designed one)."""
 
     wind_ned_mps: tuple[float, float, float] | None = None
     load_mass_kg: float | None = None
@@ -102,6 +105,7 @@ class World:
     sensors: object | None = None
     model_error: object | None = None
     air: object | None = None
+    guidance: str | None = None
 
     def mission(self, m: Mission) -> Mission:
         """m with this world's sensors, model error and air where it gives them."""
@@ -185,17 +189,18 @@ def flight_duration_s(plan: Plan, duration_s: float | None) -> float:
 
 
 def team_carriers(m: Mission, orbit, kind: str = "jsbsim", wind_ned_mps=None, seed: int | None = None,
-                  dialect: str = "generic") -> list:
+                  dialect: str = "generic", guidance: str = "designed") -> list:
     """The mission's carriers as a flight flies them: its sensors, model error and air (seeded
     by `seed`, default the mission's; the flight's one turbulence field, sim.air.flight_air, which
     team_load_sim builds the same from the same seed), in the given steady wind (default the mission's), each
     told the pull its plan puts on it (its load cell's direction, or the whole pull without one),
-    their autopilots flying the semantics of the flight stack `dialect` (mavlink/dialects.py)."""
+    their autopilots flying the semantics of the flight stack `dialect` (mavlink/dialects.py) with
+    the guidance `guidance` (GUIDANCES: "designed", or "legacy" for comparison)."""
     wind = np.asarray(m.wind_ned_mps if wind_ned_mps is None else wind_ned_mps, float)
     seed = m.seed if seed is None else seed
     carriers = make_carriers(kind, m.n, model=m.aircraft.model, origin=m.origin, wind_ned_mps=wind, sensors=m.sensors,
                              model_error=m.model_error, seed=seed, air=m.air,
-                             autopilot=autopilot_fields(get_dialect(dialect)),
+                             autopilot={**GUIDANCES[guidance], **autopilot_fields(get_dialect(dialect))},
                              flight_air=flight_air(m.air, wind, getattr(orbit, "hold", orbit), seed))  # a route's air: its first hold's
     pull = PlannedPull(orbit)
     for i, c in enumerate(carriers):
@@ -373,7 +378,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     seed = m.seed if w.seed is None else int(w.seed)
     dialect = flight_dialect(m, opts)
     load_control = load_control_on(m, opts)
-    carriers = team_carriers(m, flown, opts.carriers, wind, seed, dialect)
+    carriers = team_carriers(m, flown, opts.carriers, wind, seed, dialect, w.guidance or "designed")
     out = Path(opts.out)
     existed = {p.name for p in out.iterdir()} if out.is_dir() else None
     out.mkdir(parents=True, exist_ok=True)
@@ -605,6 +610,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
     met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
     whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
     check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf, ref)
+    w = opts.world  # the air flown: a campaign run's own turbulence and wind
+    air_prediction = predict(w.mission(plan.mission), plan.orbit, wind_ned_mps=w.wind_ned_mps)
     verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref, check)
     safe_action = None
     if t_safe is not None:
@@ -670,6 +677,10 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "refused": refused,
         "parameters_set": params_set,
         "plan_check": check,
+        # the load's errors the plan predicted in the mission's air (planner.air_response) beside the flown ones
+        "air": {"predicted": air_prediction.as_dict(),
+                "flown": {"attitude_rms_deg": met["load_attitude_error_deg"]["rms"], "attitude_max_deg": met["load_attitude_error_deg"]["max"],
+                          "position_rms_m": met["load_position_error_m"]["rms"], "position_max_m": met["load_position_error_m"]["max"]}},
         "route": None if plan.route is None else route_figures(plan, flog, ref),
         "failsafe": {"takeover_s": failsafe.takeover_s, "hold_s": failsafe.hold_s, "descent_m": failsafe.descent_m,
                      "safe_action": safe_action,

@@ -84,9 +84,11 @@ class LoadModel:
 
 def budgeted(ac: AircraftConfig, budget: TrackingBudget) -> AircraftConfig:
     """The limits left once the tracking budget's constant shifts are set aside: the airspeed
-    band narrowed by its airspeed, the bank limit lowered by its bank (the tension and load
-    margins it takes phase by phase: budget_decrements)."""
-    return replace(ac, airspeed_min_mps=ac.airspeed_min_mps + budget.airspeed_mps,
+    band narrowed by its airspeed (and its floor raised, if the air's gust allowance needs it, to
+    where a gust of budget.gust_mps still leaves the stall margin), the bank limit lowered by its
+    bank (the tension and load margins it takes phase by phase: budget_decrements)."""
+    floor = max(ac.airspeed_min_mps + budget.airspeed_mps, ac.stall_floor_mps + budget.gust_mps)
+    return replace(ac, airspeed_min_mps=floor,
                    airspeed_max_mps=ac.airspeed_max_mps - budget.airspeed_mps,
                    bank_max_deg=ac.bank_max_deg - budget.bank_deg)
 

@@ -11,6 +11,7 @@ import numpy as np
 from ..mission import Mission
 from ..paper.geometry import Lemma1Warning, make_grasp
 from ..paper.verify import Problem1Report, verify_forces
+from .air_response import AirPrediction, predict
 from .constraints import ConstraintReport, check_mission_orbit
 from .designer import Design, design, held_wrench
 from .kinematics import Orbit
@@ -30,6 +31,21 @@ class Plan:
     plan_time_s: float = 0.0
     info: dict | None = None
     route: Any = None  # planner.route.RoutePlan when the mission has a route (orbit: its first hold)
+
+    @property
+    def air(self) -> AirPrediction:
+        """The load's predicted errors in the mission's air (planner.air_response; the orbit's,
+        a route's first hold)."""
+        cached = self.__dict__.get("_air")
+        if cached is None:
+            cached = predict(self.mission, self.orbit)
+            object.__setattr__(self, "_air", cached)
+        return cached
+
+    @property
+    def holds_in_air(self) -> bool:
+        """Flyable, and the load predicted inside flight.safety with margin in the mission's air."""
+        return self.feasible and self.air.within
 
     @property
     def feasible(self) -> bool:

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from .advice import Advice
+from .air_response import MARGIN as AIR_MARGIN
 from .constraints import CONSTRAINTS, UNITS
 from .plan import Plan
 
@@ -61,6 +62,9 @@ def summary(plan: Plan, searched: Advice | None = None) -> dict:
             "stiffness_n_per_m": plan.sensitivity.stiffness_n_per_m,
         },
         "tracking_budget": dataclasses.asdict(plan.mission.design.tracking_budget),
+        "tracking_budget_source": plan.mission.design.tracking_budget_source,
+        "air": {**plan.air.as_dict(), "needs_margin": AIR_MARGIN},
+        "holds_in_air": bool(plan.holds_in_air),
         "inside_budget": {
             "tension_n": {"min": float(ex["budget_tension_min_n"].min()), "max": float(ex["budget_tension_max_n"].max())},
             "tension_change_n_max": float(ex["budget_tension_change_max_n"].max()),
@@ -116,8 +120,10 @@ def format_table(plan: Plan, searched: Advice | None = None) -> str:
         f"slowest load mode {'unstable' if f_hz is None else f'{f_hz:.2f} Hz'}",
         f"sensitivity at k = {sm['sensitivity']['stiffness_n_per_m']:g} N/m: load tilt {sm['sensitivity']['tilt_deg_per_m']:.1f} deg "
         f"and shift {sm['sensitivity']['shift_m_per_m']:.2f} m per metre of carrier error along a cable",
-        f"tracking budget {tb['along_cable_m']:g} m along / {tb['across_cable_m']:g} m across each cable, "
-        f"{tb['airspeed_mps']:g} m/s, {tb['bank_deg']:g} deg: tension {ib['tension_n']['min']:.2f} to {ib['tension_n']['max']:.2f} N "
+        f"tracking budget{' (the air' + chr(39) + 's)' if sm['tracking_budget_source'] == 'air' else ''} {tb['along_cable_m']:g} m along / "
+        f"{tb['across_cable_m']:g} m across each cable, {tb['airspeed_mps']:g} m/s, {tb['bank_deg']:g} deg"
+        + (f", gusts of {tb['gust_mps']:g} m/s inside the stall margin" if tb.get("gust_mps") else "")
+        + f": tension {ib['tension_n']['min']:.2f} to {ib['tension_n']['max']:.2f} N "
         f"(changes up to {ib['tension_change_n_max']:.2f} N); load {ib['load_tilt_deg_independent']:.1f} deg and "
         f"{ib['load_shift_m_independent']:.2f} m for independent carrier errors, at most {ib['load_tilt_deg_max']:.1f} deg and "
         f"{ib['load_shift_m_max']:.2f} m",
@@ -137,9 +143,18 @@ def format_table(plan: Plan, searched: Advice | None = None) -> str:
         f"binding constraint: {b['constraint']} on carrier {b['carrier']}, margin {b['margin']:.3g} {b['unit']} "
         f"({100 * b['normalized']:.1f} % of its limit) at phase {b['phase_deg']:.0f} deg",
     ]
+    a = sm["air"]
+    lines.append(f"in the mission's air (sigma_u {a['sigma_u_mps']:.2f} m/s at the team's height): the load predicted to "
+                 f"{a['attitude_rms_deg']:.2f} deg and {a['position_rms_m']:.3f} m RMS, {a['attitude_max_deg']:.1f} deg and "
+                 f"{a['position_max_m']:.2f} m at worst ({100 * a['air_share']:.0f} % of it the air's), "
+                 f"{a['margin']:.1f}x inside flight.safety (needs {AIR_MARGIN:g}x)")
     if sm["route"] is not None:
         lines += _route_lines(sm["route"])
-    if sm["feasible"]:
+    if sm["feasible"] and not sm["holds_in_air"]:
+        lines.append("NOT FLYABLE IN THIS AIR: every margin holds, but the load is predicted outside flight.safety's "
+                     f"half (attitude {a['attitude_max_deg']:.1f} deg, position {a['position_max_m']:.2f} m at worst)")
+        lines += [f"  advice: {x}" for x in air_advice(plan)]
+    elif sm["feasible"]:
         lines.append("FLYABLE: every margin is positive over the whole orbit" + ("" if sm["route"] is None else
                      ", every carrying leg's orbit and every transition"))
     else:
@@ -171,6 +186,19 @@ def _route_lines(rs: dict) -> list[str]:
             out.append(f"{head} over {sg['span_periods']:.2f} periods and {sg['distance_m']:.1f} m, load acceleration "
                        f"{sg['load_accel_max_mps2']:.3f} m/s^2, binding {b['constraint']} {b['margin']:.3g} {UNITS[b['constraint']]} "
                        f"at {b['at_s']:.1f} s{'' if sg['feasible'] else ' -- VIOLATED'}")
+    return out
+
+
+def air_advice(plan: Plan) -> list[str]:
+    """What would hold the load in the mission's air, for a plan predicted outside the envelope."""
+    a = plan.air
+    out = []
+    if a.air_share > 0.5:
+        out.append("the air's gusts on the lines move the load: shorter lines (the drag at the load grows with the length), "
+                   "more carriers on a wider ring (n10 holds its load three times as still as n5 in the same air), "
+                   "or another day: the turbulence grows with the mean wind (MIL-F-8785C)")
+    else:
+        out.append("the carriers' own errors move the load: a geometry less sensitive to them (plan's tilt per metre)")
     return out
 
 

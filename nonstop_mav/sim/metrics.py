@@ -54,11 +54,12 @@ def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None, lo
     }
 
 
-def tracking_figures(log: FlightLog, orbit: Orbit, t_from_s: float, t_to_s: float = np.inf) -> dict:
+def tracking_figures(log: FlightLog, orbit: Orbit, t_from_s: float, t_to_s: float = np.inf, wind_ned_mps=None) -> dict:
     """How far the carriers flew from their plan over [t_from_s, t_to_s), worst carrier and
-    instant: the hook along its planned cable (|.|, m) and across it (m), the airspeed off the
-    planned one (m/s), the bank beyond the planned bank (deg); with RMS of the first two. The
-    quantities of the mission's tracking budget (mission.TrackingBudget)."""
+    instant: the hook along its planned cable (|.|, m) and across it (m), the airspeed against
+    the mean wind wind_ned_mps (the hook's velocity less it; None: the airspeed flown, gusts and
+    all) off the planned one (m/s), the bank beyond the planned bank (deg); with RMS of the
+    first two. The quantities of the mission's tracking budget (mission.TrackingBudget)."""
     sel = window(log, t_from_s, t_to_s)
     t = log.time_s[sel]
     kin = orbit.at_time(t)
@@ -66,7 +67,10 @@ def tracking_figures(log: FlightLog, orbit: Orbit, t_from_s: float, t_to_s: floa
     err = log.hook_pos_ned_m[sel] - kin.pos_ned_m
     along = np.einsum("tij,tij->ti", err, d)
     across = np.linalg.norm(err - along[..., None] * d, axis=-1)
-    dv = np.abs(log.airspeed_mps[sel] - kin.airspeed_mps)
+    if wind_ned_mps is None:
+        dv = np.abs(log.airspeed_mps[sel] - kin.airspeed_mps)
+    else:
+        dv = np.abs(np.linalg.norm(log.hook_vel_ned_mps[sel] - np.asarray(wind_ned_mps, float), axis=-1) - kin.airspeed_mps)
     dbank = np.degrees(np.abs(log.roll_rad[sel]) - np.abs(kin.bank_rad))
     return {"along_cable_m": float(np.abs(along).max()), "across_cable_m": float(across.max()),
             "airspeed_mps": float(dv.max()), "bank_deg": float(max(dbank.max(), 0.0)),

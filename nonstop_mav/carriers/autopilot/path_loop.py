@@ -148,9 +148,12 @@ def poles(g: AxisGains, m: AxisModel) -> np.ndarray:
     h = 0.5 * m.delay_s
     Gn = np.array([-h, 1.0])
     Gd = np.polymul(m.denominator(), [h, 1.0])
-    # Ta = G (s + ka) / (s + G ka) = Gn (s + ka) / (s Gd + ka Gn)
-    Ta_n = np.polymul(Gn, [1.0, g.ka])
-    Ta_d = np.polyadd(np.polymul([1.0, 0.0], Gd), g.ka * Gn)
+    # Ta = G (s + ka) / (s + G ka) = Gn (s + ka) / (s Gd + ka Gn); without the loop (ka = 0) just G
+    if g.ka == 0.0:
+        Ta_n, Ta_d = Gn, Gd
+    else:
+        Ta_n = np.polymul(Gn, [1.0, g.ka])
+        Ta_d = np.polyadd(np.polymul([1.0, 0.0], Gd), g.ka * Gn)
     # C / s^2 = (kd s^2 + kp s + ki) / s^3
     Cn, Cd = np.array([g.kd, g.kp, g.ki]), np.array([1.0, 0.0, 0.0, 0.0])
     char = np.polyadd(np.polymul(Cd, Ta_d), np.polymul(Cn, Ta_n))
