@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import socket
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,15 +142,63 @@ def perturbed_airframe(am: AirframeModel) -> AirframeModel:
                              tuple(tuple(0.85 * v for v in row) for row in am.thrust_map.thrust_n)))
 
 
+PORT_BASE, PORT_BLOCK = 20000, 1000  # pytest-xdist worker gwN hands out ports from [20000 + 1000 N, 21000 + 1000 N)
+_port_cursor: list[int] = []
+
+
+def _worker_ports() -> range | None:
+    """Under pytest-xdist, this worker's own block of ports, below the kernel's ephemeral range;
+    None elsewhere (or where the block would reach into that range)."""
+    w = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if not (w.startswith("gw") and w[2:].isdigit()):
+        return None
+    try:
+        ephemeral_lo = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    start = PORT_BASE + int(w[2:]) * PORT_BLOCK
+    return range(start, start + PORT_BLOCK) if start + PORT_BLOCK <= ephemeral_lo else None
+
+
+def _bindable(port: int) -> bool:
+    """Whether UDP and TCP both bind 127.0.0.1:port now."""
+    for kind in (socket.SOCK_DGRAM, socket.SOCK_STREAM):
+        with socket.socket(socket.AF_INET, kind) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                return False
+    return True
+
+
 def free_ports(k: int) -> list[int]:
-    """k UDP ports on 127.0.0.1 that were free a moment ago (for SITL peers)."""
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
+    """k ports on 127.0.0.1 (UDP and TCP) that were free a moment ago (for SITL peers).
+
+    The test binds them only later (a `fly` subprocess seconds later), so under pytest-xdist each
+    worker takes them from its own block below the ephemeral range: no other worker's free_ports
+    and no socket bound to port 0 (streamers, ground stations, other programs) can be handed the
+    same port meanwhile, as two workers drawing from the kernel's ephemeral ports could be.
+    Elsewhere: ports the kernel picks."""
+    block = _worker_ports()
+    if block is None:
+        socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(k)]
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        ports = [s.getsockname()[1] for s in socks]
+        for s in socks:
+            s.close()
+        return ports
+    if not _port_cursor:
+        _port_cursor.append(os.getpid() % len(block))  # another session's worker of the same number starts elsewhere
+    ports: list[int] = []
+    for _ in range(len(block)):
+        p = block[_port_cursor[0]]
+        _port_cursor[0] = (_port_cursor[0] + 1) % len(block)
+        if _bindable(p):
+            ports.append(p)
+            if len(ports) == k:
+                return ports
+    raise RuntimeError(f"fewer than {k} free ports in {block}")
 
 
 def ideal_mission(path):

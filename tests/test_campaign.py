@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import yaml
 from distributed import Client, LocalCluster
-from harness import ideal_yaml
+from harness import free_ports, ideal_yaml
 
 import nonstop_mav.campaign.sweep as sweep_module
 
@@ -393,7 +393,7 @@ def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5):
     127.0.0.1), then `sweep --scheduler`: the runs are flown by that cluster's workers."""
     dask_cli = Path(sys.executable).with_name("dask")
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    port = 18786 + os.getpid() % 1000
+    (port,) = free_ports(1)  # not a port of its own pid's: two pytest workers' pids could share one
     procs = [subprocess.Popen([str(dask_cli), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)]
     try:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from harness import free_ports
 
 from nonstop_mav.control.load import ROUTE_LEARNING_GAIN, LoadControlConfig, LoadController
 from nonstop_mav.errors import InputError
@@ -174,7 +175,8 @@ def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop):
     fed by the load's GNSS/INS over its own link, learning on the route's phase."""
     src = short_route(accel_max_mps2=0.3, transition_periods_min=1,
                       legs=[{"hold_periods": 1}, {"move_by_ned_m": [160, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
-    src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{15801 + i}" for i in range(5)], "gcs": None}
+    # free ports, not fixed ones: the two loops' flights may run at once (pytest -n 2)
+    src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{p}" for p in free_ports(5)], "gcs": None}
     path = tmp_path / "route.yaml"
     path.write_text(yaml.safe_dump(src))
     out = tmp_path / "out"
