@@ -1,4 +1,22 @@
-"""Shared fixtures."""
+"""Shared fixtures, and how the suite runs on several cores.
+
+`python -m pytest -q -n 2` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
+pyproject.toml) runs the tests on two workers. A test marked `xdist_group(NAME)` runs on the
+same worker as every other test of that group, one after another:
+
+- "wallclock": the flights in real time (or 2-3x) and the campaigns flown by two local Dask
+  workers. Their assertions hold what happens to the wall clock (a silent streamer seen within
+  2 s, a link lost and regained inside its window, a stream paced at 3x, a new streamer taking
+  over mid-flight, a 10^5-run campaign stopping within 8 s), which holds only while their
+  processes find a core free. One after another, each has at most one other test beside it, and
+  every other test takes at most about one core.
+- the tests sharing an expensive module-scoped fixture (SHARED below): their worker computes it
+  once, where two workers would each compute it.
+
+The workers take the groups and tests in the order of `pytest_collection_modifyitems` below
+(the longest first, so that no long test is left for the end); a plain `python -m pytest`
+keeps the files' order.
+"""
 
 import nonstop_mav  # noqa: F401 - first: it pins numpy's and OpenBLAS's CPU kernels before numpy loads
 
@@ -12,6 +30,70 @@ from nonstop_mav.mission import load_mission
 from nonstop_mav.planner.plan import make_plan
 
 N5_FILE = Path(__file__).resolve().parents[1] / "missions" / "n5.yaml"
+
+WALLCLOCK = "wallclock"
+
+SHARED = {  # (test file, module-scoped fixture): its group (seconds of CPU it costs, serial, measured)
+    ("test_advice.py", "ring8_stiffness_advice"): "test_advice.py::ring8_stiffness_advice",  # 17 s
+    ("test_air.py", "jsbsim_records"): "test_air.py::jsbsim_records",  # 5 s
+    ("test_campaign.py", "small_sweep"): WALLCLOCK,  # a sweep on two local workers, 9 s and more
+    ("test_estimator.py", "flights"): "test_estimator.py::flights",  # 3 s
+    ("test_install.py", "installed"): "test_install.py::installed",  # 10 s
+    ("test_links.py", "baseline"): "test_links.py::baseline",  # 10 s
+    ("test_route.py", "route_plan"): "test_route.py::route_plan",  # 6 s
+    ("test_sim.py", "paper_runs"): "test_sim.py::paper_runs",  # 32 s
+    ("test_sim.py", "n5_jsbsim"): "test_sim.py::n5_jsbsim",  # 8 s
+    ("test_wind.py", "replanned"): "test_wind.py::replanned",
+    ("test_x8_stock_jsbsim.py", "heavy_rotor_dir"): "test_x8_stock_jsbsim.py::heavy_rotor_dir",
+}
+
+FIRST = (  # the longest tests (or groups) outside the wallclock group, longest first (CPU s, serial, measured)
+    "test_route.py::test_the_route_flies_over_mavlink_with_jsbsim_carriers",  # 34 s and 30 s
+    "test_sim.py::test_the_paper_mission_holds_the_load_as_the_paper_says",  # its group 35 s
+    "test_load_control.py::test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link",  # 29 s
+    "test_world.py::test_in_wind_the_lines_in_the_loop_make_the_plan_flyable_and_it_holds_the_load",  # 26 s
+    "test_links.py::test_baseline_is_a_clean_flight",  # its group 41 s
+    "test_route.py::test_the_route_is_planned_flyable_and_its_targets_are_consistent",  # its group 35 s
+    "test_install.py::test_the_installed_package_is_the_wheels_and_ships_its_models",  # its group 29 s
+    "test_load_control.py::test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back",  # 22 s
+    "test_design.py::test_plans_are_bit_identical_whatever_the_blas_thread_settings",  # 20 s
+    "test_wind.py::test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink",  # 20 s
+    "test_advice.py::test_the_recorded_advice_makes_the_refused_mission_flyable",  # 35 s in all
+    "test_links.py::test_after_the_hold_the_team_lowers_the_load_together",  # 20 s
+    "test_advice.py::test_the_search_finds_a_line_that_flies_the_stiff_ring",  # its group 18 s
+    "test_plan_tracking.py::",  # 17 s
+    "test_route.py::test_speed_max_is_a_route_whose_ramps_the_check_certifies",  # 16 s
+    "test_cli_plan.py::test_plan_table_and_paper_method_not_flyable",  # 16 s
+    "test_campaign.py::test_an_interrupted_sweep_resumes_from_what_is_stored",  # 15 s
+    "test_campaign.py::test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one",  # 13 s
+    "test_load_control.py::test_a_heavier_payload_sags_the_load_as_the_plans_stiffness_says_and_the_loop_lifts_it",  # 12 s
+    "test_sim.py::test_n5_with_jsbsim_carriers_holds_the_load",  # its group 12 s
+    "test_load_control.py::test_the_modelled_delay_margin_separates_converging_from_growing_flights",  # 12 s
+    "test_sim.py::test_medium_lines_in_wind_keep_the_plans_promise",  # 12 s
+    "test_campaign.py::test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them",  # 11 s
+    "test_sitl.py::",  # 58 s in all
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            for name in item.fixturenames:
+                group = SHARED.get((item.path.name, name))
+                if group is not None:
+                    item.add_marker(pytest.mark.xdist_group(group))
+                    break
+    if not hasattr(config, "workerinput"):  # not a pytest-xdist worker: the files' order
+        return
+
+    def rank(item):
+        mark = item.get_closest_marker("xdist_group")
+        if mark is not None and mark.args and mark.args[0] == WALLCLOCK:
+            return 0
+        nodeid = item.nodeid.split("/")[-1]
+        return 1 + next((i for i, prefix in enumerate(FIRST) if nodeid.startswith(prefix)), len(FIRST))
+
+    items.sort(key=rank)  # stable: within a rank, the files' order
 
 
 @pytest.fixture
@@ -38,5 +120,5 @@ def n10_ideal_plan():
 @pytest.fixture(scope="session")
 def n5_realistic_plan():
     """missions/n5.yaml as shipped (the realistic world, lines solved by the designer), planned
-    once for the whole session."""
+    once for the session."""
     return make_plan(load_mission(N5_FILE))

@@ -358,6 +358,7 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
         assert again[k] == row
 
 
+@pytest.mark.xdist_group("wallclock")  # two local workers, and its stop is timed (conftest.py)
 def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path, N5):
     """Its runs are handed to Dask a few at a time: submitting all 10^5 took tens of seconds
     before the first run finished, and cancelling them 49 s after Ctrl-C, flying meanwhile."""

@@ -38,6 +38,7 @@ def _flight(plan, tmp_path, dialect: str, duration_s: float, gcs_port: int, **kw
 
 # MAVSDK 4.1's Telemetry.FlightMode is PX4's list: it names PX4's OFFBOARD, and has no name for
 # ArduPlane's GUIDED (measured: UNKNOWN while pymavlink and MAVProxy say GUIDED)
+@pytest.mark.xdist_group("wallclock")  # real time: MAVSDK reads the flight at its own pace (conftest.py)
 @pytest.mark.parametrize("dialect, mode", [("px4", FlightMode.OFFBOARD), ("ardupilot", FlightMode.UNKNOWN)])
 def test_mavsdk_reads_a_carriers_position_attitude_mode_and_arming(n5_plan, tmp_path, dialect, mode):
     """MAVSDK finds carrier 1 as that stack's autopilot and reads what its telemetry says: in the
@@ -83,6 +84,7 @@ def test_mavsdk_reads_a_carriers_position_attitude_mode_and_arming(n5_plan, tmp_
     assert max(out_m) < 3.0 and max(out_deg) < 4.0
 
 
+@pytest.mark.xdist_group("wallclock")  # real time: MAVProxy's commands land at their moments of the flight (conftest.py)
 def test_mavproxy_names_an_ardupilot_teams_modes_and_its_mode_commands_follow_the_rules(n5_plan, tmp_path):
     """MAVProxy as an ArduPlane team's ground station: every carrier detected, in GUIDED; its own
     `mode MANUAL` (the ArduPilot form, MAV_CMD_DO_SET_MODE with the mode number) is DENIED (a

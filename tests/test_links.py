@@ -311,6 +311,7 @@ def companion_events(s, sysid=None):
     return [(round(t, 3), m) for i, (t, m) in s["failsafe"]["events"] if sysid is None or i == sysid]
 
 
+@pytest.mark.xdist_group("wallclock")  # real time: the silence is seen within 2 s of the wall clock (conftest.py)
 @pytest.mark.parametrize("stall_s", [3.0, 10.0])
 def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stall_s):
     """SIGSTOP the streamer 4 s into a real-time flight, SIGCONT stall_s later: fly reports it
@@ -340,6 +341,7 @@ def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stal
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LINK"] * 5
 
 
+@pytest.mark.xdist_group("wallclock")  # real time: a new process must start and take over before the flight ends (conftest.py)
 def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan, tmp_path):
     """SIGKILL the streamer 4 s in; `nonstop-mav stream` started 2 s later (with the flight's
     plan and key) retakes control mid-flight, in phase; the load never notices."""
@@ -425,6 +427,7 @@ def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline
         assert len(ev) % 2 == 0 or ev[-1][0] > 40.0 - 0.6, ev
 
 
+@pytest.mark.xdist_group("wallclock")  # 2x real time: losses and returns inside their windows (conftest.py)
 def test_every_carriers_link_state_is_right(n5_plan, tmp_path):
     """All five radios dead from 4 s to 11 s (real time x2): five losses, five regained."""
     ft, gcs, _ = wall_flight(n5_plan, tmp_path, 16.0, speedup=2.0, link_down={i: (4.0, 11.0) for i in range(5)})
@@ -449,6 +452,7 @@ def children(pid: int) -> list[int]:
     return out
 
 
+@pytest.mark.xdist_group("wallclock")  # a flight in real time (conftest.py)
 @pytest.mark.parametrize("group", [False, True])
 def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path, group):
     """SIGTERM to fly alone (a service manager) or to its whole process group (a batch system,
@@ -720,6 +724,7 @@ class MavProxy:
         return out
 
 
+@pytest.mark.xdist_group("wallclock")  # real time: MAVProxy's commands land at their moments of the flight (conftest.py)
 def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan, tmp_path):
     """Real MAVProxy with the team's passphrase on the GCS link: the carriers' PX4 modes by name,
     their parameters, MANUAL answered DENIED, and its LOITER (the team abort) accepted. A second

@@ -210,6 +210,7 @@ def test_lost_link_companion_flies_the_plan_and_is_reported(n5_plan, tmp_path):
     assert (3, "ground link lost: companion flies the plan") in texts
 
 
+@pytest.mark.xdist_group("wallclock")  # paced at 3x: its rate and clock bounds need a core free (conftest.py)
 def test_wall_clock_stream_keeps_phase(n5_plan, tmp_path):
     """Against the wall clock (3x real time) the stream keeps its rate and its phase: every
     carrier gets the same ticks, none flies on one setpoint near the 0.5 s stale limit, and the
