@@ -384,7 +384,9 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     plan = make_plan(load_mission(mf))
     ports = free_ports(5)
     gcs = GroundStation()
-    opts = FlyOptions(duration_s=110.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,  # LOW even after a late kill
+    # 80 s (was 110): LOW at 64.5 s (measured HOLD 4.65 s, DESCEND 9.40 s, then the 55.1 s ramp),
+    # so LOW by the end even after a kill 15 s later than here
+    opts = FlyOptions(duration_s=80.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(plan, opts)
     ft.start()

@@ -179,17 +179,19 @@ def _attitude_rms_deg(log, orbit, t_from_s):
 
 def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_path):
     """Five periods of n5 in the laboratory world over MAVLink: the load's node sends its pose at
-    10 Hz on its own signed link, the streamer's controller learns the orbit's periodic error."""
+    10 Hz on its own signed link, the streamer's controller learns the orbit's periodic error.
+    Open loop for comparison, two periods: its error is about the same from the second on
+    (measured 5.64, 5.82 and 5.86 deg RMS in periods 2, 3 and 5)."""
     m, plan = n5
     o = plan.orbit
-    off, log_off = _fly(plan, tmp_path, "off", 5, load_control="off")
+    off, log_off = _fly(plan, tmp_path, "off", 2, load_control="off")
     on, log_on = _fly(plan, tmp_path, "on", 5, load_control="on")
-    last_off, last_on = _attitude_rms_deg(log_off, o, 4 * o.period_s), _attitude_rms_deg(log_on, o, 4 * o.period_s)
+    last_off, last_on = _attitude_rms_deg(log_off, o, 1 * o.period_s), _attitude_rms_deg(log_on, o, 4 * o.period_s)
     print(f"last period attitude RMS: off {last_off:.2f} deg, on {last_on:.2f} deg; {on['load_control']}")
     assert off["load_control"] is None and on["status"] == "ok"
     assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1001 of 1003 in 100 s
     assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
-    assert last_off > 4.0  # measured 5.0 deg
+    assert last_off > 4.0  # measured 5.64 deg (its second period)
     assert last_on < 0.7  # measured 0.36 deg (0.21 after 10 periods)
 
 

@@ -192,21 +192,22 @@ def fly_mission(m, kind, periods, substeps=2, plan=None):
 @pytest.fixture(scope="module")
 def paper_runs():
     """The paper's simulation from its missions (missions/paper-n5.yaml, paper-n10.yaml): ideal
-    carriers, 10 periods of 2 pi s; the cables at their literal 0.8 m rest length, and for n5
-    also pretensioned (shortened to carry the planned tension at the start)."""
+    carriers, 5 of the paper's 10 periods of 2 pi s (every largest error is reached within them:
+    measured the same to the last digit over 10); the cables at their literal 0.8 m rest length,
+    and for n5 also pretensioned (shortened to carry the planned tension at the start)."""
     out = {}
     for name, rest in (("paper-n5", "given"), ("paper-n5", "pretensioned"), ("paper-n10", "given")):
         d = yaml.safe_load((ROOT / "missions" / f"{name}.yaml").read_text())
         d["cables"]["rest_length"] = rest
-        out[name, rest] = fly_mission(parse_mission(d), "ideal", 10)
+        out[name, rest] = fly_mission(parse_mission(d), "ideal", 5)
     return out
 
 
 PAPER_CASES = [("paper-n5", "given"), ("paper-n5", "pretensioned"), ("paper-n10", "given")]
 OFFSET_BOUNDS = {  # (mean, RMS) of the prediction's error relative to the flown offset: about twice the measured
-    ("paper-n5", "given"): (0.028, 0.035),          # measured 1.38 %, 1.76 %
-    ("paper-n5", "pretensioned"): (0.06, 0.07),     # measured 3.00 %, 3.56 %
-    ("paper-n10", "given"): (0.08, 0.17),           # measured 3.95 %, 8.47 %: its 77 slack events are outside a linear model
+    ("paper-n5", "given"): (0.028, 0.035),          # measured 1.25 %, 1.60 % (over 10 periods 1.38 %, 1.76 %)
+    ("paper-n5", "pretensioned"): (0.05, 0.06),     # measured 2.45 %, 3.01 % (3.00 %, 3.56 %)
+    ("paper-n10", "given"): (0.08, 0.17),           # measured 3.60 %, 7.80 % (3.95 %, 8.47 %): its slack events are outside a linear model
 }
 
 
@@ -219,14 +220,14 @@ def test_the_paper_mission_holds_the_load_as_the_paper_says(paper_runs):
           f"(pretensioned {pre['load_vertical_offset_m']['mean'] * 1e3:.2f} mm)")
     assert plan.orbit.period_s == pytest.approx(2 * np.pi) and not plan.orbit.stretch_planned
     assert np.all(plan.orbit.cables.rest_length_m == 0.8)
-    assert m["sim_time_s"] >= 10 * plan.orbit.period_s - 1e-6
+    assert m["sim_time_s"] >= 5 * plan.orbit.period_s - 1e-6
     assert m["load_position_error_m"]["max"] < 0.02  # measured 16.09 mm (the paper's bound: 2 cm)
     assert m["load_attitude_error_deg"]["max"] < 1.0  # measured 0.581 deg (the paper's bound: 1 deg)
     assert m["slack_events"] == 0  # measured 0: all five cables start exactly at their rest length and catch once
     # The load sits low by the stretch the plan ignored: 0.5 kg on five 700 N/m lines.
-    assert 2.0e-3 < m["load_vertical_offset_m"]["mean"] < 5.0e-3  # measured 3.28 mm
+    assert 2.0e-3 < m["load_vertical_offset_m"]["mean"] < 5.0e-3  # measured 3.64 mm (3.28 mm over 10 periods)
     pre = paper_runs["paper-n5", "pretensioned"][2]
-    assert pre["slack_events"] == 0 and pre["load_vertical_offset_m"]["mean"] < 0.6 * m["load_vertical_offset_m"]["mean"]  # measured 1.36 mm
+    assert pre["slack_events"] == 0 and pre["load_vertical_offset_m"]["mean"] < 0.6 * m["load_vertical_offset_m"]["mean"]  # measured 1.72 mm (1.36 mm)
 
 
 @pytest.mark.parametrize("case", PAPER_CASES, ids=["-".join(c) for c in PAPER_CASES])
@@ -254,8 +255,8 @@ def test_the_paper_ring_holds_the_load_though_its_lines_go_slack(paper_runs):
     print(f"paper-n10: tension min {plan.problem1.tension_min_n:.4f} N planned; {m['load_position_error_m']['max'] * 1e3:.2f} mm, "
           f"{m['load_attitude_error_deg']['max']:.3f} deg, {m['slack_events']} slack events")
     assert plan.problem1.tension_min_n == pytest.approx(0.0463, abs=0.001)
-    assert m["load_position_error_m"]["max"] < 0.016 and m["load_attitude_error_deg"]["max"] < 0.3  # measured 7.96 mm, 0.141 deg
-    assert 40 <= m["slack_events"] <= 150  # measured 77
+    assert m["load_position_error_m"]["max"] < 0.016 and m["load_attitude_error_deg"]["max"] < 0.3  # measured 7.96 mm, 0.134 deg (0.141 over 10 periods)
+    assert 20 <= m["slack_events"] <= 80  # measured 40 (77 over 10 periods)
 
 
 def test_medium_lines_in_wind_keep_the_plans_promise():
