@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import yaml
 from distributed import Client, LocalCluster
-from harness import ideal_yaml
+from harness import free_ports, ideal_yaml
 
 import nonstop_mav.campaign.sweep as sweep_module
 
@@ -358,6 +358,7 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
         assert again[k] == row
 
 
+@pytest.mark.xdist_group("wallclock")  # two local workers, and its stop is timed (conftest.py)
 def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path, N5):
     """Its runs are handed to Dask a few at a time: submitting all 10^5 took tens of seconds
     before the first run finished, and cancelling them 49 s after Ctrl-C, flying meanwhile."""
@@ -393,7 +394,7 @@ def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5):
     127.0.0.1), then `sweep --scheduler`: the runs are flown by that cluster's workers."""
     dask_cli = Path(sys.executable).with_name("dask")
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    port = 18786 + os.getpid() % 1000
+    (port,) = free_ports(1)  # not a port of its own pid's: two pytest workers' pids could share one
     procs = [subprocess.Popen([str(dask_cli), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)]
     try:
