@@ -21,7 +21,7 @@ On x86-64 it also pins, when numpy is not yet imported, the kernels numpy and Op
 the CPU to the AVX2/FMA level (x86-64-v3), so that a plan is the same on machines with and
 without AVX-512: those kernels round sums and sin/cos in other last bits, and the designer's
 SLSQP multi-start can amplify last bits into another local optimum. (With the same code and
-packages, n5-route's first ramp had 0.132 of margin where the README's figures were measured and
+packages, n5-route's first ramp had 0.132 of margin where docs/history-routes.md's figures were measured and
 0.020 on an AVX2-only machine; the CPU's kernels are the one input we know of that differs.)
 Set the two variables yourself to opt out.
 """

@@ -179,7 +179,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
                          "no gust, no turbulence): nothing will be replanned\n")
     if args.wind_replan and m.air.turbulence is not None:
         sys.stderr.write("nonstop-mav: warning: --wind-replan in turbulence: the wind watch takes turbulence for a change of wind "
-                         "(measured on n10-wind in light turbulence: it planned for winds that were not there; README)\n")
+                         "(measured on n10-wind in light turbulence: it planned for winds that were not there; docs/history-wind-replan.md)\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
                       out=out, progress=not args.quiet, signing=args.signing or "mission", link=link,
@@ -388,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", metavar="DIR", help="where the CSV log, .tlog and plots go (default out/MISSION)")
     f.add_argument("--quiet", action="store_true", help="no progress lines")
     f.add_argument("--load-control", choices=("on", "off"),
-                   help="the team corrects its orbits from the load's measured pose, over the load's own link (default: the mission's load_control, off)")
+                   help="the team corrects its orbits from the load's measured pose, over the load's own link (default: the mission's load_control; off where it names none)")
     f.add_argument("--wind-replan", action="store_true",
                    help="the streamer estimates the wind from the carriers' telemetry and, when it drifts beyond what the plan tolerates, "
                         "moves the team to a plan for the new wind in flight (control/wind.py)")

@@ -77,20 +77,20 @@ def test_knobs_that_do_not_apply_are_said_so():
 
 
 # The four refused missions of issue 13, the change the full search (`plan --advise`) found for
-# each, and the margin its confirmed plan had (measured, see README): applied to the file, flyable.
+# each, and the margin its confirmed plan had (measured, docs/history-planning.md): applied to the file, flyable.
 CASES = [
     # ring8-stiff: 200 N/m lines; tension_max binding (-5.28 of its limit): the budget's 0.26 m
     # along a cable is 78 N on such a line. Advice: 200 -> 10 N/m (11.5 refused)
     ("set/ring8-stiff.yaml", ("tension_max", "tension_min"), ("cables", "stiffness_n_per_m"), 10.0, 0.032),
     # ring6 in 4.5 m/s: refused where the advice was searched (the load's slowest mode too slow,
     # -0.20), flown as given on the AVX2 kernels the package pins (+0.058, tension_min binding):
-    # the designer's multi-start lands elsewhere (README). None: flyable as given. The advice then
+    # the designer's multi-start lands elsewhere (docs/history-planning.md). None: flyable as given. The advice then
     # found, 7 carriers on the same ring, still flies (+0.089 measured here, +0.163 there).
     ("advice/ring6-wind45.yaml", None, ("load", "attachments_frd_m"),
      [[round(1.2 * math.cos(2 * math.pi * i / 7), 6), round(1.2 * math.sin(2 * math.pi * i / 7), 6), 0.0] for i in range(7)], 0.089),
     # rect4: 1.6 m x 0.8 m; separation binding (-0.91) where the advice was searched, tension_max
     # (-0.0044) on the pinned AVX2 kernels. Advice: 5 -> 3.54 N/m (3.5 refused: the designer's
-    # verdict is not monotone, see README): +0.025 measured here (+0.028 there)
+    # verdict is not monotone, docs/history-planning.md): +0.025 measured here (+0.028 there)
     ("advice/rect4.yaml", ("separation", "tension_max"), ("cables", "stiffness_n_per_m"), 3.54, 0.025),
     # rand3: braking binding (-0.53), the airspeed floor short by 7.0 m/s. Only much longer
     # lines reach it (the ideal world's massless lines): 120 -> 800 m (744 refused, -0.018; 783 flyable, +0.005)

@@ -114,7 +114,7 @@ def test_dryden_point_starts_stationary_and_axes_follow_the_wind():
 
 
 def test_dryden_point_is_reproducible_by_seed():
-    cfg = TurbulenceConfig()
+    cfg = TurbulenceConfig(severity="moderate")
     run = lambda s: np.array([DrydenPoint(cfg, 30.0, (4.0, 0.0, 0.0), seed=s).step(0.01) for _ in range(2)] +
                              [DrydenPoint(cfg, 30.0, (4.0, 0.0, 0.0), seed=s).step(0.02)])
     assert np.array_equal(run(7), run(7))

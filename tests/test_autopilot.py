@@ -58,9 +58,9 @@ def test_circle_60m_16mps_five_laps_after_one_to_converge():
     car.reset(np.array([40.0, -20.0, -95.0]), np.array([18.0, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)
     run = fly_target(car, target, 6.0 * T, reset=False)
     st = _report("circle 60 m / 16 m/s, laps 2-6", run, T, 6 * T)
-    # measured 0.168 m and 0.605 m (0.098 and 0.379 on the propeller table before windmilling was
-    # modelled: the capture lap, where the aircraft brakes hard, now meets the windmilling drag)
-    assert st["rms_m"] <= 0.34 and st["max_m"] <= 1.2
+    # measured 0.064 m and 0.318 m, the capture's tail in the second lap (0.168 m and 0.605 m with
+    # the guidance before docs/guidance.md's design)
+    assert st["rms_m"] <= 0.13 and st["max_m"] <= 0.65
     assert all(m == "OFFBOARD" for m in run.modes)
 
 
@@ -71,13 +71,13 @@ def test_reset_starts_in_the_planned_state_without_a_transient():
     car = JSBSimCarrier()
     circ = fly_target(car, target, 2.0)
     assert car.trim_residual < 1e-4
-    assert circ.stats()["max_m"] < 0.006  # measured 0.0028 m
+    assert circ.stats()["max_m"] < 0.004  # measured 0.0018 m
     orbit, _ = inclined_orbit()
     force = pull_towards((0.0, 0.0, -60.0), 6.0)
     run = fly_target(car, orbit, 2.0, force)
     print(f"start transient, first 2 s: circle max {circ.stats()['max_m']:.4f} m; loaded orbit max {run.stats()['max_m']:.3f} m "
           "(the trim holds the planned acceleration; the orbit's changing bank is not in it)")
-    assert run.stats()["max_m"] < 0.23  # measured 0.113 m
+    assert run.stats()["max_m"] < 0.016  # measured 0.008 m (0.113 m with the guidance before)
 
 
 def test_setpoints_at_10_hz_stay_phase_locked():
@@ -86,7 +86,7 @@ def test_setpoints_at_10_hz_stay_phase_locked():
     target, T = circle()
     run = fly_target(JSBSimCarrier(), target, 2.0 * T, setpoint_period_s=0.1)
     st = _report("circle, setpoints at 10 Hz", run, 0.0, 2 * T)
-    assert st["rms_m"] < 0.1 and abs(st["along_mean_m"]) < 0.09  # measured 0.052 m and 0.045 m
+    assert st["rms_m"] < 0.018 and abs(st["along_mean_m"]) < 0.011  # measured 0.009 m and 0.0055 m
 
 
 def test_circle_in_a_steady_5mps_crosswind():
@@ -94,7 +94,7 @@ def test_circle_in_a_steady_5mps_crosswind():
     car = JSBSimCarrier(wind_ned_mps=(0.0, 5.0, 0.0))  # air moving east across the circle
     run = fly_target(car, target, 6.0 * T)
     st = _report("circle in a 5 m/s crosswind, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 0.55 and st["max_m"] <= 0.95  # measured 0.267 m and 0.447 m
+    assert st["rms_m"] <= 0.014 and st["max_m"] <= 0.025  # measured 0.007 m and 0.012 m (0.267 m and 0.447 m before)
     assert st["airspeed_min_mps"] > car.figures.stall_speed_mps * 1.1
 
 
@@ -107,7 +107,7 @@ def test_inclined_elliptic_orbit_with_a_6N_pull_down_and_inwards():
     car = JSBSimCarrier()
     run = fly_target(car, orbit, 6.0 * T, force)
     st = _report("inclined elliptic orbit, 6 N pull, laps 2-6", run, T, 6 * T)
-    assert st["rms_m"] <= 0.45 and st["max_m"] <= 0.8  # measured 0.237 m and 0.385 m
+    assert st["rms_m"] <= 0.014 and st["max_m"] <= 0.022  # measured 0.007 m and 0.011 m (0.237 m and 0.385 m before)
     assert run.airspeed_mps.min() >= 14.0  # measured 14.96 m/s
 
 
@@ -115,12 +115,16 @@ def test_tracking_survives_a_wrong_airframe_model():
     """The controller's model off by what a real identification might miss (perturbed_airframe:
     lift -10 %, drag +25 %, control power -20 %, inertia +25 %, thrust -15 %, mass +5 %, ...):
     the integrators take it up and the loaded orbit still meets its bounds."""
-    car = JSBSimCarrier()
-    car.airframe = perturbed_airframe(car.airframe)
+    # the controller flies the wrong model, the plant is the X8 (setting car.airframe after the
+    # carrier is built reached no controller: the test flew the true model and could not fail)
+    car = JSBSimCarrier(controller_factory=lambda am, fig: FixedWingAutopilot(perturbed_airframe(am), default_autopilot_config(fig)))
+    assert car.controller.model != car.airframe
     orbit, T = inclined_orbit()
     run = fly_target(car, orbit, 4.0 * T, pull_towards((0.0, 0.0, -60.0), 6.0))
     st = _report("inclined orbit, 6 N pull, wrong model, laps 2-4", run, T, 4 * T)
-    assert st["rms_m"] <= 1.3 and st["max_m"] <= 2.3  # measured 0.653 m and 1.152 m
+    # measured 0.021 m and 0.044 m, three times the true model's 0.007 and 0.011 m: the
+    # acceleration loop takes the model's errors up (the guidance before: 0.653 m and 1.152 m)
+    assert st["rms_m"] <= 0.042 and st["max_m"] <= 0.09
 
 
 def test_targets_stopping_switch_to_loiter_around_the_last_one():
@@ -145,8 +149,8 @@ def test_targets_stopping_switch_to_loiter_around_the_last_one():
     va = [s.airspeed_mps for s in states]
     print(f"loiter: radius {min(r):.2f}-{max(r):.2f} m (set {cfg.loiter_radius_m}), height error "
           f"{min(alt):+.2f}..{max(alt):+.2f} m, airspeed {min(va):.2f}-{max(va):.2f} m/s")
-    assert abs(min(r) - cfg.loiter_radius_m) < 2.0 and abs(max(r) - cfg.loiter_radius_m) < 2.0  # measured 59.03-60.83 m
-    assert max(abs(a) for a in alt) < 0.15  # measured 0.07 m
+    assert abs(min(r) - cfg.loiter_radius_m) < 0.4 and abs(max(r) - cfg.loiter_radius_m) < 0.4  # measured 59.83-60.14 m
+    assert max(abs(a) for a in alt) < 0.06  # measured 0.03 m
     assert min(va) > 1.3 * car.figures.stall_speed_mps  # a limit: 12.1 m/s; measured 13.68 m/s
     # a new setpoint resumes tracking
     car.set_setpoint(Setpoint(car.state.time_s, *target(car.state.time_s)))
@@ -168,7 +172,7 @@ def test_position_only_setpoints_track_a_moving_target():
         errs.append(np.linalg.norm(st.hook_pos_ned_m - target(st.time_s)[0]))
     rms = float(np.sqrt(np.mean(np.square(errs[int(T / car.dt_s):]))))
     print(f"position-only setpoints at 10 Hz: RMS {rms:.3f} m, max {max(errs):.3f} m")
-    assert rms < 0.08 and max(errs) < 1.5  # measured 0.037 m and 0.739 m (the first setpoints, before the stream's motion is known)
+    assert rms < 0.01 and max(errs) < 0.5  # measured 0.004 m and 0.259 m (the first setpoints, before the stream's motion is known)
 
 
 def test_velocity_only_setpoints_hold_the_velocity():

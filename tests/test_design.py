@@ -33,9 +33,11 @@ N10 = ideal_yaml(ROOT / "missions" / "n10.yaml")
 
 
 def ring_mission(n, mass, **design):
+    """A ring of n attachments under a load of `mass` in calm air (the closed forms are of still air)."""
     d = copy.deepcopy(N10)
     d["load"]["attachments_frd_m"] = ring_attachments(n).tolist()
     d["load"]["mass_kg"] = mass
+    d["wind"] = {"ned_mps": [0, 0, 0]}
     d["design"].update(design)
     return parse_mission(d)
 

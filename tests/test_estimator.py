@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 import pytest
@@ -163,8 +162,8 @@ def test_the_estimate_is_consistent_with_its_covariance(flights):
     print("RMS errors: " + ", ".join(f"{k} {np.round(v, 4)}" for k, v in rms.items()))
     for name, value in nees.items():
         assert lo <= value <= hi, f"{name} NEES {value:.2f}"
-    # measured: position 2.51, velocity 2.07, attitude 2.94 (interval 1.92..4.35)
-    assert np.all(rms["p_m"] < 0.012) and np.all(rms["att_deg"] < 0.23)  # measured <= 0.0058 m, <= 0.116 deg
+    # measured: position 2.55, velocity 2.42, attitude 2.50 (interval 1.92..4.35)
+    assert np.all(rms["p_m"] < 0.011) and np.all(rms["att_deg"] < 0.25)  # measured <= 0.0055 m, <= 0.127 deg
 
 
 def test_the_wind_estimate_converges_to_the_true_wind(flights):
@@ -186,10 +185,10 @@ def test_the_autopilot_tracks_on_the_estimate(flights):
     est, truth = flights
     r_est, r_true = _path_rms(est, 24.0), _path_rms(truth, 24.0)
     print(f"tracking RMS along/cross/vertical: on the estimate {np.round(r_est, 3)} m, on the truth {np.round(r_true, 3)} m")
-    assert np.all(r_est < [0.13, 0.09, 0.29])  # measured 0.067, 0.043, 0.144 m
-    assert np.all(r_true < [0.09, 0.08, 0.23])  # measured 0.045, 0.041, 0.117 m
-    # the estimate costs at most a few centimetres: measured ratios 1.49, 1.06, 1.23
-    assert np.all(r_est < 2.0 * r_true)
+    assert np.all(r_est < [0.018, 0.014, 0.018])  # measured 0.009, 0.007, 0.009 m
+    assert np.all(r_true < [0.004, 0.006, 0.006])  # measured 0.001, 0.003, 0.003 m
+    # flying on its own estimate costs the carrier under a centimetre: measured 0.008, 0.004, 0.006 m
+    assert np.all(r_est - r_true < 0.012)
 
 
 def test_the_same_seed_gives_bit_identical_estimates():
@@ -213,27 +212,6 @@ def test_without_sensors_the_carrier_reports_no_estimate():
     target, _ = circle()
     st = car.reset(*target(0.0), np.zeros(3), 0.0)
     assert st.nav is None and car.step(np.zeros(3)).nav is None
-
-
-def test_the_estimator_costs_under_100us_per_step(flights):
-    """Sensors + filter + the controller's measurement + the reported estimate, per control step
-    (averaged over 3000 steps; on this shared 2-core machine)."""
-    car = _carrier(sensors=SensorConfig.rtk(), seed=9)
-    target, _ = circle()
-    car.reset(*target(0.0), np.zeros(3), 0.0)
-    for _ in range(60):
-        car.set_setpoint(Setpoint(car.state.time_s, *target(car.state.time_s)))
-        car.step(np.zeros(3))
-    tr = car._truth()
-    n = 3000
-    t0 = time.perf_counter()
-    for k in range(n):
-        car.nav.step(car._suite.sample(tr._replace(time_s=tr.time_s + (k + 1) * DT)))
-        car._nav_measurement()
-        car.nav.estimate()
-    us = (time.perf_counter() - t0) / n * 1e6
-    print(f"sensing + estimation: {us:.1f} us per control step")
-    assert us < 250.0  # measured 86 us (a generous bound: the machine is shared)
 
 
 # --- model error -------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """Mission files: the shipped missions load, and every kind of bad input is one clear line."""
 
 import copy
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +11,7 @@ import pytest
 import yaml
 
 from nonstop_mav.errors import InputError
-from nonstop_mav.mission import TrackingBudget, load_mission, parse_mission
+from nonstop_mav.mission import TrackingBudget, air_sigma_u_mps, load_mission, parse_mission, planning_height_m
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
@@ -20,8 +21,18 @@ def test_shipped_missions_load():
     m5 = load_mission(ROOT / "missions" / "n5.yaml")
     m10 = load_mission(ROOT / "missions" / "n10.yaml")
     assert m5.n == 5 and m10.n == 10
-    assert m5.cables.length_range_m == (60.0, 120.0)
+    assert m5.cables.length_range_m == (50.0, 80.0)  # shorter than n10's 60-120 m: missions/n5.yaml says why
     assert m5.aircraft.model == "skywalker_x8"
+    # the day: a light breeze from the west and the turbulence it brings, in one field; the load feels the air
+    for m, drag in ((m5, 0.05), (m10, 0.08)):
+        np.testing.assert_array_equal(m.wind_ned_mps, [0.0, 3.0, 0.0])
+        t = m.air.turbulence
+        assert (t.model, t.severity, t.field) == ("dryden", "wind", "one")
+        assert m.load.drag_area_m2 == drag and m.load_control
+        # the budget from that air: sigma_u 0.28 m/s at the planning height (MIL-F-8785C), bank 3 + 7 sigma_u
+        assert m.design.tracking_budget_source == "air"
+        assert m.design.tracking_budget.bank_deg == pytest.approx(4.9, abs=0.1)
+        assert m.design.tracking_budget.gust_mps == pytest.approx(1.1, abs=0.1)
     # The carrier mass comes from the JSBSim model when the mission does not give it.
     assert m5.aircraft.mass_kg == pytest.approx(3.364)  # skywalker_x8.xml's emptywt
     np.testing.assert_allclose(np.linalg.norm(m10.load.attachments_frd_m[:, :2], axis=1), 1.2, atol=1e-6)
@@ -151,10 +162,18 @@ def test_thrust_limits_come_from_the_model_over_airspeed():
 
 
 def test_the_tracking_budget_key():
-    assert parse_mission(BASE).design.tracking_budget == TrackingBudget()
+    # by default the air's (TrackingBudget.of_air at the planning height), the values given over it
+    m = parse_mission(BASE)
+    air = TrackingBudget.of_air(air_sigma_u_mps(m.air, m.wind_ned_mps, planning_height_m(m.load, m.cables)))
+    assert m.design.tracking_budget == air and m.design.tracking_budget_source == "air"
+    assert air.bank_deg > TrackingBudget().bank_deg and air.gust_mps > 0.0  # the breeze's gusts cost bank and airspeed room
     m = parse_mission(mutate("design.tracking_budget", {"along_cable_m": 0.1, "bank_deg": 0}))
-    assert m.design.tracking_budget == TrackingBudget(along_cable_m=0.1, bank_deg=0.0)
+    assert m.design.tracking_budget == dataclasses.replace(air, along_cable_m=0.1, bank_deg=0.0)
+    assert m.design.tracking_budget_source == "mission"
     assert parse_mission(mutate("design.tracking_budget", "nominal")).design.tracking_budget == TrackingBudget.nominal()
+    # calm air: no turbulence, the calm budget
+    calm = parse_mission(mutate("wind", {"ned_mps": [0, 0, 0]})).design.tracking_budget
+    assert calm == TrackingBudget.of_air(0.0) == TrackingBudget()
 
 
 def test_paper_mission_period_keys():

@@ -31,12 +31,12 @@ def n5(n5_ideal_plan):
     return n5_ideal_plan
 
 
-def balance(orbit, mass_kg, hooks):
+def balance(orbit, mass_kg, hooks, drag_area_m2=0.05):
     """The load's exact static pose (shift, rotation vector) with the hooks at `hooks`, and the
-    cable tensions there."""
-    sol = root(lambda xi: static_wrench(xi, hooks, orbit, mass_kg), np.zeros(6), tol=1e-14)
+    cable tensions there (the load's drag in the orbit's wind: n5's 0.05 m^2)."""
+    sol = root(lambda xi: static_wrench(xi, hooks, orbit, mass_kg, drag_area_m2), np.zeros(6), tol=1e-14)
     xi = sol.x
-    assert np.abs(static_wrench(xi, hooks, orbit, mass_kg)).max() < 1e-10
+    assert np.abs(static_wrench(xi, hooks, orbit, mass_kg, drag_area_m2)).max() < 1e-10
     r = orbit.b_frd_m @ (rotvec_to_R(xi[3:]) @ orbit.R_ned_from_frd).T
     L = np.linalg.norm(hooks - (orbit.load_pos_ned_m + xi[:3] + r), axis=-1)
     return xi, tension_n(L, np.zeros_like(L), orbit.cables)

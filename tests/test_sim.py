@@ -277,7 +277,8 @@ def test_medium_lines_in_wind_keep_the_plans_promise():
 
 def test_fixed_wing_load_step_converges(n10_ideal_plan):
     """Halving the step (carriers and load) changes the flown load pose by nothing that matters:
-    the load (n10 on kinematic carriers, 0.36 mm of excursion) moves the same to 1e-9 m."""
+    the load (n10 on kinematic carriers in the breeze, its drag included: 11 mm of excursion) moves
+    the same to 1e-7 m."""
     plan = n10_ideal_plan
     m = plan.mission
     res = []
@@ -287,7 +288,7 @@ def test_fixed_wing_load_step_converges(n10_ideal_plan):
     a, b = res
     ta = a.time_s[::1]
     pb = np.array([np.interp(ta, b.time_s, b.load_pos_ned_m[:, j]) for j in range(3)]).T
-    assert np.abs(a.load_pos_ned_m - pb).max() < 1.5e-9  # measured 7.1e-10 m
+    assert np.abs(a.load_pos_ned_m - pb).max() < 7.5e-8  # measured 3.7e-8 m (calm air, no drag: 7.1e-10 m)
     qb = np.array([np.interp(ta, b.time_s, b.load_quat_wxyz[:, j]) for j in range(4)]).T
     ang = [np.degrees(np.arccos(np.clip(abs(qa @ q2) / np.linalg.norm(q2), -1, 1)) * 2) for qa, q2 in zip(a.load_quat_wxyz, qb)]
     assert max(ang) < 4e-6  # measured 1.7e-6 deg
@@ -307,32 +308,32 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
           f"load {met['load_position_error_m']['max']:.3f} m, {met['load_attitude_error_deg']['max']:.2f} deg; first second "
           f"{pe[log.time_s < 1.0].max():.4f} m, first period {pe[log.time_s < plan.orbit.period_s].max() / met['load_position_error_m']['max']:.3f} of the worst")
     assert met["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
-    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 17.26 m/s
-    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 5.35 N
-    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 9.13 N
-    assert met["load_position_error_m"]["max"] < 0.40  # measured 0.201 m
-    assert met["load_attitude_error_deg"]["max"] < 10.0  # measured 8.53 deg (the mission's target: 10 deg)
-    # No start-up jolt: the flight starts in the planned state, so the first second stays well
-    # under the steady worst, and while the autopilots' integrators settle in the first period
+    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 16.87 m/s
+    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 4.61 N
+    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 11.35 N
+    # the designed guidance (docs/guidance.md): before it, 0.201 m and 8.53 deg
+    assert met["load_position_error_m"]["max"] < 0.08  # measured 0.041 m
+    assert met["load_attitude_error_deg"]["max"] < 2.0  # measured 1.01 deg
+    # No start-up jolt: the flight starts in the planned state, so the first second moves the load
+    # by a couple of centimetres, and while the autopilots' integrators settle in the first period
     # the load stays within 20 % of its steady-state worst.
-    assert pe[log.time_s < 1.0].max() < 0.17 * met["load_position_error_m"]["max"]  # measured 0.0169 m, 8.4 %
-    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.2 * met["load_position_error_m"]["max"]  # measured 1.100
+    assert pe[log.time_s < 1.0].max() < 0.04  # measured 0.023 m (0.017 m before the guidance's design)
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.2 * met["load_position_error_m"]["max"]  # measured 0.987
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]
     assert len(lines) == 1 + len(range(0, len(log.time_s), 12))
 
 
-def test_n5_load_tilt_follows_the_plans_sensitivity(n5_jsbsim):
-    """What limits the load: its tilt is the static response to the carriers' errors along
-    their cables, predicted from the flown carrier errors alone by the plan's stiffness."""
+def test_n5_load_tilt_is_no_longer_the_carriers_errors(n5_jsbsim):
+    """The static response to the carriers' errors along their cables (the plan's stiffness, fed
+    the flown errors) explains a third of the load's tilt in the laboratory: the carriers are no
+    longer what limits it. Before the guidance's design it explained 0.90 of it (4.501 deg against
+    4.989 deg flown); the rest now is the load's own answer to the orbit, which the quasi-static
+    plan leaves out and the load controller learns."""
     m, plan, log, met = n5_jsbsim
     pred = quasi_static_offset(plan.orbit, log.time_s, log.hook_pos_ned_m)
     after = log.time_s > plan.orbit.period_s
     tilt_pred = np.degrees(np.linalg.norm(pred[after, 3:], axis=1))
-    # The prediction is static; the flown load also answers dynamically. The designer keeps the
-    # slowest load mode >= 3x the orbit rate, so forcing at the orbit rate is amplified by at
-    # most 1 / (1 - 1/9) = 1.125: the prediction falls short by up to ~11 % and never exceeds the
-    # flight by much. Measured: 4.501 deg predicted against 4.989 deg flown (ratio 0.902).
     ratio = np.sqrt(np.mean(tilt_pred**2)) / met["load_attitude_error_deg"]["rms"]
-    assert 0.83 < ratio < 1.02
+    assert ratio < 0.6  # measured 0.33

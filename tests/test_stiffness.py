@@ -24,12 +24,12 @@ def test_planned_hooks_balance_the_load_and_K_is_the_wrench_derivative(plan, s):
     o, m = plan.orbit, plan.mission
     kin = o.at_phase(np.array([s]))
     hooks = kin.pos_ned_m[0]
-    W0 = static_wrench(np.zeros(6), hooks, o, m.load.mass_kg)
+    W0 = static_wrench(np.zeros(6), hooks, o, m.load.mass_kg, m.load.drag_area_m2)
     weight = m.load.mass_kg * 9.80665
     assert np.abs(W0).max() < 3e-14 * weight  # measured 8.2e-15 (rounding: the bound is the floor of double precision): the planned stretch makes each cable carry its planned force
     K = load_stiffness(kin, o.b_frd_m, o.R_ned_from_frd, o.cables.stiffness_n_per_m)[0]
     h = 1e-6
-    Kfd = np.column_stack([-(static_wrench(h * e, hooks, o, m.load.mass_kg) - static_wrench(-h * e, hooks, o, m.load.mass_kg)) / (2 * h)
+    Kfd = np.column_stack([-(static_wrench(h * e, hooks, o, m.load.mass_kg, m.load.drag_area_m2) - static_wrench(-h * e, hooks, o, m.load.mass_kg, m.load.drag_area_m2)) / (2 * h)
                            for e in np.eye(6)])
     assert np.abs(K - Kfd).max() < 8e-9 * np.abs(K).max()  # measured 4.4e-9 (the central difference's own error)
 
@@ -49,8 +49,8 @@ def test_tilt_sensitivity_is_the_static_answer_to_a_carrier_error(plan):
         moved[i] += e * d[i]
         xi = np.zeros(6)
         for _ in range(20):  # Newton on the exact balance, with the linear stiffness as Jacobian
-            xi = xi + np.linalg.solve(K[0], static_wrench(xi, moved, o, m.load.mass_kg))
-        assert np.abs(static_wrench(xi, moved, o, m.load.mass_kg)).max() < 1e-9
+            xi = xi + np.linalg.solve(K[0], static_wrench(xi, moved, o, m.load.mass_kg, m.load.drag_area_m2))
+        assert np.abs(static_wrench(xi, moved, o, m.load.mass_kg, m.load.drag_area_m2)).max() < 1e-9
         assert np.degrees(np.linalg.norm(xi[3:])) / e == pytest.approx(tilt[i], rel=0.012)  # measured 0.71 % (n5), 0.48 % (n10)
     # and the linear answer is K^-1 times the error wrench column
     X = np.linalg.solve(K, error_wrench(kin, o.b_frd_m, o.R_ned_from_frd, o.cables.stiffness_n_per_m))

@@ -39,7 +39,8 @@ def test_the_default_world_is_the_realistic_one_and_ideal_strips_it(n5):
     assert m.world == "realistic"
     assert m.sensors is not None and m.sensors.load_cell is not None and m.sensors.gnss.horizontal_sigma_m < 0.05  # RTK
     assert m.model_error is not None and m.model_error.mass_sigma_frac > 0
-    assert m.air.turbulence is not None and m.air.turbulence.severity == "light"
+    assert m.air.turbulence is not None and (m.air.turbulence.severity, m.air.turbulence.field) == ("wind", "one")
+    assert m.load.drag_area_m2 > 0.0  # the load feels the air
     assert m.cables.line is not None and m.cables.elastic is not None
     ideal = in_world(m, "ideal")
     assert ideal.world == "ideal" and ideal.sensors is None and ideal.model_error is None
@@ -80,7 +81,7 @@ def _with(m, **changes):
     ({"air__gust": {"start_s": 10}}, "air.gust.rise_s: missing"),
     ({"air__gust": {"start_s": 10, "rise_s": 1, "hold_s": 1, "fall_s": 1, "velocity_ned_mps": [0, 30, 0]}},
      "air.gust.velocity_ned_mps: a 30.0 m/s gust"),
-    ({"cables__stiffness_n_per_m": 500}, "cables.stiffness_n_per_m: no elastic length gives 500 N/m on a 60 m cable"),
+    ({"cables__stiffness_n_per_m": 500}, "cables.stiffness_n_per_m: no elastic length gives 500 N/m on a 50 m cable"),
     ({"cables__line__diameter_m": 0}, "cables.line.diameter_m: must be > 0"),
     ({"world": "real"}, "world: must be one of realistic, ideal"),
     ({"load_control": "maybe"}, "load_control: must be on or off, got 'maybe'"),
@@ -170,8 +171,8 @@ def test_the_shaped_hooks_are_the_lines_own_fixed_point_between_the_samples(n5):
     gap = float(np.abs(qs.hook_offset_ned_m - straight - o.line.offset(s)).max())
     offset = float(np.abs(o.line.offset(s)).max())
     print(f"gap {gap:.2e} m on offsets up to {offset:.1f} m; residual at the samples {o.line.residual_m:.2e} m")
-    assert offset > 8.0  # measured 12.2 m: the lines' shape is not a detail
-    assert gap < 1.1e-4 and o.line.residual_m < 1.1e-4  # measured 5.7e-5 m both
+    assert offset > 8.0  # measured 11.1 m in the light breeze: the lines' shape is not a detail
+    assert gap < 2e-3 and o.line.residual_m < 2.2e-3  # measured 9.7e-4 and 1.1e-3 m (calm air: 5.7e-5 m both)
 
 
 @pytest.fixture(scope="module")

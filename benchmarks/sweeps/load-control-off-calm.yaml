@@ -1,4 +1,4 @@
-# The load controller's 20-seed Monte Carlo (README, "Holding the load in closed loop"): every
+# The load controller's 20-seed Monte Carlo (docs/history-load-control.md, measured before 2026-12-25): every
 # run its own turbulence, sensor noise and model error (its own seed), calm air, the loop off.
 #   nonstop-mav sweep missions/n5.yaml --spec benchmarks/sweeps/load-control-off-calm.yaml --runs 20
 seed: 11

@@ -48,18 +48,13 @@ class EstimatorConfig:
     """
 
     # measured on JSBSim flights (tests/test_estimator.py): the velocity errors are consistent
-    # on the accelerometer's own noise; the attitude needs about four times the gyro's density,
-    # mostly the plant's integration against the filter's step-averaged IMU in turns
+    # on the accelerometer's own noise; the attitude needs about twice the gyro's density (the
+    # plant's integration against the filter's step-averaged IMU in turns: NEES 2.50 at 5e-4; it
+    # took 1e-3 while the IMU averaged only the step's two end points, not JSBSim's steps inside)
     accel_extra_noise_mps2_per_rthz: float = 0.0
-    gyro_extra_noise_rps_per_rthz: float = 1e-3
+    gyro_extra_noise_rps_per_rthz: float = 5e-4
     wind_walk_mps_per_rts: float = 0.05
     sideslip_sigma_rad: float = 0.1
-    # the airspeed's innovation sigma: the pitot is precise (0.1 m/s), but the airspeed it reads
-    # carries every gust the filter's slowly wandering wind cannot follow (light turbulence:
-    # about 1 m/s); trusted to its sensor noise, the gusts went into the velocity and the height
-    # (0.04 m of vertical error in light turbulence, 7 times calm air's). PX4's EKF2 uses 1.4 m/s
-    # (EKF2_EAS_NOISE default, src/modules/ekf2/ekf2_params.c).
-    airspeed_innovation_sigma_mps: float = 1.4
     heading_sigma_rad: float = math.radians(3.0)
     air_data_rate_hz: float = 10.0
     heading_rate_hz: float = 1.0
@@ -351,7 +346,7 @@ class NavFilter:
             return
         u = (va[0] / V, va[1] / V, va[2] / V)
         sig_dp2 = pc.noise_sigma_pa ** 2 + pc.offset_sigma_pa ** 2
-        r_va = sig_dp2 / (rho * V) ** 2 + (0.5 * pc.scale_sigma_frac * V) ** 2 + self.cfg.airspeed_innovation_sigma_mps ** 2
+        r_va = sig_dp2 / (rho * V) ** 2 + (0.5 * pc.scale_sigma_frac * V) ** 2
         h = np.zeros(N_STATE)
         h[3:6] = u
         h[15], h[16] = -u[0], -u[1]

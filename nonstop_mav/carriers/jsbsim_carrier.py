@@ -228,33 +228,6 @@ class JSBSimCarrier(Carrier):
         lost its load within 5 s); overrides set_cable_anchor."""
         self._planned_pull = pull
 
-    _damper = None
-
-    def set_line_damper(self, stiffness_n_per_m: float, gain: float, hp_tau_s: float, lp_tau_s: float = 0.1) -> None:
-        """EXPERIMENT: move the hook along the planned pull against the load cell's tension error,
-        high-passed (a spring-dashpot in series with the line)."""
-        self._damper = [float(stiffness_n_per_m), float(gain), float(hp_tau_s), float(lp_tau_s), None, 0.0, 0.0]
-
-    def _line_damper(self, meas) -> None:
-        k, g, tau, tn, y, w, _ = self._damper
-        F = meas.hook_force_ned_n
-        T_meas = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
-        P = self._planned_pull(meas.time_s)
-        Tp = math.sqrt(P[0] * P[0] + P[1] * P[1] + P[2] * P[2])
-        dT = T_meas - Tp
-        dt = self.dt_s
-        if y is None:
-            y, w = dT, dT
-        ydot = (dT - y) / tn
-        y += ydot * dt
-        wdot = (y - w) / tau
-        w += wdot * dt
-        hp, hpdot = y - w, ydot - wdot
-        u = (P[0] / Tp, P[1] / Tp, P[2] / Tp) if Tp > 0 else (0.0, 0.0, 0.0)  # toward the load
-        z, zd = g * hp / k, g * hpdot / k  # tension high: toward the load
-        self._damper[4], self._damper[5] = y, w
-        self.controller.set_target_offset((z * u[0], z * u[1], z * u[2]), (zd * u[0], zd * u[1], zd * u[2]))
-
     def set_cable_anchor(self, anchor_ned_m) -> None:
         """The cable's far end (NED): the load cell's tension is taken along the line from the
         estimated hook to it. Until set, the direction of the planned force at reset."""
@@ -343,8 +316,6 @@ class JSBSimCarrier(Carrier):
         else:
             self._tension_meas = self._suite.load_cell(math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
             meas = self._nav_measurement()
-        if self._damper is not None and self._planned_pull is not None:
-            self._line_damper(meas)
         c = self.controller.update(meas)
         self._air_wind = meas.wind_ned_mps
         self._commands = c

@@ -5,17 +5,15 @@ cable: xi = X(s) e, with X = K^-1 dW/de (planner.stiffness; 6 x n, metres and ra
 pose per metre along each cable, NED) at the orbit's phase s. The controller turns that around:
 from the measured pose error xi it moves each hook along its cable by
 
-    z(t) = z_R(s(t)) + z_F(t)      z_R per phase, learnt (what repeats: the orbit's own error)
-    z_F = -X^+(s) (kp xi + ki integral(xi) dt + d xi')      feedback (what does not repeat)
+    z(t) = z_R(s(t)) + z_D(t)      z_R per phase, learnt (the orbit's own error, steady offsets
+                                   in its mean), z_D = -d X^+(s) xi' (optional damping, off by default)
 
 X^+ the weighted least-squares inverse (a rotation weighed by the load's radius against a
-shift). The feedback's integral is of the pose error (NED), not of the moves: the cable
-directions turn with the orbit, so a constant move's mean effect is not what X^+ at each phase
-inverts (an integrator of moves made n5's 5.0 deg RMS 6.5 deg), while a pose correction mapped
-through X^+ at each phase is. The feedback acts on the pose predicted for the setpoint's time
-from the newest measurement and its rates (the sensor's latency and the link's taken back), and
-its gains are designed on control.stability's frozen-phase model of the loop (docs/guidance.md):
-the load's slowest modes, the carriers' tracking and the delays.
+shift). A plain integrator of constant moves does not belong here: the cable directions turn
+with the orbit, so a constant move's mean effect is not what X^+ at each phase inverts (it
+made n5's 5.0 deg RMS 6.5 deg); the table, phase by phase, is the consistent form. What does not
+repeat is left to the carriers' own guidance (docs/guidance.md): docs/air.md shows why feedback
+through the lines cannot do much with it (the load's fast modes, the measurement's latency).
 
 The repetitive table z_R(s) is the integral of the error seen at that phase, one period after
 the next (the error of a periodic orbit repeats), smoothed to its first few harmonics
@@ -65,9 +63,8 @@ in the laboratory: 2.19 deg RMS at 0.5, 1.81 at 0.8; the hold's loop keeps conve
 
 @dataclass(frozen=True)
 class LoadControlConfig:
-    """Gains and limits. damping_s: d, metres of move per m/s of the load's velocity (0: off);
-    feedback_kp, feedback_ki_per_s: the feedback's proportional (m of move per m of pose error)
-    and integral gains (per second); integral_limit_m: its integral's bound;
+    """Gains and limits. damping_s: d, metres of move per m/s of the load's velocity (0: off;
+    0.1 s changed n5 in the light breeze from 2.96 to 3.11 deg RMS, 4 seeds: docs/air.md);
     learning_gain: the share of a period's error the repetitive table takes back per period;
     harmonics: of the repetitive table; lag_s: how far ahead the table is applied; bins: phase
     bins of the table; rotation_weight_m_per_rad: how much a radian of tilt counts against a
@@ -78,9 +75,6 @@ class LoadControlConfig:
     describes, a gust's excursion that would wind the table up: it is held as it is)."""
 
     damping_s: float = 0.0
-    feedback_kp: float = 0.0
-    feedback_ki_per_s: float = 0.0
-    integral_limit_m: float = 0.5  # the integral's pose error (m, and radians times the rotation weight) held inside this
     learning_gain: float = 0.5
     harmonics: int = 2
     lag_s: float = 0.5
@@ -94,8 +88,7 @@ class LoadControlConfig:
 
     def __post_init__(self):
         ok = (all(np.isfinite(v) and v >= 0.0 for v in (self.damping_s, self.lag_s, self.stale_s, self.learn_within_deg,
-                                                          self.learn_within_m, self.rotation_weight_m_per_rad,
-                                                          self.feedback_kp, self.feedback_ki_per_s, self.integral_limit_m))
+                                                          self.learn_within_m, self.rotation_weight_m_per_rad))
               and 0.0 < self.learning_gain < 2.0 and self.fade_s > 0.0 and self.harmonics >= 0
               and self.bins >= 2 * self.harmonics + 2 and (self.limit_m is None or self.limit_m > 0.0))
         if not ok:
@@ -127,11 +120,7 @@ class LoadController:
             self._route_geometry: dict[int, tuple[np.ndarray, ...]] = {}
         n = self.orbit.n
         self.z_rep = np.zeros((cfg.bins, n))
-        # the feedback's state: the newest measurement's time (s), pose error and its rate (6,
-        # NED: m, rad, and per second), and the integral of the weighted pose error (6,)
-        self._fb: tuple[float, np.ndarray, np.ndarray] | None = None
-        self.integral = np.zeros(6)
-        self._W = np.array([1.0, 1.0, 1.0] + [cfg.rotation_weight_m_per_rad] * 3)
+        self._rate: np.ndarray | None = None  # the newest measurement's pose rate (6, NED: m/s, rad/s), for the damping
         self._last_meas_t: float | None = None
         self._last_meas_s: float | None = None  # its phase (an orbit's wrapped, a route's unwrapped)
         self.events: list[tuple[float, str]] = []
@@ -267,14 +256,8 @@ class LoadController:
         self.measurements += 1
         inv = self._geometry(s)[0][0]
         e = inv @ xi  # (n,) the along-cable errors that explain xi
-        rate = None
-        if vel_ned_mps is not None and omega_ned_rps is not None:
-            rate = np.concatenate([np.asarray(vel_ned_mps, float) - self._goal_velocity(time_s), omega_ned_rps])
-        if self._feeds_back:
-            if cfg.feedback_ki_per_s > 0.0:
-                lim = cfg.integral_limit_m / self._W
-                self.integral = np.clip(self.integral + xi * dt, -lim, lim)
-            self._fb = (float(time_s), xi, np.zeros(6) if rate is None else rate)
+        if cfg.damping_s > 0.0 and vel_ned_mps is not None and omega_ned_rps is not None:
+            self._rate = np.concatenate([np.asarray(vel_ned_mps, float) - self._goal_velocity(time_s), omega_ned_rps])
         # the repetitive table: at the phase whose move this error answers, the share of the
         # error a period's worth of samples takes back, smoothed to its first harmonics
         P = self.orbit.period_s
@@ -300,11 +283,6 @@ class LoadController:
         spec[cfg.harmonics + 1:] = 0.0
         self.z_rep = np.fft.irfft(spec, n=cfg.bins, axis=0)
 
-    @property
-    def _feeds_back(self) -> bool:
-        c = self.cfg
-        return c.feedback_kp > 0.0 or c.feedback_ki_per_s > 0.0 or c.damping_s > 0.0
-
     def _goal_velocity(self, time_s: float) -> np.ndarray:
         """The goal's velocity (NED m/s) at time_s: what the load should move at (a route's held
         pose moves with its legs; a ramped goal shift with its ramp)."""
@@ -314,18 +292,12 @@ class LoadController:
         a, b = (self.route.at_route_phase(self._phase(np.array([t])))[1][0] for t in (time_s - h, time_s + h))
         return (b - a) / (2 * h)
 
-    def _feedback(self, t_s: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """The feedback's moves along the cables (T, n) at times t_s (their phases s): from the
-        pose predicted for each time from the newest measurement and its rate."""
-        cfg = self.cfg
-        if self._fb is None:
-            return np.zeros((len(t_s), self.orbit.n))
-        t_m, xi, rate = self._fb
-        ahead = np.clip(t_s - t_m, 0.0, cfg.stale_s)[:, None]
-        xi_t = xi + ahead * rate
-        u = cfg.feedback_kp * xi_t + cfg.feedback_ki_per_s * self.integral + cfg.damping_s * rate
-        inv = self._geometry(s)[0]  # (T, n, 6)
-        return -np.einsum("tnk,tk->tn", inv, u)
+    def _damping(self, s: np.ndarray) -> np.ndarray:
+        """The damping's moves along the cables (T, n) at phases s: -d X^+(s) xi' of the newest
+        measured rate (zero without one)."""
+        if self._rate is None:
+            return np.zeros((len(s), self.orbit.n))
+        return -self.cfg.damping_s * np.einsum("tnk,k->tn", self._geometry(s)[0], self._rate)
 
     def _clip(self, z: np.ndarray, s: np.ndarray, tally: int) -> np.ndarray:
         """Each move inside its window at its phase: the limit, and the tension range if given;
@@ -364,7 +336,7 @@ class LoadController:
         f = (x - np.floor(x))[:, None]
         rep = (1 - f) * self.z_rep[i0] + f * self.z_rep[(i0 + 1) % self.cfg.bins]
         fade = np.array([self._fade(float(t)) for t in t_s])[:, None]
-        z = fade * (rep + (self._feedback(t_s, s) if self._feeds_back else 0.0))
+        z = fade * (rep + self._damping(s))
         if self._goal is not None:  # the tilt's feedforward: what X^+ moves for it
             z = z + self._ramp(t_s)[:, None] * (self._geometry(s)[0][..., 3:] @ self._goal[3])
         return self._clip(z, s, len(t_s) if tally is None else tally)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mission import Mission, SafetySpec, air_sigma_u_mps
+from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3
 from ..paper.periodic import TWO_PI
 from .kinematics import Orbit
 from .stiffness import error_wrench, load_stiffness
@@ -43,12 +44,16 @@ TRACKING_SIGMA_M = 0.010
 guidance on sensors (RTK GNSS, EKF), the light breeze's day, 0.009-0.012 m (tests/test_guidance.py's
 carrier, benchmarks/tracking_budget.py's teams)."""
 
-CALIBRATION = {"k_track_att": 1.0, "k_track_pos": 1.0, "k_air_att": 1.0, "k_air_pos": 1.0}
-"""The model's factors, fitted to flights (benchmarks/air_response.py: n5 and n10, load control
-on, 4 seeds a point, sigma_u 0 to 1.1 m/s)."""
+CALIBRATION = {"k_track_att": 1.39, "k_track_pos": 1.77, "k_air_att": 1.29, "k_air_pos": 2.52}
+"""The model's factors, fitted to flights (benchmarks/air_response.py: missions/n5.yaml and
+n10.yaml on the light breeze's plans, load control on, in process, 4 seeds a point, the wind at 20
+ft 0, 1.93, 3.86 and 7.72 m/s: sigma_u 0 to 1.1 m/s; 2026-12-25). The fit's flown medians over the
+predicted: attitude 0.88-1.10, position 0.87-1.19."""
 
-PEAK_FACTOR = 3.5
-"""A flight's largest error over its RMS (measured: n5 3.2-4.6, n10 2.0-2.7 over 5-10 periods)."""
+PEAK_FACTOR = 3.0
+"""A flight's largest error over its RMS, for the flight of a typical seed: measured 2.0-3.6 for
+the attitude (median 2.7) and 1.4-3.1 for the position (median 2.3) over 5-6 periods (the same
+flights as CALIBRATION); 10 periods reach a little further."""
 
 
 @dataclass(frozen=True)
@@ -111,10 +116,17 @@ def predict(m: Mission, orbit: Orbit, samples: int = 32, wind_ned_mps=None) -> A
         f = g[..., None] * e  # (S, n, 3) force per m/s
         w = np.concatenate([f, np.cross(r, f)], axis=-1)  # (S, n, 6)
         W += np.einsum("sni,snj->sij", w, w)
+    # the load's own drag: linearised about the mean wind U, a gust along U changes it by rho C_D A U
+    # per m/s, one across by half that (U at least a sigma: calm air's drag is of the gust itself)
+    wind = orbit.wind_ned_mps if wind_ned_mps is None else np.asarray(wind_ned_mps, float)
+    U = float(np.linalg.norm(wind))
+    sigma = air_sigma_u_mps(m.air, wind, float(np.mean(-kin.pos_ned_m[..., 2])))
+    cda = float(m.load.drag_area_m2) * AIR_DENSITY_SEA_LEVEL_KGPM3 * max(U, sigma)
+    u_hat = wind / U if U > 0.0 else np.array([1.0, 0.0, 0.0])
+    F = cda**2 * (np.outer(u_hat, u_hat) + 0.25 * (np.eye(3) - np.outer(u_hat, u_hat)))  # force covariance per (m/s)^2
+    W[:, :3, :3] += F
     Ki = np.linalg.inv(K)
     air = Ki @ W @ np.swapaxes(Ki, -1, -2)  # pose covariance per (m/s)^2 of gust
-    wind = orbit.wind_ned_mps if wind_ned_mps is None else np.asarray(wind_ned_mps, float)
-    sigma = air_sigma_u_mps(m.air, wind, float(np.mean(-kin.pos_ned_m[..., 2])))
     c = CALIBRATION
 
     def parts(cov, block):

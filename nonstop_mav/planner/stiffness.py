@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.cable import CableSpec, tension_n
-from ..physics.constants import GRAVITY_MPS2
+from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2
 from ..physics.rotations import cross, rotvec_to_R, skew
 from .kinematics import Orbit, TeamKinematics
 
@@ -167,9 +167,10 @@ def pose_sensitivity(orbit: Orbit, load_mass_kg: float, inertia_frd_kgm2: np.nda
     return Sensitivity(tilt, shift, stiffness_n_per_m, float(w2[:, 0].min()), True)
 
 
-def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, mass_kg: float) -> np.ndarray:
+def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, mass_kg: float, drag_area_m2: float = 0.0) -> np.ndarray:
     """Net force (N) and torque about the CoM (N m), NED, on the load displaced by xi = (dp, dtheta)
-    with the hooks still at hooks_ned_m and the orbit's cables at rest (no stretch rate).
+    with the hooks still at hooks_ned_m and the orbit's cables at rest (no stretch rate), its drag
+    area drag_area_m2 (m^2) in the orbit's steady wind (at the CoM, the designer's held_wrench).
 
     The exact nonlinear balance the linear stiffness above describes; tests compare the two.
     """
@@ -177,7 +178,9 @@ def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, mass_kg
     dvec = hooks_ned_m - (orbit.load_pos_ned_m + xi[:3] + r)
     L = np.linalg.norm(dvec, axis=-1)
     f = (tension_n(L, np.zeros_like(L), orbit.cables) / L)[:, None] * dvec
-    return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]), cross(r, f).sum(axis=0)])
+    w = np.asarray(orbit.wind_ned_mps, float)
+    drag = 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * drag_area_m2 * np.linalg.norm(w) * w
+    return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]) + drag, cross(r, f).sum(axis=0)])
 
 
 def quasi_static_offset(orbit: Orbit, time_s: np.ndarray, hook_pos_ned_m: np.ndarray, cables: CableSpec | None = None) -> np.ndarray:

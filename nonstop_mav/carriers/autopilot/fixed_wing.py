@@ -236,13 +236,6 @@ class FixedWingAutopilot(Controller):
         s.att_arrival = float(time_s if arrival_time_s is None else arrival_time_s)
         s.mode = "OFFBOARD"
 
-    def set_target_offset(self, pos_ned_m, vel_ned_mps, acc_ned_mps2=(0.0, 0.0, 0.0)) -> None:
-        """An offset added to every target from the next update on (NED; m, m/s, m/s^2): the
-        carrier's own corrections on top of the setpoints (JSBSimCarrier's line damper)."""
-        self._offset = (tuple(pos_ned_m), tuple(vel_ned_mps), tuple(acc_ned_mps2))
-
-    _offset = None
-
     def target(self, t: float, meas: Measurement | None = None) -> Target:
         """The target at time t in OFFBOARD mode: the setpoint extrapolated along its motion
         ("track"), or the point of the setpoint's path nearest the hook ("path", needs meas)."""
@@ -335,9 +328,6 @@ class FixedWingAutopilot(Controller):
         elif s.mode == "INIT":
             self._enter_loiter(meas)
         tgt = self._loiter_target(meas) if s.mode == "LOITER" else self.target(t, meas)
-        if self._offset is not None and s.mode == "OFFBOARD" and tgt.pos_ned_m is not None:
-            dp, dv, da = self._offset
-            tgt = Target(add(tgt.pos_ned_m, dp), add(tgt.vel_ned_mps, dv), add(tgt.acc_ned_mps2, da))
         if s.mode == "OFFBOARD" and norm(tgt.vel_ned_mps) < cfg.min_target_speed_mps and tgt.pos_ned_m is not None:
             # A (nearly) stationary point cannot be held by a fixed wing: circle it instead.
             s.loiter_center = tgt.pos_ned_m
@@ -400,7 +390,6 @@ class FixedWingAutopilot(Controller):
         lim = cfg.demand_limits
         held = (held or throttle != throttle_raw or abs(d.bank_rad) >= lim.bank_max_rad - 1e-9
                 or d.alpha_rad >= lim.alpha_max_rad - 1e-9 or d.alpha_rad <= lim.alpha_min_rad + 1e-9)
-        self._dbg = (held, throttle != throttle_raw, abs(d.bank_rad) >= lim.bank_max_rad - 1e-9, d.alpha_rad >= lim.alpha_max_rad - 1e-9 or d.alpha_rad <= lim.alpha_min_rad + 1e-9, a_guid, meas.accel_ned_mps2, ax, tuple(s.int_accel))
         if not held and dt > 0.0 and tgt.pos_ned_m is not None and s.mode == "OFFBOARD":
             il, al = cfg.integral_limit_m, cfg.accel_integral_limit_mps2
             for i in range(3):
