@@ -19,6 +19,7 @@ import yaml
 from nonstop_mav.carriers.autopilot.airframe import AirframeModel, Table1D, ThrustMap, path_axes
 from nonstop_mav.carriers.base import Carrier, Setpoint
 from nonstop_mav.mission import load_mission
+from nonstop_mav.planner.plan_file import save_plan
 
 
 @dataclass(frozen=True)
@@ -221,3 +222,11 @@ def cli_mission(tmp_path):
     mf = Path(tmp_path) / "m.yaml"
     mf.write_text(yaml.safe_dump(d))
     return mf
+
+
+def plan_file(tmp_path, plan) -> Path:
+    """plan written to tmp_path/plan.json, for `fly MISSION --plan` (a flight test that is not
+    about planning then does not plan n5 again in its subprocess: 2 CPU seconds)."""
+    pf = Path(tmp_path) / "plan.json"
+    save_plan(plan, pf)
+    return pf

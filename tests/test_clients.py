@@ -31,7 +31,7 @@ def n5_plan(n5_ideal_plan):
 def _flight(plan, tmp_path, dialect: str, duration_s: float, gcs_port: int, **kw):
     key_path, passphrase, _ = team_key_file(tmp_path)
     ports = free_ports(plan.orbit.n)
-    opts = FlyOptions(duration_s=duration_s, gcs=f"udpout:127.0.0.1:{gcs_port}", out=tmp_path / "out", progress=False,
+    opts = FlyOptions(duration_s=duration_s, gcs=f"udpout:127.0.0.1:{gcs_port}", out=tmp_path / "out", progress=False, products=False,
                       signing=str(key_path), endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], dialect=dialect, **kw)
     return FlightThread(plan, opts), passphrase
 

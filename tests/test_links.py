@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import yaml
 from attacks import FlightThread, GroundStation, RecordingRelay, command_long, every_attack, mutations, udp_ports
-from harness import cli_mission, free_ports, ideal_yaml
+from harness import cli_mission, free_ports, ideal_yaml, plan_file
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
 from nonstop_mav.flight.fly import FlyOptions, LinkSpec, fly
@@ -72,7 +72,7 @@ def relayed_flight(plan, tmp_path, duration_s, gcs: GroundStation, key_path, **k
     relay.start()
     seps = [f"udpout:127.0.0.1:{relay.port}"] + [f"udpout:127.0.0.1:{p}" for p in ports[1:]]
     opts = FlyOptions(duration_s=duration_s, lockstep=True, gcs=gcs.url, out=tmp_path, progress=False, signing=str(key_path),
-                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], streamer_endpoints=seps, **kw)
+                      products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], streamer_endpoints=seps, **kw)
     return FlightThread(plan, opts), ports, relay
 
 
@@ -244,7 +244,7 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     # 100 s: the ramp (55 s) ends inside the flight even if the abort lands late (the ground
     # station reads the flight's clock from its telemetry: measured 0.07 s behind at the abort)
     opts = FlyOptions(duration_s=100.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, signing=str(key_path),
-                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
+                      products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(n5_plan, opts)
     ft.start()
     gcs.wait_sim_time(3.0)
@@ -294,7 +294,7 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
 def wall_flight(plan, tmp_path, duration_s, mission_path=None, **kw):
     ports = free_ports(plan.orbit.n)
     gcs = GroundStation()
-    opts = FlyOptions(duration_s=duration_s, gcs=gcs.url, out=tmp_path / "out", progress=False,
+    opts = FlyOptions(duration_s=duration_s, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], **kw)
     return FlightThread(plan, opts), gcs, ports
 
@@ -386,7 +386,7 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     gcs = GroundStation()
     # 80 s (was 110): LOW at 64.5 s (measured HOLD 4.65 s, DESCEND 9.40 s, then the 55.1 s ramp),
     # so LOW by the end even after a kill 15 s later than here
-    opts = FlyOptions(duration_s=80.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False,
+    opts = FlyOptions(duration_s=80.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(plan, opts)
     ft.start()
@@ -410,7 +410,7 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
 def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline, tmp_path):
     """20 % random loss and 200 ms outages every 2 s on every carrier's incoming link."""
     ports = free_ports(5)
-    opts = FlyOptions(duration_s=40.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+    opts = FlyOptions(duration_s=40.0, lockstep=True, gcs=None, out=tmp_path, progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link=LinkSpec(0.2, 0.2, 0.5, 0.0, 1))
     s = fly(n5_plan, opts, log=lambda m: None)
     r_pos = s["load_position_error_m"]["max"] / baseline["load_position_error_m"]["max"]
@@ -456,13 +456,13 @@ def children(pid: int) -> list[int]:
 
 @pytest.mark.xdist_group("wallclock")  # a flight in real time (conftest.py)
 @pytest.mark.parametrize("group", [False, True])
-def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(tmp_path, group):
+def test_sigterm_ends_a_flight_like_ctrl_c_and_takes_the_streamer_along(n5_plan, tmp_path, group):
     """SIGTERM to fly alone (a service manager) or to its whole process group (a batch system,
     `timeout`): the flight ends terminated, its files whole, and the streamer's report kept."""
-    mf = cli_mission(tmp_path)
+    mf, pf = cli_mission(tmp_path), plan_file(tmp_path, n5_plan)
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--duration", "600", "--gcs", "off", "--json",
-                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(pf), "--duration", "600", "--gcs", "off",
+                          "--json", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
                          start_new_session=group)
     try:
         t0 = time.time()
@@ -504,15 +504,15 @@ def descendants(pid: int) -> list[int]:
     return out
 
 
-def test_a_lockstep_flight_killed_outright_takes_its_streamer_and_fork_server_along(tmp_path):
+def test_a_lockstep_flight_killed_outright_takes_its_streamer_and_fork_server_along(n5_plan, tmp_path):
     """SIGKILL to a lockstep fly (the OOM killer, a sweep worker killed): its vehicles' clock
     stops, yet its streamer ends and then the fork server it was forked from; before, the
     streamer (watching only its parent, the fork server) streamed on for ever and held the
     server alive."""
-    mf = cli_mission(tmp_path)
+    mf, pf = cli_mission(tmp_path), plan_file(tmp_path, n5_plan)
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
-                          "--quiet", "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(pf), "--lockstep", "--duration", "600",
+                          "--gcs", "off", "--quiet", "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
     try:
         t0 = time.time()
         part = out / ".flight.tlog.part"
@@ -736,7 +736,7 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     key_path, passphrase, _ = team_key_file(tmp_path)
     ports = free_ports(6)
     opts = FlyOptions(duration_s=30.0, gcs=f"udpout:127.0.0.1:{ports[5]}", out=tmp_path / "out", progress=False, signing=str(key_path),
-                      endpoints=[f"udpout:127.0.0.1:{p}" for p in ports[:5]])
+                      products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in ports[:5]])
     ft = FlightThread(n5_plan, opts)
     ft.start()
     ft.streamer_pid()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness import cli_mission, free_ports, ideal_mission
+from harness import cli_mission, free_ports, ideal_mission, plan_file
 from pymavlink import mavutil
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
@@ -175,7 +175,7 @@ def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):
     within them (in process, paper-n5 flown 10 periods: 16.1 mm and 0.581 deg)."""
     plan = make_plan(ideal_mission(ROOT / "missions" / "paper-n5.yaml"))
     opts = FlyOptions(duration_s=5 * plan.orbit.period_s, lockstep=True, carriers="ideal", gcs=None, out=tmp_path, progress=False,
-                      endpoints=[f"udpout:127.0.0.1:{p}" for p in free_ports(5)])
+                      products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in free_ports(5)])
     s = fly(plan, opts)
     print(f"paper-n5 over MAVLink, ideal carriers: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"slack {s['slack_events']}, {s['real_time_factor']:.1f}x real time")
@@ -190,7 +190,7 @@ def test_lost_link_companion_flies_the_plan_and_is_reported(n5_plan, tmp_path):
     of the last setpoint it held (the streamer sends 0.5 s ahead), the load does not notice, the
     streamer reports the loss after its 5 s timeout, and the summary says degraded."""
     ports = free_ports(5)
-    opts = FlyOptions(duration_s=16.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+    opts = FlyOptions(duration_s=16.0, lockstep=True, gcs=None, out=tmp_path, progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link_down={2: 4.0})
     s = fly(n5_plan, opts)
     assert s["status"] == "degraded" and "the failsafe flew: HOLD" in s["status_reasons"]
@@ -219,7 +219,7 @@ def test_wall_clock_stream_keeps_phase(n5_plan, tmp_path):
     the skew and rate this machine achieves are figures for benchmarks/fly_speed.py, not
     correctness."""
     ports = free_ports(5)
-    opts = FlyOptions(duration_s=12.0, speedup=3.0, gcs=None, out=tmp_path, progress=False,
+    opts = FlyOptions(duration_s=12.0, speedup=3.0, gcs=None, out=tmp_path, progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     s = fly(n5_plan, opts)
     assert s["status"] == "ok"
@@ -290,14 +290,14 @@ def test_bridge_survives_malformed_and_unaddressed_packets():
     sock.close()
 
 
-def test_ctrl_c_stops_cleanly_and_keeps_the_logs(tmp_path):
+def test_ctrl_c_stops_cleanly_and_keeps_the_logs(n5_plan, tmp_path):
     import os
     import signal
 
-    mf = cli_mission(tmp_path)
-    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "600", "--gcs", "off",
-                          "--json", "--out", str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         cwd=ROOT, start_new_session=True)
+    mf, pf = cli_mission(tmp_path), plan_file(tmp_path, n5_plan)
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(pf), "--lockstep", "--duration", "600",
+                          "--gcs", "off", "--json", "--out", str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, cwd=ROOT, start_new_session=True)
     try:
         t0 = time.time()
         while not (tmp_path / "out" / ".flight.tlog.part").exists() and time.time() - t0 < 60:
@@ -341,7 +341,7 @@ def test_a_team_of_sixteen_plans_and_flies(tmp_path):
     assert plan.feasible
     ports = free_ports(16)
     s = fly(plan, FlyOptions(duration_s=plan.orbit.period_s + 6.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
-                             endpoints=[f"udpout:127.0.0.1:{p}" for p in ports]), log=lambda x: None)
+                             products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in ports]), log=lambda x: None)
     print(f"n16: {s['status']} {s['status_reasons']}, {s['real_time_factor']:.2f}x, load {s['load_position_error_m']} m "
           f"{s['load_attitude_error_deg']} deg, plan check {s['plan_check']['flown']}")
     assert s["status"] == "ok" and s["plan_check"]["kept"] and s["lockstep_waits_given_up"] == []

@@ -143,7 +143,7 @@ def test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink(n10_ideal_plan, 
     g = GustConfig(start_s=10.0, rise_s=20.0, hold_s=3600.0, fall_s=0.0, velocity_ned_mps=(3.0, 0.0, 0.0))
     m = dataclasses.replace(n10_ideal_plan.mission, air=AirConfig(None, g))
     plan = dataclasses.replace(n10_ideal_plan, mission=m)
-    s = fly(plan, FlyOptions(duration_s=85.0, lockstep=True, gcs=None, out=tmp_path, progress=False,
+    s = fly(plan, FlyOptions(duration_s=85.0, lockstep=True, gcs=None, out=tmp_path, progress=False, products=False,
                              endpoints=[f"udpout:127.0.0.1:{p}" for p in free_ports(10)], wind_replan=True))
     wr = s["wind_replan"]
     print(s["status"], s["status_reasons"], s["airspeed_mps"], s["load_position_error_m"], s["load_attitude_error_deg"])
