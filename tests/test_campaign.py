@@ -323,7 +323,10 @@ def test_a_scheduler_without_workers_is_waited_for_aloud():
     """A scheduler whose workers have not joined (a batch system's jobs still queued): the sweep
     says so every so often instead of waiting in silence, and goes on once one joins."""
     said: list[str] = []
-    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+    # dashboards on 127.0.0.1 and any free port: dashboard_address=None is Dask's default, 0.0.0.0:8787, which
+    # another sweep on this host may hold (and the worker's on 0.0.0.0)
+    with LocalCluster(n_workers=0, processes=False, dashboard_address="127.0.0.1:0", worker_dashboard_address="127.0.0.1:0") as cluster, \
+            Client(cluster) as client:
         t = threading.Thread(target=_await_workers, args=(client, cluster.scheduler_address, said.append, 0.3), daemon=True)
         t.start()
         time.sleep(1.0)
