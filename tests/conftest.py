@@ -72,6 +72,9 @@ FIRST = (  # the longest tests (or groups) outside the wallclock group, longest 
     "test_sim.py::test_medium_lines_in_wind_keep_the_plans_promise",  # 12 s
     "test_campaign.py::test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them",  # 11 s
     "test_sitl.py::",  # 58 s in all
+    "test_verify.py::test_a_random_A_solves_problem1_almost_surely",  # 10 s
+    "test_cli_plan.py::test_plan_json_and_out_for_n10",  # 10 s
+    "test_design.py::test_even_ring_closed_form_and_the_designer_is_at_least_as_good",  # 9 s
 )
 
 
