@@ -189,7 +189,7 @@ def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_
     last_off, last_on = _attitude_rms_deg(log_off, o, 1 * o.period_s), _attitude_rms_deg(log_on, o, 4 * o.period_s)
     print(f"last period attitude RMS: off {last_off:.2f} deg, on {last_on:.2f} deg; {on['load_control']}")
     assert off["load_control"] is None and on["status"] == "ok"
-    assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1001 of 1003 in 100 s
+    assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1069 of 1074 in 107 s
     assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
     assert last_off > 4.0  # measured 5.64 deg (its second period)
     assert last_on < 0.7  # measured 0.36 deg (0.21 after 10 periods)
