@@ -75,10 +75,15 @@ class TimeLaw:
         turns = np.floor(t / P)
         tr = t - turns * P
         s = TWO_PI * tr / P
+        # Each phase stops on its own step, not on the block's largest: a tick's phase (and so
+        # the streamer's setpoint) is then the same bits whichever ticks it is evaluated with.
+        # Whole arrays every round (numpy's SIMD loops then see the same lengths as before).
+        live = np.ones(s.shape, bool)
         for _ in range(50):
             step = (self.time_of_phase(s) - tr) / self.tau(s)
-            s = s - step
-            if np.all(np.abs(step) < 1e-14):
+            s = np.where(live, s - step, s)
+            live &= np.abs(step) >= 1e-14
+            if not live.any():
                 break
         return s + TWO_PI * turns
 
