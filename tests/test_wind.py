@@ -34,22 +34,26 @@ def test_the_wind_estimate_recovers_the_wind_from_velocities_and_airspeeds():
     assert np.linalg.norm(est - w) < 0.05 and 0.05 < res < 0.2  # measured 0.0267 m/s off, residual 0.103 m/s
 
 
-def test_the_calm_orbit_tolerates_about_two_metres_per_second_of_wind(n10_ideal_plan):
+def test_the_orbit_tolerates_about_two_metres_per_second_of_wind_change(n10_ideal_plan):
+    """n10's orbit, planned for its 3 m/s breeze from the west, flies a change of the wind up to
+    about 2 m/s either way."""
     p = n10_ideal_plan
     o, m = p.orbit, p.mission
     own = wind_margin(o, m, o.wind_ned_mps)[1]
     assert own >= p.report.worst[3] - 1e-9  # the grid's minimum is above the certified bound
     tol = {d: tolerance_mps(o, m, np.array(v, float)) for d, v in (("north", [1, 0, 0]), ("east", [0, 1, 0]))}
-    print(f"n10's calm orbit tolerates {tol} m/s of wind")
-    assert 1.5 < tol["north"] < 2.6 and 1.5 < tol["east"] < 2.6  # measured 2.11 and 1.99 m/s (bisection to 0.05)
+    print(f"n10's orbit tolerates {tol} m/s of wind change")
+    assert 1.5 < tol["north"] < 2.6 and 1.5 < tol["east"] < 2.6  # measured 1.80 and 1.56 m/s (bisection to 0.05)
     name, margin = wind_margin(o, m, np.array([3.0, 0.0, 0.0]))
     assert margin < 0  # beyond it, a limit breaks (braking)
 
 
 @pytest.fixture(scope="module")
 def replanned(n10_ideal_plan):
+    """n10's breeze (the wind it was planned for) gains 2 m/s from the south at t = 60 s."""
     r = as_route(n10_ideal_plan)
-    out, info = replan(r, 60.0, np.zeros(3), np.array([2.0, 0.0, 0.0]))
+    w0 = n10_ideal_plan.orbit.wind_ned_mps
+    out, info = replan(r, 60.0, w0, w0 + [2.0, 0.0, 0.0])
     return r, out, info
 
 
@@ -71,7 +75,7 @@ def test_the_replanned_route_continues_the_old_one_without_a_jump(n10_ideal_plan
     assert np.abs(fd_v - vel[1:-1]).max() < 4e-6 and np.abs(fd_a - acc[1:-1]).max() < 1.2e-6  # measured 1.9e-6, 5.7e-7
     # after the transition: the new plan's orbit (its own phase, the same load goal)
     late = np.array([info.end_s + 5.0])
-    assert out.segments[-1].a is info.plan.orbit and np.allclose(info.plan.orbit.wind_ned_mps, [2.0, 0.0, 0.0])
+    assert out.segments[-1].a is info.plan.orbit and np.allclose(info.plan.orbit.wind_ned_mps, n10_ideal_plan.orbit.wind_ned_mps + [2.0, 0.0, 0.0])
     assert np.array_equal(out.load_goal_ned_m(late)[0], n10_ideal_plan.orbit.load_pos_ned_m)
 
 
@@ -100,15 +104,17 @@ def test_a_transition_the_check_cannot_certify_is_refused_or_flagged(replanned):
     2): no span is certified; refused, or (uncertified_ok: the wind has outrun the plan already)
     the best of them flagged."""
     r, _, _ = replanned
-    route, why = replan(r, 60.0, np.zeros(3), np.array([2.0, 0.0, 0.0]), offset_mps=3.0)
+    w0 = r.segments[0].a.wind_ned_mps
+    route, why = replan(r, 60.0, w0, w0 + [2.0, 0.0, 0.0], offset_mps=3.0)
     assert route is None and "no transition" in why
-    route, info = replan(r, 60.0, np.zeros(3), np.array([2.0, 0.0, 0.0]), offset_mps=3.0, uncertified_ok=True)
+    route, info = replan(r, 60.0, w0, w0 + [2.0, 0.0, 0.0], offset_mps=3.0, uncertified_ok=True)
     assert route is not None and not info.certified and info.worst_offset == max(x["worst"] for x in info.tried)
 
 
 def test_the_watch_decides_on_a_rising_wind_and_not_on_a_calm_one(n10_ideal_plan):
-    """Synthetic telemetry of perfect trackers: calm air, no replan; a wind rising 0 -> 3 m/s over
-    20 s, a replan decided while it rises, planned for about the wind it reaches."""
+    """Synthetic telemetry of perfect trackers: the breeze n10 was planned for, no replan; 3 m/s
+    more from the south rising over 20 s, a replan decided while it rises, planned for about the
+    wind it reaches."""
     for peak, expect in ((0.0, 0), (3.0, 1)):
         g = GustConfig(start_s=15.0, rise_s=20.0, hold_s=1000.0, fall_s=0.0, velocity_ned_mps=(peak, 0.0, 0.0))
         watch = WindWatch(n10_ideal_plan, WindWatchConfig())
@@ -119,7 +125,7 @@ def test_the_watch_decides_on_a_rising_wind_and_not_on_a_calm_one(n10_ideal_plan
             new = watch.poll(t + 0.5)
             route = new or route
             vel = route.targets(np.array([t]))[1][0]
-            w = gust_velocity_ned_mps(t, g)
+            w = n10_ideal_plan.orbit.wind_ned_mps + gust_velocity_ned_mps(t, g)
             for i in range(vel.shape[0]):
                 watch.observe_velocity(i, t, vel[i])
                 watch.observe_airspeed(i, t, float(np.linalg.norm(vel[i] - w)))

@@ -174,7 +174,8 @@ def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
     acc = (bl.d1 * rate)[..., None] * dv
     acc_s = (bl.d2 * rate + bl.d1 * rate_s)[..., None] * dv
     acc_ss = (bl.d3 * rate + 2.0 * bl.d2 * rate_s + bl.d1 * rate_ss)[..., None] * dv
-    # The cables' pull on the load (NED): m a - m g - drag, drag c |va| va of the load's air va
+    # The cables' pull on the load (NED): m a - m g - drag, the drag c |u| u of the air u = -va
+    # the load meets (va: the load's velocity through the air), as held_wrench has it
     if seg.wind_a_ned_mps is None:
         wind = np.broadcast_to(np.asarray(m.wind_ned_mps, float), bl.v.shape)
     else:
@@ -196,9 +197,10 @@ def segment_kinematics(seg: Segment, s: np.ndarray, grasp: Grasp, m: Mission
         drag = drag1 = drag2 = np.zeros_like(va)
     mass = m.load.mass_kg
     R = a.R_ned_from_frd
-    f0 = mass * acc - mass * GRAVITY_MPS2 * DOWN - drag
-    f1 = mass * acc_s - drag1
-    f2 = mass * acc_ss - drag2
+    # drag, drag1, drag2 above are of va; the air's drag on the load is their negative (c|x|x is odd)
+    f0 = mass * acc - mass * GRAVITY_MPS2 * DOWN + drag
+    f1 = mass * acc_s + drag1
+    f2 = mass * acc_ss + drag2
     n = a.n
     zeros = np.zeros(f0.shape)
 
