@@ -111,4 +111,5 @@ def test_mavproxy_names_an_ardupilot_teams_modes_and_its_mode_commands_follow_th
     assert "GUIDED_TIMEOUT   3.0" in g
     assert "DO_SET_MODE: DENIED" in g and "DO_SET_MODE: ACCEPTED" in g and "team safe action: lowering the load" in g
     assert s["refused"]["mode change from another than the controller"] == 1
-    assert s["final_companion_modes"] == ["DESCEND"] * 5 and s["slack_events"] == 0
+    # the floor is 4.42 m down: LOW 8.84 s into the lowering, before the flight's end
+    assert s["final_companion_modes"] == ["LOW"] * 5 and s["slack_events"] == 0

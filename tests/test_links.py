@@ -6,8 +6,9 @@ team abort), the companions' failsafe (streamer stalled, killed and restarted, t
 into the safe action), degraded radios, link states, SIGTERM, bad command lines, fuzzing.
 
 Normal figures of n5 in lockstep over 40 s, after the first period (the baseline fixture):
-load 0.193 m, 8.15 deg; a real-time flight's whole 16-22 s (the first period's capture
-included) measures 0.214 m, 8.4 deg with or without the faults below.
+load 0.030 m, 0.47 deg. A fault the companions bridge (a hold, a lowering, a restarted
+streamer, the carriers' captures after it) leaves the load within 0.15 m and 4.3 deg at worst
+(FAULT_M, FAULT_DEG: twice that).
 """
 
 import json
@@ -50,7 +51,8 @@ from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 M = mavlink2
-NORMAL_M, NORMAL_DEG = 0.193, 8.15  # n5 after the first period (measured; the baseline fixture re-measures it)
+NORMAL_M, NORMAL_DEG = 0.030, 0.467  # n5 after the first period (measured; the baseline fixture re-measures it)
+FAULT_M, FAULT_DEG = 0.30, 8.5  # twice the worst measured through a fault: 0.146 m, 4.24 deg (the lowering)
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +120,7 @@ def test_every_hijack_attempt_is_refused_and_changes_nothing(n5_plan, baseline, 
     spid = ft.streamer_pid()
     gcs.wait_sim_time(3.0)
     sports = udp_ports(spid)
-    assert len(sports) == 5
+    assert len(sports) == 6  # one per carrier and the load node's link
     sent = every_attack(gcs, ports, sports, relay)
     t_attacks_end = gcs.sim_time_s()
     while ft.is_alive():
@@ -279,14 +281,14 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
     assert len(starts) == 1 and abs(starts.pop() - t_abort) < 0.5  # all five at the same instant
     assert s["status"] == "degraded" and any(r.startswith("the failsafe flew: DESCEND") for r in s["status_reasons"])
-    # the ramp (27.6 m at a mean 0.5 m/s, 55 s) runs to its floor or the flight's end; the load's
-    # error from the lowered pose during the descent 0.214 m, 8.14 deg (bounds: twice normal)
+    # the ramp (4.42 m at a mean 0.5 m/s, 8.8 s) runs to its floor or the flight's end; the load's
+    # error from the lowered pose during the descent 0.121 m, 2.33 deg
     ramp_s = sa["depth_m"] / sa["rate_mps"]
     if 100.0 - t_abort > ramp_s + 1.0:
         assert sa["lowered_m"] == pytest.approx(sa["depth_m"], abs=0.05)
     else:
         assert 0.0 < sa["lowered_m"] < sa["depth_m"]
-    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
     assert s["slack_events"] == 0 and s["final_modes"] == ["OFFBOARD"] * 5
     assert s["final_companion_modes"] in (["DESCEND"] * 5, ["LOW"] * 5)  # LOW once the ramp reached its floor
 
@@ -337,7 +339,7 @@ def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stal
         assert (m1, m2) == ("HOLD", "LINK")
         assert t_stop < t_hold < t_stop + 0.5 and t_cont - 0.1 < t_back < t_cont + 1.0
     w = s["whole_flight"]
-    assert w["load_position_error_m"]["max"] < 2 * NORMAL_M and w["load_attitude_error_deg"]["max"] < 2 * NORMAL_DEG
+    assert w["load_position_error_m"]["max"] < FAULT_M and w["load_attitude_error_deg"]["max"] < FAULT_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LINK"] * 5
 
 
@@ -369,14 +371,15 @@ def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan
     for i in range(1, 6):
         assert [m for _, m in companion_events(s, i)] == ["HOLD", "LINK"]
     w = s["whole_flight"]
-    assert w["load_position_error_m"]["max"] < 2 * NORMAL_M and w["load_attitude_error_deg"]["max"] < 2 * NORMAL_DEG
+    assert w["load_position_error_m"]["max"] < FAULT_M and w["load_attitude_error_deg"]["max"] < FAULT_DEG
     assert s["slack_events"] == 0 and s["final_companion_modes"] == ["LINK"] * 5
 
 
 def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     """flight.failsafe.hold_s 5: with the streamer dead, the companions hold the orbit 5 s, then
-    lower the formation to its floor (27.6 m at a mean 0.5 m/s) and hold there; the load comes
-    down with it within twice its normal figures."""
+    lower the formation to its floor (4.42 m down: the lowest carrier's altitude floor, less
+    2 m, at a mean 0.5 m/s) and hold there; the load comes down with it within twice its normal
+    figures."""
     d = ideal_yaml(ROOT / "missions" / "n5.yaml")
     d["flight"]["failsafe"] = {"hold_s": 5}
     mf = tmp_path / "m.yaml"
@@ -384,9 +387,9 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     plan = make_plan(load_mission(mf))
     ports = free_ports(5)
     gcs = GroundStation()
-    # 80 s (was 110): LOW at 64.5 s (measured HOLD 4.65 s, DESCEND 9.40 s, then the 55.1 s ramp),
-    # so LOW by the end even after a kill 15 s later than here
-    opts = FlyOptions(duration_s=80.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
+    # LOW at 18.3 s (measured HOLD 4.65 s, DESCEND 9.40 s, then the 8.84 s ramp), so LOW by the
+    # end of 30 s even after a kill 10 s later than here
+    opts = FlyOptions(duration_s=30.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(plan, opts)
     ft.start()
@@ -401,14 +404,17 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
         assert (m1, m2, m3) == ("HOLD", "DESCEND", "LOW")
         assert abs(t_desc - (t_hold - 0.25 + 5.0)) < 0.05  # the hold counts from the last setpoint
         assert abs(t_low - t_desc - sa["depth_m"] / 0.5) < 0.05
-    assert abs(sa["depth_m"] - 27.56) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
-    # measured during the descent: 0.213 m, 8.60 deg from the lowered pose
-    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+    assert abs(sa["depth_m"] - 4.42) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
+    # measured during the descent: 0.146 m, 4.24 deg from the lowered pose
+    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LOW"] * 5
 
 
-def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline, tmp_path):
-    """20 % random loss and 200 ms outages every 2 s on every carrier's incoming link."""
+def test_lossy_links_hold_the_load_within_centimetres_and_a_degree(n5_plan, baseline, tmp_path):
+    """20 % random loss and 200 ms outages every 2 s on every carrier's incoming link: each outage
+    is a companion's takeover and hand-back, a small capture each time. Against the baseline's
+    0.030 m and 0.47 deg that is about twice (measured 2.19x, 2.15x): the load still within
+    7 cm and 1 deg."""
     ports = free_ports(5)
     opts = FlyOptions(duration_s=40.0, lockstep=True, gcs=None, out=tmp_path, progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link=LinkSpec(0.2, 0.2, 0.5, 0.0, 1))
@@ -418,7 +424,8 @@ def test_lossy_links_hold_the_load_within_one_and_a_half_times(n5_plan, baseline
     print(f"lossy links: dropped {s['dropped_by_impairment']}, load {s['load_position_error_m']} m ({r_pos:.3f}x), "
           f"{s['load_attitude_error_deg']} deg ({r_att:.3f}x); companion takeovers {len(companion_events(s)) // 2}")
     assert s["dropped_by_impairment"] > 0.2 * sum(s["setpoints_received"])
-    assert r_pos < 1.5 and r_att < 1.5 and s["slack_events"] == 0  # measured 1.09x, 0.92x (1.19x, 1.30x with another loss draw)
+    assert r_pos < 3.0 and r_att < 3.0 and s["slack_events"] == 0  # measured 2.19x, 2.15x
+    assert s["load_position_error_m"]["max"] < 0.13 and s["load_attitude_error_deg"]["max"] < 2.0  # measured 0.066 m, 1.01 deg
     # Each outage is bridged by that carrier's companion and handed back when setpoints resume
     # (measured 0.02 to 0.27 s each); one may still be open when the flight ends. No safe action.
     assert s["status"] in ("ok", "degraded")
@@ -761,9 +768,10 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     assert "Detected vehicle" not in x and s["refused"]["unsigned"] > 0
     assert s["refused"]["mode change from another than the controller"] == 1
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
-    assert len(starts) == 1 and s["final_companion_modes"] == ["DESCEND"] * 5 and s["slack_events"] == 0
+    # the floor is 4.42 m down: LOW 8.84 s into the lowering, before the flight's end
+    assert len(starts) == 1 and s["final_companion_modes"] == ["LOW"] * 5 and s["slack_events"] == 0
     sa = s["failsafe"]["safe_action"]
-    assert sa["load_position_error_m_max"] < 2 * NORMAL_M and sa["load_attitude_error_deg_max"] < 2 * NORMAL_DEG
+    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
 
 
 def test_a_lossy_link_drops_the_same_packets_however_they_interleave():

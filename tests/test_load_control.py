@@ -180,8 +180,8 @@ def _attitude_rms_deg(log, orbit, t_from_s):
 def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_path):
     """Five periods of n5 in the laboratory world over MAVLink: the load's node sends its pose at
     10 Hz on its own signed link, the streamer's controller learns the orbit's periodic error.
-    Open loop for comparison, two periods: its error is about the same from the second on
-    (measured 5.64, 5.82 and 5.86 deg RMS in periods 2, 3 and 5)."""
+    Open loop for comparison, two periods: with the designed guidance the carriers leave the
+    load 0.49 deg RMS in its second period; the learning takes what repeats of that."""
     m, plan = n5
     o = plan.orbit
     off, log_off = _fly(plan, tmp_path, "off", 2, load_control="off")
@@ -189,10 +189,10 @@ def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_
     last_off, last_on = _attitude_rms_deg(log_off, o, 1 * o.period_s), _attitude_rms_deg(log_on, o, 4 * o.period_s)
     print(f"last period attitude RMS: off {last_off:.2f} deg, on {last_on:.2f} deg; {on['load_control']}")
     assert off["load_control"] is None and on["status"] == "ok"
-    assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 1069 of 1074 in 107 s
+    assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 980
     assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
-    assert last_off > 4.0  # measured 5.64 deg (its second period)
-    assert last_on < 0.7  # measured 0.36 deg (0.21 after 10 periods)
+    assert last_off > 0.3  # measured 0.49 deg (its second period)
+    assert last_on < 0.34 and last_on < 0.5 * last_off  # measured 0.17 deg
 
 
 def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, tmp_path):
@@ -240,11 +240,11 @@ def test_a_new_goal_moves_the_held_load_a_metre_and_holds_it_there(n5):
     before = (log.time_s >= t_step - 0.5 * o.period_s) & (log.time_s < t_step)
     print(f"moved {moved:.3f} m; from the goal: peak {pe[during].max():.3f} m, last half period max {pe[last].max():.3f} m "
           f"{ae[last].max():.2f} deg, the half period before the step {pe[before].max():.3f} m {ae[before].max():.2f} deg; {ctl.events}")
-    assert abs(moved - 1.0) < 0.05  # measured 1.024 m
-    assert pe[during].max() < 0.27  # measured 0.151 m
+    assert abs(moved - 1.0) < 0.02  # measured 0.999 m
+    assert pe[during].max() < 0.09  # measured 0.046 m
     # a period on, the error is what the learning (2 periods in) had left: the step adds little
-    assert pe[last].max() < 1.5 * pe[before].max()  # measured 0.094 against 0.074 m before the step
-    assert ae[last].max() < ae[before].max()  # measured 2.00 against 3.18 deg, the learning going on
+    assert pe[last].max() < 1.5 * pe[before].max()  # measured 0.015 against 0.026 m before the step
+    assert ae[last].max() < 1.5 * ae[before].max()  # measured 0.41 against 0.39 deg
     assert "new goal" in ctl.events[-1][1]
 
 
@@ -367,7 +367,7 @@ def test_every_carrier_gets_the_same_move_for_a_tick_however_far_behind_it_runs(
 
         def move_and_rate(self, t):
             self.asked += 1
-            return np.full((1, 2, 3), 1e-3 * self.asked), np.zeros((1, 2, 3))
+            return np.full((1, 2, 3), 1e-3 * self.asked), np.zeros((1, 2, 3)), np.zeros((1, 2, 3))
 
     s = Streamer(Still(), GeodeticOrigin(47.0, 8.0, 400.0), StreamerConfig(["udpout:127.0.0.1:9", "udpout:127.0.0.1:9"]),
                  log=lambda m: None, load_control=Learning())

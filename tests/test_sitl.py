@@ -148,8 +148,8 @@ def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_
     print(f"realistic n5 over MAVLink: {s['status']}, load {wf['load_position_error_m']} m {wf['load_attitude_error_deg']} deg, "
           f"tension {s['tension_n']}, {s['real_time_factor']:.2f}x real time")
     assert s["status"] == "ok", s["status_reasons"]
-    assert wf["load_position_error_m"]["max"] < 1.0  # measured 0.53 m (0.21 in the ideal world)
-    assert wf["load_attitude_error_deg"]["max"] < 25.0  # measured 14.2 deg (RMS 8.1)
+    assert wf["load_position_error_m"]["max"] < 0.15  # measured 0.071 m (its first period: the capture)
+    assert wf["load_attitude_error_deg"]["max"] < 3.7  # measured 1.86 deg (RMS 0.95)
     assert s["slack_events"] == 0
     rows = {round(float(r["time_s"]), 3): r for r in csv.DictReader((tmp_path / "flight.csv").open())}
     log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
@@ -165,7 +165,7 @@ def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_
         est_err.append(np.linalg.norm(est - truth))
         matched += 1
     print(f"{matched} reported positions matched; estimate off the truth by {np.mean(est_err):.4f} m on average")
-    assert matched > 150 and np.mean(est_err) > 0.01  # the truth was not what was sent: 200 matched, 0.019 m off
+    assert matched > 150 and np.mean(est_err) > 0.004  # the truth was not what was sent: 197 matched, 0.0096 m off
 
 
 def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):
