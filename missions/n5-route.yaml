@@ -68,8 +68,11 @@ air: {turbulence: {model: dryden, severity: wind, field: one}}
 # own link (load_sensors: RTK position, 0.2 deg attitude, 0.1 s latency by default), learning what
 # repeats every orbit.
 load_control: on
-# The route (planner/route.py): hold two periods, carry the load 500 m north at 3 m/s over
-# ground, hold two periods there. Each carrying leg is planned as a hold in the frame moving with
+# The route (planner/route.py): hold two periods, carry the load 300 m north at 1 m/s over
+# ground, hold two periods there (453 s). Why so slow: in the breeze the carrying orbit's relative
+# air grows with the speed, and on these 50-80 m lines the bank budget of the day's gusts binds
+# first (planned: 1 m/s flyable, 2 m/s refused, bank on carrier 0 by 0.64 deg). n10's ring
+# carries at 3 m/s on the same day. Each carrying leg is planned as a hold in the frame moving with
 # the load (the air then blows at the wind less the load's velocity) on the hold's own lines; the
 # team speeds up and slows down through transitions of at least two periods, the load's
 # acceleration kept under accel_max_mps2, every limit checked over the whole transition.
@@ -78,5 +81,5 @@ route:
   transition_periods_min: 2
   legs:
     - {hold_periods: 2}
-    - {move_by_ned_m: [500, 0, 0], speed_mps: 3}
+    - {move_by_ned_m: [300, 0, 0], speed_mps: 1}
     - {hold_periods: 2}

@@ -33,9 +33,19 @@ from nonstop_mav.sim.metrics import load_errors
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def calm_team(src: dict) -> dict:
+    """n5-route's team on a calm day, on 60-120 m lines, its load without drag: the route's
+    mechanics are tested on one fixed team, not on the shipped day's (in its 3 m/s breeze n5's
+    50-80 m team carries at 1 m/s; planned: 3 m/s refused by the carrying orbit's bank)."""
+    src["wind"] = {"ned_mps": [0, 0, 0]}
+    src["cables"]["length_m"] = {"min": 60, "max": 120}
+    src["load"]["drag_area_m2"] = 0.0
+    return src
+
+
 def short_route(world="ideal", **route):
     """n5 with a short route: hold one period, carry 300 m north at 3 m/s, hold one period."""
-    src = yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text())
+    src = calm_team(yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text()))
     src["world"] = world
     src["route"] = {"accel_max_mps2": 0.1, "transition_periods_min": 2,
                     "legs": [{"hold_periods": 1}, {"move_by_ned_m": [300, 0, 0], "speed_mps": 3}, {"hold_periods": 1}], **route}
@@ -162,9 +172,9 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
         plan_mission(parse_mission(src))
 
 
-# the short route closed loop: measured 0.092 m and 3.30 deg RMS (open loop 0.151 m, 5.63 deg; its
-# holds of one period and 50 s cruise leave the loop little time: 500 m routes in the README)
-LOOP_M, LOOP_DEG = 0.14, 4.5
+# the short route closed loop (calm_team, designed guidance): measured 0.0185 m and 0.385 deg RMS
+# (open loop 0.0208 m, 0.538 deg; its holds of one period and 50 s cruise leave the loop little time)
+LOOP_M, LOOP_DEG = 0.037, 0.77
 
 
 @pytest.mark.parametrize("loop", ["off", "on"])
@@ -189,7 +199,7 @@ def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop):
     assert sm["status"] == "ok", sm["status_reasons"]
     assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
     assert abs(rt["carried_m"] - 160.0) < 0.35  # measured 159.96 m; the load's own error at any instant reached 0.32 m
-    assert sm["load_position_error_m"]["rms"] < 0.3  # measured 0.151 m against the moving goal (the loop on: LOOP_M)
+    assert sm["load_position_error_m"]["rms"] < 0.042  # measured 0.0208 m against the moving goal (the loop on: LOOP_M)
     if loop == "on":
         lc = sm["load_control"]
         assert lc["measurements"] > 0 and lc["move_max_m"] <= lc["limit_m"] + 1e-12  # every move inside the tracking budget
@@ -269,7 +279,7 @@ def test_speed_max_is_a_route_whose_ramps_the_check_certifies():
     """speed_mps: max is the fastest speed the whole leg flies at, ramps included: on n5-route the
     fastest flyable carrying orbit (4.54 m/s, the leg's length for its ramps) had ramps the check
     refused (braking -0.052 m/s^2), so the planner slows down until they pass."""
-    src = yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text())
+    src = calm_team(yaml.safe_load((ROOT / "missions" / "n5-route.yaml").read_text()))
     src["world"] = "ideal"
     src["route"]["legs"][1]["speed_mps"] = "max"
     plan = plan_mission(parse_mission(src))
