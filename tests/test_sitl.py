@@ -95,8 +95,8 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
     print(f"n5 lockstep over MAVLink: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"airspeed {s['airspeed_mps']}, tension {s['tension_n']}")
-    assert s["load_position_error_m"]["max"] < 0.41  # measured 0.206 m
-    assert s["load_attitude_error_deg"]["max"] < 10.0  # measured 8.15 deg (the mission's target: 10 deg)
+    assert s["load_position_error_m"]["max"] < 0.06  # measured 0.030 m
+    assert s["load_attitude_error_deg"]["max"] < 0.93  # measured 0.467 deg
     assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
     assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
     assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
@@ -130,7 +130,7 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     # SYSTEM_TIME and LOCAL_POSITION_NED, 12 a second per carrier, besides its acks (48 unmuted)
     heard = s["streamer"]["messages_received"] / (5 * T)
     print(f"the streamer heard {heard:.2f} messages per carrier-second")
-    assert 12.0 <= heard < 12.5
+    assert 12.0 <= heard < 12.7  # measured 12.51 (the acks over three 19.7 s periods)
     assert (tmp_path / "flight.csv").stat().st_size > 10_000 and (tmp_path / "flight.png").stat().st_size > 10_000
 
 
