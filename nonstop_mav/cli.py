@@ -174,10 +174,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
         m, plan = _mission_and_plan(args)
     if not plan.feasible:
         sys.stderr.write("nonstop-mav: warning: the plan is not flyable; flying it anyway\n")
-    if args.wind_replan and m.air.turbulence is None and m.air.gust is None:
+    turbulent = m.air.turbulence is not None and m.air.turbulence.model != "none"
+    if args.wind_replan and not turbulent and m.air.gust is None:
         sys.stderr.write(f"nonstop-mav: warning: --wind-replan in a world whose wind does not change ({m.world}: "
                          "no gust, no turbulence): nothing will be replanned\n")
-    if args.wind_replan and m.air.turbulence is not None:
+    if args.wind_replan and turbulent:
         sys.stderr.write("nonstop-mav: warning: --wind-replan in turbulence: the wind watch takes turbulence for a change of wind "
                          "(measured on n10-wind in light turbulence: it planned for winds that were not there; docs/history-wind-replan.md)\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,

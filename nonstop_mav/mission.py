@@ -697,7 +697,7 @@ def _parse_dataclass(r: _Reader, d: Any, path: str, base):
             r.err(p, f"unknown key (expected one of: {', '.join(flds)})")
             continue
         cur = getattr(base, k)
-        if v in ("none", None):
+        if v is None or (v == "none" and not isinstance(cur, str)):  # a string field may take "none" as a value
             if "None" not in str(flds[k].type):
                 r.err(p, f"must be {'a mapping' if dataclasses.is_dataclass(cur) else 'given'}, got {_kind(v)} (it cannot be switched off)")
                 continue
@@ -787,6 +787,10 @@ def _parse_air(r: _Reader, v: Any) -> AirConfig:
     if d is None:
         return AirConfig(DEFAULT_TURBULENCE, None)
     turb = d.get("turbulence", {})
+    if isinstance(turb, dict) and turb.get("severity", "wind") != "wind" and turb.get("wind_at_20ft_mps") is not None:
+        r.err("air.turbulence", f"names its intensity twice: severity {turb['severity']!r} and wind_at_20ft_mps "
+                                f"{turb['wind_at_20ft_mps']!r} (give one)")
+        turb = {k: v for k, v in turb.items() if k != "wind_at_20ft_mps"}
     turb = None if turb in ("none", None) else _parse_dataclass(r, turb, "air.turbulence", DEFAULT_TURBULENCE)
     gust = d.get("gust")
     if gust in ("none", None):
@@ -827,7 +831,7 @@ def _parse_load(r: _Reader, d: Any) -> LoadConfig | None:
     if d is None:
         return None
     mass = r.number(d, "mass_kg", "load", ge=1e-3, le=1e3)
-    drag = r.number(d, "drag_area_m2", "load", default=None, ge=0, le=100)
+    drag = r.number(d, "drag_area_m2", "load", default=None, ge=0, le=2)  # 2 m^2: a parachute, not a payload
     if drag is None and mass is not None and "drag_area_m2" not in d:
         drag = default_drag_area_m2(float(mass))
     J = None

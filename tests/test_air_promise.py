@@ -87,3 +87,26 @@ def test_the_prediction_is_linear_in_the_air_and_says_when_the_load_would_not_ho
 def day_height(orbit) -> float:
     """The height predict() takes sigma_u at: the hooks' mean height over the orbit (m)."""
     return float(np.mean(-orbit.at_phase(2 * np.pi * np.arange(32) / 32).pos_ned_m[..., 2]))
+
+
+def test_a_flight_of_a_plan_not_flyable_in_its_air_is_not_ok(n5_ideal_plan):
+    """A plan that keeps its margins but whose load the prediction does not hold inside
+    flight.safety with MARGIN (NOT FLYABLE IN THIS AIR), flown anyway: the flight is degraded and
+    says why, however still the load stayed (here: the laboratory world, 0.03 m and 0.5 deg)."""
+    from nonstop_mav.flight.fly import classify
+    from nonstop_mav.flight.inprocess import fly_in_process
+
+    plan = n5_ideal_plan
+    m, o = plan.mission, plan.orbit
+    log = fly_in_process(m, o, 1.5 * o.period_s)
+    met = {"slack_events": 0}
+    status, reasons = classify(plan, log, met, [], [], {})
+    assert plan.holds_in_air and status == "ok", reasons
+    # the envelope drawn so that the predicted peak is inside it, but not twice: the same flight
+    a = plan.air
+    tight = dataclasses.replace(m.flight.safety, load_attitude_error_max_deg=1.5 * a.attitude_max_deg)
+    p2 = dataclasses.replace(plan, mission=dataclasses.replace(m, flight=dataclasses.replace(m.flight, safety=tight)))
+    assert p2.feasible and not p2.holds_in_air
+    status, reasons = classify(p2, log, met, [], [], {})
+    print(status, reasons)
+    assert status == "degraded" and any("NOT FLYABLE IN THIS AIR" in r for r in reasons)

@@ -95,6 +95,9 @@ CASES = [
     (mutate("design.tracking_budget", {"along_cable_m": -0.1}), "design.tracking_budget.along_cable_m: must be >= 0, got -0.1"),
     (mutate("design.tracking_budget", {"along_m": 0.1}), "design.tracking_budget.along_m: unknown key"),
     (mutate("design.tracking_budget", "loose"), "design.tracking_budget: must be a mapping or 'nominal', got the string 'loose'"),
+    (mutate("load.drag_area_m2", 100), "load.drag_area_m2: must be <= 2, got 100"),
+    (mutate("air", {"turbulence": {"severity": "light", "wind_at_20ft_mps": 2}}),
+     "air.turbulence: names its intensity twice: severity 'light' and wind_at_20ft_mps 2 (give one)"),
     (mutate("load.attachments_frd_m", [[2 * np.cos(a), 2 * np.sin(a), 0.0] for a in np.linspace(0, 6.2, 100)]),
      "load.attachments_frd_m: at most 99 carriers: MAVLink system ids 1 to 99 are the carriers', 100 the load's; got 100"),
 ]
@@ -209,3 +212,11 @@ def test_reading_a_mission_needs_no_jsbsim_runtime():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["3.364", "False"]
+
+
+def test_turbulence_model_none_is_calm_air():
+    """`air.turbulence.model: none` (a value of the model, not the section switched off) is calm
+    air, as `turbulence: none` is: no sigma for the budget, none for the prediction."""
+    m = parse_mission(mutate("air", {"turbulence": {"model": "none"}}))
+    assert m.air.turbulence.model == "none"
+    assert air_sigma_u_mps(m.air, m.wind_ned_mps, 90.0) == 0.0 and m.design.tracking_budget == TrackingBudget.of_air(0.0)

@@ -56,7 +56,7 @@ from ..mavlink.streamer import StreamerConfig
 from ..mavlink.udp import LinkImpairment, UdpSocket
 from ..mission import Mission
 from ..physics.rotations import R_to_euler, R_to_quat, quat_to_R, rotation_angle_deg
-from ..planner.air_response import predict
+from ..planner.air_response import MARGIN, predict
 from ..planner.lines import PlannedPull
 from ..planner.plan import Plan
 from ..planner.plan_file import save_plan
@@ -555,6 +555,16 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
     reasons = []
     ac = m.aircraft
     ex = plan.report.extremes
+    if m.design.method == "fixed-wing" and not plan.feasible:
+        # flown anyway: a flight of a plan that breaks a limit is not ok, whatever it met
+        # (the paper's method is judged against the limits its plan keeps, below)
+        name, carrier, margin, _, _ = plan.report.worst
+        why = f"{name} on carrier {carrier}: margin {margin:+.3g}" if not plan.report.feasible else "its route"
+        reasons.append(f"flown from a plan that is not flyable ({why})")
+    elif plan.feasible and not plan.holds_in_air:
+        a = plan.air
+        reasons.append(f"flown from a plan NOT FLYABLE IN THIS AIR (predicted {a.attitude_max_deg:.1f} deg, "
+                       f"{a.position_max_m:.2f} m at worst: less than {MARGIN:g}x inside flight.safety)")
     if met["slack_events"] > 0:
         reasons.append(f"{met['slack_events']} slack events")
     if plan.feasible and check is not None:
