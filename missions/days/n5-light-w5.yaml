@@ -1,6 +1,8 @@
 # n5 on a windy day with MIL-F-8785C light turbulence (the sigma of a 15 kt wind at 20 ft,
 # named, not the mean wind's own), a 5 m/s mean wind from the west: the hard day of the breezy-day
-# acceptance (docs/air.md). Everything else is missions/n5.yaml.
+# acceptance (docs/air.md). Everything else is missions/n5.yaml. `plan` calls it NOT FLYABLE (best
+# margin -0.170 with the budget of light turbulence's gusts; the load predicted to 6.0 deg RMS):
+# n5 cannot be promised this day. `fly` flies it anyway, and says so (degraded at best).
 # Five Skywalker X8 carriers hold a 2 kg load still at 40 m above the ground.
 #
 # The attachments are the paper's n = 5 geometry (section V), sampled once with seed 5 and
