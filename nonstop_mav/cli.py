@@ -78,6 +78,7 @@ def _progress_to_stderr(line: str) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGTERM, _on_sigterm)  # a batch system's limit: one line, exit 143, no empty --out left
     m = load_mission(args.mission, args.world)
     if args.advise and m.route is not None:  # the search replans the hold alone: its verdict is not the route's
         raise InputError("--advise: searches a mission's hold, not its route (accel_max_mps2, transition_periods_min and "

@@ -552,12 +552,14 @@ def parse_mission(data: Any) -> Mission:
                     r.err("flight.carriers", "two carriers share one connection string")
                 elif all(_udpout(r, f"flight.carriers[{i}]", x) for i, x in enumerate(c)):
                     carriers = tuple(c)
+            # YAML reads a bare `off` (or `no`, `false`) as false: whoever writes it means off
             gcs = fd.get("gcs", FlightConfig.gcs)
+            gcs = None if gcs is False or gcs == "off" else gcs
             if gcs is not None and not (isinstance(gcs, str) and gcs):
                 r.err("flight.gcs", f"must be a MAVLink connection string or null, got {_kind(gcs)}")
             elif gcs is not None:
                 _udpout(r, "flight.gcs", gcs)
-            signing = r.string(fd, "signing", "flight", default="auto")
+            signing = "off" if fd.get("signing") is False else r.string(fd, "signing", "flight", default="auto")
             dialect = r.string(fd, "dialect", "flight", default="generic")
             if dialect is not None and dialect not in DIALECTS:
                 r.err("flight.dialect", f"must be one of {', '.join(DIALECTS)}, got {dialect!r}")

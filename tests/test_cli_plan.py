@@ -52,3 +52,23 @@ def test_fly_with_another_missions_plan_is_refused_and_leaves_no_folder(tmp_path
     r = run("fly", "missions/n10.yaml", "--plan", str(tmp_path / "p5" / "plan.json"), "--out", str(out))
     assert r.returncode == 2 and "made for another mission" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_sigterm_while_planning_is_one_line_exit_143_and_no_folder(tmp_path):
+    """A batch system's time limit during `plan` (n5 plans for about a minute): one line, exit
+    143, and the --out folder it made for the plan taken back."""
+    import signal
+    import time
+
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "nonstop_mav", "plan", str(ROOT / "missions" / "n5.yaml"), "--out", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    t0 = time.time()
+    while not out.exists() and time.time() - t0 < 30:  # the folder is made before planning starts
+        time.sleep(0.05)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=30)
+    lines = [x for x in err.strip().splitlines() if x.startswith("nonstop-mav:")]
+    assert p.returncode == 143 and lines == ["nonstop-mav: terminated"] and "Traceback" not in err
+    assert not out.exists()

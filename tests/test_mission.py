@@ -220,3 +220,14 @@ def test_turbulence_model_none_is_calm_air():
     m = parse_mission(mutate("air", {"turbulence": {"model": "none"}}))
     assert m.air.turbulence.model == "none"
     assert air_sigma_u_mps(m.air, m.wind_ned_mps, 90.0) == 0.0 and m.design.tracking_budget == TrackingBudget.of_air(0.0)
+
+
+def test_a_bare_off_for_the_ground_station_and_signing_means_off():
+    """`flight: {gcs: off, signing: off}`: YAML reads a bare off as false; the user means off (no
+    ground-station link, no signing), as the quoted string says."""
+    for off in (False, "off"):
+        d = mutate("flight", {"duration_s": 20, "gcs": off, "signing": off})
+        f = parse_mission(d).flight
+        assert f.gcs is None and f.signing == "off"
+    with pytest.raises(InputError, match="flight.signing: must be a non-empty string, got a boolean"):
+        parse_mission(mutate("flight", {"signing": True}))
