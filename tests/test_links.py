@@ -6,9 +6,9 @@ team abort), the companions' failsafe (streamer stalled, killed and restarted, t
 into the safe action), degraded radios, link states, SIGTERM, bad command lines, fuzzing.
 
 Normal figures of n5 in lockstep over 40 s, after the first period (the baseline fixture):
-load 0.030 m, 0.47 deg. A fault the companions bridge (a hold, a lowering, a restarted
-streamer, the carriers' captures after it) leaves the load within 0.15 m and 4.3 deg at worst
-(FAULT_M, FAULT_DEG: twice that).
+load 0.030 m, 0.47 deg. A streamer stalled or restarted, bridged by the companions, leaves the
+load within 0.052 m and 0.98 deg (STALL_M, STALL_DEG: twice that); a lowering, the team's safe
+action, within 0.146 m and 4.24 deg (DESCENT_M, DESCENT_DEG: twice that).
 """
 
 import json
@@ -52,7 +52,8 @@ from nonstop_mav.planner.plan import make_plan
 ROOT = Path(__file__).resolve().parents[1]
 M = mavlink2
 NORMAL_M, NORMAL_DEG = 0.030, 0.467  # n5 after the first period (measured; the baseline fixture re-measures it)
-FAULT_M, FAULT_DEG = 0.30, 8.5  # twice the worst measured through a fault: 0.146 m, 4.24 deg (the lowering)
+STALL_M, STALL_DEG = 0.11, 2.0  # twice the worst measured: 0.0521 m, 0.975 deg (the 3 s stall)
+DESCENT_M, DESCENT_DEG = 0.30, 8.5  # twice the worst measured: 0.146 m, 4.24 deg (the lowering after the hold)
 
 
 @pytest.fixture(scope="module")
@@ -239,7 +240,7 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     """A ground station on the GCS link sees PX4 modes (pymavlink's decoder, MAVProxy's), gets
     parameters (the integer byte-wise, as PX4 sends it) even unsigned, is answered DENIED to
     MANUAL (signed or not), and its signed LOITER is the team abort: every companion lowers the
-    formation together, and the load comes down with it within twice its normal figures."""
+    formation together, and the load comes down with it inside DESCENT_M and DESCENT_DEG."""
     key_path, _, key = team_key_file(tmp_path)
     gcs = GroundStation(key=key)
     ports = free_ports(5)
@@ -288,7 +289,7 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
         assert sa["lowered_m"] == pytest.approx(sa["depth_m"], abs=0.05)
     else:
         assert 0.0 < sa["lowered_m"] < sa["depth_m"]
-    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
+    assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG
     assert s["slack_events"] == 0 and s["final_modes"] == ["OFFBOARD"] * 5
     assert s["final_companion_modes"] in (["DESCEND"] * 5, ["LOW"] * 5)  # LOW once the ramp reached its floor
 
@@ -318,7 +319,7 @@ def companion_events(s, sysid=None):
 def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stall_s):
     """SIGSTOP the streamer 4 s into a real-time flight, SIGCONT stall_s later: fly reports it
     silent within 2 s, the companions fly the plan meanwhile, the streamer retakes control in
-    phase, and the load stays within twice its normal figures, without slack."""
+    phase, and the load stays inside STALL_M and STALL_DEG, without slack."""
     ft, gcs, _ = wall_flight(n5_plan, tmp_path, 4.0 + stall_s + 8.0)
     ft.start()
     pid = ft.streamer_pid()
@@ -339,7 +340,7 @@ def test_a_stalled_streamer_is_bridged_by_the_companions(n5_plan, tmp_path, stal
         assert (m1, m2) == ("HOLD", "LINK")
         assert t_stop < t_hold < t_stop + 0.5 and t_cont - 0.1 < t_back < t_cont + 1.0
     w = s["whole_flight"]
-    assert w["load_position_error_m"]["max"] < FAULT_M and w["load_attitude_error_deg"]["max"] < FAULT_DEG
+    assert w["load_position_error_m"]["max"] < STALL_M and w["load_attitude_error_deg"]["max"] < STALL_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LINK"] * 5
 
 
@@ -371,15 +372,15 @@ def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan
     for i in range(1, 6):
         assert [m for _, m in companion_events(s, i)] == ["HOLD", "LINK"]
     w = s["whole_flight"]
-    assert w["load_position_error_m"]["max"] < FAULT_M and w["load_attitude_error_deg"]["max"] < FAULT_DEG
+    assert w["load_position_error_m"]["max"] < STALL_M and w["load_attitude_error_deg"]["max"] < STALL_DEG
     assert s["slack_events"] == 0 and s["final_companion_modes"] == ["LINK"] * 5
 
 
 def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     """flight.failsafe.hold_s 5: with the streamer dead, the companions hold the orbit 5 s, then
     lower the formation to its floor (4.42 m down: the lowest carrier's altitude floor, less
-    2 m, at a mean 0.5 m/s) and hold there; the load comes down with it within twice its normal
-    figures."""
+    2 m, at a mean 0.5 m/s) and hold there; the load comes down with it inside DESCENT_M and
+    DESCENT_DEG."""
     d = ideal_yaml(ROOT / "missions" / "n5.yaml")
     d["flight"]["failsafe"] = {"hold_s": 5}
     mf = tmp_path / "m.yaml"
@@ -406,7 +407,7 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
         assert abs(t_low - t_desc - sa["depth_m"] / 0.5) < 0.05
     assert abs(sa["depth_m"] - 4.42) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
     # measured during the descent: 0.146 m, 4.24 deg from the lowered pose
-    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
+    assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LOW"] * 5
 
 
@@ -771,7 +772,7 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     # the floor is 4.42 m down: LOW 8.84 s into the lowering, before the flight's end
     assert len(starts) == 1 and s["final_companion_modes"] == ["LOW"] * 5 and s["slack_events"] == 0
     sa = s["failsafe"]["safe_action"]
-    assert sa["load_position_error_m_max"] < FAULT_M and sa["load_attitude_error_deg_max"] < FAULT_DEG
+    assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG  # measured 0.144 m, 2.16 deg
 
 
 def test_a_lossy_link_drops_the_same_packets_however_they_interleave():

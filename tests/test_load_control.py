@@ -211,8 +211,8 @@ def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, 
     assert s["status"] == "ok"
     assert any("fading back" in e for e in ev) and any("closing the loop again" in e for e in ev)
     expected = 0.8 * 10 * (6 * o.period_s - 15.0)  # 20 % lost, and nothing for 15 s
-    assert abs(s["load_control"]["measurements"] / expected - 1.0) < 0.05  # measured 848 against 843
-    assert last < 1.0  # measured 0.48 deg (0.36 on a perfect link)
+    assert abs(s["load_control"]["measurements"] / expected - 1.0) < 0.05  # measured 803 against 828
+    assert last < 0.26  # measured 0.13 deg (0.17 on a perfect link after 5 periods)
 
 
 def _goal_errors(log, orbit, ctl):

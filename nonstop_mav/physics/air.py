@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .constants import AIR_DENSITY_SEA_LEVEL_KGPM3
+
 _FT_M = 0.3048
 _KT_MPS = 1852.0 / 3600.0
 
@@ -137,6 +139,13 @@ Z0_CATEGORY_C_M = 0.15 * _FT_M
 """MIL-F-8785C's roughness length for Category C (terminal) flight phases, 0.15 ft (m)."""
 Z0_OTHER_M = 2.0 * _FT_M
 """MIL-F-8785C's roughness length for all other flight phases, 2.0 ft (m)."""
+
+
+def drag_ned_n(drag_area_m2: float, air_ned_mps) -> np.ndarray:
+    """The drag (N, NED) on a body of C_D A drag_area_m2 (m^2) that meets air at air_ned_mps (m/s:
+    the air's velocity less the body's): 1/2 rho C_D A |u| u, at sea-level density."""
+    u = np.asarray(air_ned_mps, float)
+    return 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * drag_area_m2 * np.linalg.norm(u) * u
 
 
 def w20_from_mean_wind(speed_mps: float, height_m: float, z0_m: float = Z0_CATEGORY_C_M) -> float:

@@ -36,8 +36,9 @@ from ..paper.geometry import Grasp, Lemma1Warning, gravity_wrench, make_grasp
 from ..paper.linear import PAPER_PERIOD_S, paper_A
 from ..paper.periodic import TWO_PI, TrigSeries
 from ..paper.verify import force_series
+from ..physics.air import drag_ned_n
 from ..physics.cable import CableSpec
-from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2, isa_density_kgpm3
+from ..physics.constants import GRAVITY_MPS2, isa_density_kgpm3
 from ..physics.line import LineModel, elastic_length_m
 from .constraints import ConstraintReport, check_mission_orbit
 from .kinematics import Orbit, TimeLaw
@@ -61,9 +62,7 @@ def held_wrench(m: Mission) -> np.ndarray:
     drag of the mission's wind on a load with a drag area (acting at its centre of mass, as the
     simulator's load has it: C_D A at sea-level density)."""
     w = gravity_wrench(m.load.mass_kg, m.load.R_ned_from_frd)
-    wind = np.asarray(m.wind_ned_mps, float)
-    drag_ned = 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * m.load.drag_area_m2 * np.linalg.norm(wind) * wind
-    w[:3] -= m.load.R_ned_from_frd.T @ drag_ned
+    w[:3] -= m.load.R_ned_from_frd.T @ drag_ned_n(m.load.drag_area_m2, m.wind_ned_mps)
     return w
 
 

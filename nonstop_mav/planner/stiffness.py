@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.cable import CableSpec, tension_n
-from ..physics.constants import AIR_DENSITY_SEA_LEVEL_KGPM3, GRAVITY_MPS2
+from ..physics.air import drag_ned_n
+from ..physics.constants import GRAVITY_MPS2
 from ..physics.rotations import cross, rotvec_to_R, skew
 from .kinematics import Orbit, TeamKinematics
 
@@ -178,8 +179,7 @@ def static_wrench(xi: np.ndarray, hooks_ned_m: np.ndarray, orbit: Orbit, mass_kg
     dvec = hooks_ned_m - (orbit.load_pos_ned_m + xi[:3] + r)
     L = np.linalg.norm(dvec, axis=-1)
     f = (tension_n(L, np.zeros_like(L), orbit.cables) / L)[:, None] * dvec
-    w = np.asarray(orbit.wind_ned_mps, float)
-    drag = 0.5 * AIR_DENSITY_SEA_LEVEL_KGPM3 * drag_area_m2 * np.linalg.norm(w) * w
+    drag = drag_ned_n(drag_area_m2, orbit.wind_ned_mps)
     return np.concatenate([f.sum(axis=0) + mass_kg * GRAVITY_MPS2 * np.array([0.0, 0.0, 1.0]) + drag, cross(r, f).sum(axis=0)])
 
 
