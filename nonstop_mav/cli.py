@@ -134,7 +134,11 @@ def _mission_and_plan(args: argparse.Namespace):
     m = load_mission(args.mission, getattr(args, "world", None))
     if args.plan:
         plan = load_plan(args.plan)
-        if planning_source(plan.mission.source) != planning_source(m.source):
+        made, here = planning_source(plan.mission.source), planning_source(m.source)
+        if made != here:
+            if {**made, "world": here["world"]} == here:  # the same mission in another world: its lines differ
+                raise InputError(f"--plan {args.plan}: the plan was made in the {made['world']} world, this flight is in the "
+                                 f"{here['world']} world; plan it there (nonstop-mav plan {args.mission} --world {here['world']})")
             raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
         return m, dataclasses.replace(plan, mission=m)  # the mission's own flight section
     return m, plan_mission(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
@@ -184,7 +188,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
                          "(measured on n10-wind in light turbulence: it planned for winds that were not there; docs/history-wind-replan.md)\n")
     opts = FlyOptions(duration_s=args.duration, speedup=args.speedup, lockstep=args.lockstep, carriers=args.carriers,
                       frame=args.frame, gcs=("mission" if args.gcs is None else (None if args.gcs == "off" else args.gcs)),
-                      out=out, progress=not args.quiet, signing=args.signing or "mission", link=link,
+                      out=out, progress=not args.quiet, streamer_log=not args.quiet, signing=args.signing or "mission", link=link,
                       load_control=args.load_control or "mission", dialect=args.dialect or "mission", wind_replan=args.wind_replan,
                       wind_budget_s=args.wind_budget)
     signal.signal(signal.SIGTERM, _on_sigterm)
@@ -263,6 +267,8 @@ def format_replay(r: dict) -> str:
 def cmd_stream(args: argparse.Namespace) -> int:
     """Stream a plan to running vehicles (a real team, or a flight's simulated carriers)."""
     _check_clock_args(args)
+    if not (math.isfinite(args.wait) and 1.0 <= args.wait <= 3600.0):
+        raise InputError(f"--wait: must be a number of seconds in [1, 3600], got {args.wait:g}")
     m, plan = _mission_and_plan(args)
     choice = args.signing or m.flight.signing
     if choice == "auto":
@@ -272,12 +278,15 @@ def cmd_stream(args: argparse.Namespace) -> int:
     failsafe = failsafe_config(plan)
     cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
                          speedup=args.speedup, duration_s=flight_duration_s(plan, args.duration), key=key,
-                         hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, dialect=args.dialect or m.flight.dialect)
+                         hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, dialect=args.dialect or m.flight.dialect,
+                         connect_timeout_s=args.wait)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         rep = team_streamer(plan, cfg, failsafe).run()
     except ValueError as e:
         raise InputError(f"flight.carriers: {e}") from None
+    if rep.status != "ok":
+        print(f"nonstop-mav: {rep.status}", file=sys.stderr)
     print(json.dumps(json_safe(rep.__dict__)))
     return 0 if rep.status == "ok" else 1
 
@@ -388,7 +397,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--gcs", metavar="CONN", help="ground-station link (default: flight.gcs, udpout:127.0.0.1:14550); 'off' for none")
     f.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     f.add_argument("--out", metavar="DIR", help="where the CSV log, .tlog and plots go (default out/MISSION)")
-    f.add_argument("--quiet", action="store_true", help="no progress lines")
+    f.add_argument("--quiet", action="store_true", help="no progress lines, nor the streamer's event lines (warnings and errors still print)")
     f.add_argument("--load-control", choices=("on", "off"),
                    help="the team corrects its orbits from the load's measured pose, over the load's own link (default: the mission's load_control; off where it names none)")
     f.add_argument("--wind-replan", action="store_true",
@@ -411,6 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--frame", choices=("local", "global"), default="local")
     st.add_argument("--dialect", choices=DIALECTS, help="the vehicles' flight stack: generic, px4 (OFFBOARD) or ardupilot (GUIDED); default: flight.dialect, generic")
     st.add_argument("--signing", metavar="KEY", help="the team's key file or 'off' (default: flight.signing)")
+    st.add_argument("--wait", type=float, default=30.0, metavar="S",
+                    help="how long to wait for every vehicle's heartbeat, and then for each to take the mode (default 30 s)")
     st.set_defaults(func=cmd_stream)
     sw = sub.add_parser("sweep", help="a campaign: one plan flown in many drawn worlds, on Dask (resumable)")
     sw.add_argument("mission", help="mission file (YAML)")
@@ -422,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--keep-files", action="store_true", help="keep every run's CSV, .tlog and plot")
     sw.add_argument("--replay", type=int, metavar="K", help="fly run K of the stored campaign again, alone, and compare")
     sw.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
-    sw.add_argument("--quiet", action="store_true", help="no progress lines")
+    sw.add_argument("--quiet", action="store_true", help="no header, cluster or progress lines (warnings and errors still print)")
     sw.set_defaults(func=cmd_sweep)
     k = sub.add_parser("keygen", help="create a team's MAVLink 2 signing key file")
     k.add_argument("path", help="where to write the key (refuses to overwrite)")

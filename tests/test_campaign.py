@@ -65,6 +65,7 @@ factors:
     ("factors: {wind_speed_mps: {gauss: [1, 2]}}", "unknown distribution 'gauss'"),
     ("factors: {link_loss: {uniform: [0, 1.5]}}", "factors.link_loss: 1.5 outside the factor's range"),
     ("periods: 3\nduration_s: 10", "duration_s: give periods or duration_s, not both"),
+    ("periods: 0.01", "periods: between 1 and 1000 (each run's load figures leave out its first period)"),
     ("seed: -1", "seed: a non-negative integer"),
     ("runs: 5", "runs: unknown sweep key"),
     ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import yaml
+from harness import plan_file
 
 ROOT = Path(__file__).resolve().parents[1]
 KEYS = {"feasible", "method", "n", "period_s", "speed_ratio", "airspeed_mps", "bank_deg_max", "flight_path_angle_deg_max",
@@ -46,12 +47,17 @@ def test_plan_table_and_paper_method_not_flyable(tmp_path):
         assert col in header
 
 
-def test_fly_with_another_missions_plan_is_refused_and_leaves_no_folder(tmp_path):
-    assert run("plan", "missions/n5.yaml", "--world", "ideal", "--out", str(tmp_path / "p5")).returncode == 0
-    out = tmp_path / "fly10"
-    r = run("fly", "missions/n10.yaml", "--plan", str(tmp_path / "p5" / "plan.json"), "--out", str(out))
-    assert r.returncode == 2 and "made for another mission" in r.stderr and "Traceback" not in r.stderr
-    assert not out.exists()
+def test_fly_with_another_missions_plan_is_refused_and_leaves_no_folder(tmp_path, n5_ideal_plan):
+    """A plan is flown only with its own mission, in its own world (the realistic world's plan
+    shapes the lines, the ideal world's has straight ones): each refusal names what differs."""
+    pf = plan_file(tmp_path, n5_ideal_plan)
+    out = tmp_path / "fly"
+    for args, says in ((["missions/n10.yaml"], "made for another mission than missions/n10.yaml"),
+                       (["missions/n5.yaml"], "the plan was made in the ideal world, this flight is in the realistic world; "
+                                              "plan it there (nonstop-mav plan missions/n5.yaml --world realistic)")):
+        r = run("fly", *args, "--plan", str(pf), "--out", str(out))
+        assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
 
 
 def test_sigterm_while_planning_is_one_line_exit_143_and_no_folder(tmp_path):

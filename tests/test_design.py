@@ -1,8 +1,11 @@
 """The designer: structured Jacobian, the even-ring closed form, determinism, shipped missions."""
 
 import copy
+import dataclasses
+import hashlib
 import json
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -144,6 +147,11 @@ def test_plan_is_deterministic_and_round_trips_bit_for_bit(n5_plan, tmp_path):
     a, b = n5_plan.orbit.at_time(t), back.orbit.at_time(t)
     assert np.array_equal(a.pos_ned_m, b.pos_ned_m) and np.array_equal(a.acc_ned_mps2, b.acc_ned_mps2)
     assert back.feasible == n5_plan.feasible
+    assert back.plan_time_s is None and n5_plan.plan_time_s > 0  # a file keeps no wall time: read back, none is claimed
+    # the designer's rounds with the lines in the loop survive the file (they read 0 before)
+    rounds = [{"trust_radius": 0.05, "margin": -0.0123, "kept": True}, {"trust_radius": 0.075, "margin": -0.02, "kept": False}]
+    save_plan(dataclasses.replace(n5_plan, info={**(n5_plan.info or {}), "line_rounds": rounds}), tmp_path / "rounds.json")
+    assert load_plan(tmp_path / "rounds.json").info["line_rounds"] == rounds
 
 
 def test_infeasible_mission_names_the_binding_constraint():
@@ -165,28 +173,72 @@ def test_infeasible_mission_names_the_binding_constraint():
 
 
 PLAN_HASH = """
-import hashlib
+import hashlib, json, sys
+from threadpoolctl import threadpool_info
 from nonstop_mav.mission import load_mission
 from nonstop_mav.planner.plan import make_plan
-p = make_plan(load_mission({mission!r}))
-print(hashlib.sha256(p.orbit.force.coef.tobytes() + p.orbit.time_law.tau.coef.tobytes() + p.orbit.length_m.tobytes()).hexdigest())
+from nonstop_mav.planner.plan_file import save_plan
+pools = sorted({{i["num_threads"] for i in threadpool_info()}})
+p = make_plan(load_mission({mission!r}, "ideal")) if sys.argv[1] == "plan" else None
+if p is not None:
+    save_plan(p, sys.argv[2])
+print(json.dumps({{"pools": pools, "hash": p and hashlib.sha256(p.orbit.force.coef.tobytes() + p.orbit.time_law.tau.coef.tobytes()
+                                                        + p.orbit.length_m.tobytes()).hexdigest()}}))
 """
 
 
-def test_plans_are_bit_identical_whatever_the_blas_thread_settings():
+def plan_hash(p) -> str:
+    return hashlib.sha256(p.orbit.force.coef.tobytes() + p.orbit.time_law.tau.coef.tobytes() + p.orbit.length_m.tobytes()).hexdigest()
+
+
+def test_plans_are_bit_identical_whatever_the_blas_thread_settings(n5_ideal_plan, tmp_path):
     """The package pins the BLAS/OpenMP pools to one thread on import. Unpinned, the n5 plan's
     speed ratio differs in the 4th digit between one and two OpenBLAS threads (measured 1.039467
-    against 1.039583); pinned, every environment setting gives the same bits."""
+    against 1.039583); pinned, every environment setting leaves every pool at one thread, and a
+    plan made with two threads asked for has the bits of this process's plan, and its plan file
+    the bytes of this one's (the file keeps no wall time)."""
     code = PLAN_HASH.format(mission=str(ROOT / "missions" / "n5.yaml"))
-    hashes = set()
+    save_plan(n5_ideal_plan, tmp_path / "here.json")
     for threads in (None, "1", "2"):
         env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
         if threads is not None:
             env.update(OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads, MKL_NUM_THREADS=threads)
-        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+        r = subprocess.run([sys.executable, "-c", code, "plan" if threads == "2" else "pools", str(tmp_path / "there.json")],
+                           capture_output=True, text=True, timeout=300, env=env)
         assert r.returncode == 0, r.stderr
-        hashes.add(r.stdout.strip())
-    assert len(hashes) == 1
+        out = json.loads(r.stdout)
+        assert out["pools"] == [1], (threads, out)
+        if threads == "2":
+            assert out["hash"] == plan_hash(n5_ideal_plan)
+            assert (tmp_path / "there.json").read_bytes() == (tmp_path / "here.json").read_bytes()
+
+
+KERNELS = """
+import warnings, sys
+warnings.simplefilter("always")
+with warnings.catch_warnings(record=True) as said:
+    if sys.argv[1] == "numpy-first":
+        import numpy
+    import nonstop_mav
+print(int(nonstop_mav.avx512_kernels_in_use()), sum("imported before nonstop_mav" in str(w.message) for w in said))
+"""
+
+
+def test_the_cpu_kernels_are_pinned_or_their_loss_is_said():
+    """Imported first, the package turns numpy's AVX-512 kernels off, and says nothing; after
+    numpy, it cannot, and warns exactly when they are in use (this machine has AVX-512: both)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
+    seen = {}
+    for order in ("package-first", "numpy-first"):
+        r = subprocess.run([sys.executable, "-c", KERNELS, order], capture_output=True, text=True, timeout=120, env=env)
+        assert r.returncode == 0, r.stderr
+        seen[order] = tuple(int(x) for x in r.stdout.split())
+    assert seen["package-first"] == (0, 0)
+    in_use, warned = seen["numpy-first"]
+    assert warned == in_use  # warned iff the kernels are the AVX-512 ones
+    cpuinfo = Path("/proc/cpuinfo")
+    if platform.machine().lower() in ("x86_64", "amd64") and cpuinfo.is_file() and "avx512f" in cpuinfo.read_text():
+        assert in_use == 1
 
 
 def test_a_plan_file_keeps_its_lines_shape_and_refuses_one_that_does_not_fit(tmp_path, monkeypatch, n5_realistic_plan):

@@ -333,6 +333,21 @@ def test_cli_fly_json(tmp_path):
         assert (tmp_path / "out" / f).exists()
 
 
+def test_stream_to_vehicles_that_are_not_there_says_so_while_it_waits_and_ends_non_zero(tmp_path, n5_ideal_plan):
+    """`stream` with no vehicle listening: a line every 5 s naming who is missing, then one
+    error line, the JSON report and exit 1 (it used to wait 30 s in silence)."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "stream", str(cli_mission(tmp_path)), "--plan", str(plan_file(tmp_path, n5_ideal_plan)),
+                        "--signing", "off", "--wait", "6"], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    waited = time.perf_counter() - t0
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert any(x.startswith("streamer: waiting for 5 of 5 carriers (udpout:127.0.0.1:") for x in err), err
+    assert err[-1].startswith("nonstop-mav: no heartbeat from udpout:127.0.0.1:") and err[-1].endswith("within 6 s")
+    assert json.loads(r.stdout)["status"] == err[-1][len("nonstop-mav: "):]
+    assert 6.0 <= waited < 60.0  # --wait is the wait
+
+
 def test_a_team_of_sixteen_plans_and_flies(tmp_path):
     """The issue's 16-carrier ring (it used to arm and then never advance): planned flyable
     inside the tracking budget, flown in lockstep over MAVLink, every carrier streamed to,

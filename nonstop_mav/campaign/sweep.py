@@ -272,7 +272,8 @@ def _close(client_cluster) -> None:
 
 def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOptions, say=None) -> dict:
     """Run (or resume) a campaign; its summary. Rows and files are in opts.out."""
-    say = say or (lambda s: print(s, file=sys.stderr, flush=True))
+    loud = say or (lambda s: print(s, file=sys.stderr, flush=True))
+    say = loud if opts.progress else (lambda s: None)  # --quiet: no header, cluster or progress lines
     out = Path(opts.out)
     if not 1 <= opts.runs <= MAX_RUNS:
         raise InputError(f"--runs: 1 to {MAX_RUNS}, got {opts.runs}")
@@ -284,12 +285,13 @@ def sweep(mission_path: str | Path, spec_path: str | Path | None, opts: SweepOpt
         fresh = not (out / "campaign.json").is_file()
         if not fresh:
             held.enter_context(_lock(out))
-        return _fly_campaign(mission_path, spec_path, opts, out, say, held if fresh else None)
+        return _fly_campaign(mission_path, spec_path, opts, out, say, loud, held if fresh else None)
 
 
-def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, lock_when_made: contextlib.ExitStack | None) -> dict:
+def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, loud, lock_when_made: contextlib.ExitStack | None) -> dict:
     """sweep's work once its options are checked: plan, fly what is missing, write the products.
-    A new store is locked (into lock_when_made) as soon as it is made."""
+    A new store is locked (into lock_when_made) as soon as it is made. say: the progress lines;
+    loud: what is said even under --quiet (a scheduler that has no worker to fly on)."""
     checked, background = _cluster_while_planning(opts, out, opts.runs, mission_path)
     try:
         m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
@@ -314,7 +316,7 @@ def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, l
             say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
                 f"{len(client.scheduler_info()['workers'])} workers")
             if opts.scheduler is not None:
-                _await_workers(client, opts.scheduler, say)
+                _await_workers(client, opts.scheduler, loud)
             waiting, store = iter(todo), str(out.resolve())
             futs: dict = {}
             running = as_completed()

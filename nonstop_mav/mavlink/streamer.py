@@ -495,14 +495,20 @@ class Streamer:
 
     # --- phases
     def connect(self) -> bool:
-        t_end = time.perf_counter() + self.cfg.connect_timeout_s
-        next_hb = 0.0
+        t0 = time.perf_counter()
+        t_end = t0 + self.cfg.connect_timeout_s
+        next_hb, next_say = 0.0, t0 + 5.0
         while not all(self.seen_hb):
             w = time.perf_counter()
+            missing = [self.cfg.endpoints[i] for i in range(self.n) if not self.seen_hb[i]]
             if w > t_end:
-                missing = [self.cfg.endpoints[i] for i in range(self.n) if not self.seen_hb[i]]
                 self.report.status = f"no heartbeat from {', '.join(missing)} within {self.cfg.connect_timeout_s:g} s"
                 return False
+            if w >= next_say:  # a team that is not there yet is said while waiting, not only at the end
+                next_say = w + 5.0
+                self.log(f"streamer: waiting for {len(missing)} of {self.n} carriers ({', '.join(missing[:3])}"
+                         f"{', ...' if len(missing) > 3 else ''}): no heartbeat in {w - t0:.0f} s, "
+                         f"{t_end - w:.0f} s more")
             if w >= next_hb:
                 self._heartbeat_all()
                 next_hb = w + 0.2

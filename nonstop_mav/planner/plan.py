@@ -28,7 +28,7 @@ class Plan:
     report: ConstraintReport
     problem1: Problem1Report
     sensitivity: Sensitivity
-    plan_time_s: float = 0.0
+    plan_time_s: float | None = 0.0  # the design's wall time; None for a plan read from its file (a file keeps no timing)
     info: dict | None = None
     route: Any = None  # planner.route.RoutePlan when the mission has a route (orbit: its first hold)
 
@@ -66,7 +66,7 @@ class Plan:
 
 
 def checked_plan(m: Mission, method: str, orbit: Orbit, report: ConstraintReport | None = None,
-                 plan_time_s: float = 0.0, info: dict | None = None) -> Plan:
+                 plan_time_s: float | None = 0.0, info: dict | None = None) -> Plan:
     """A Plan of `orbit` with every check: the flight constraints (certified, unless the
     designer's report is passed), the paper's Problem 1 conditions and the load's sensitivity."""
     with warnings.catch_warnings():

@@ -47,7 +47,10 @@ def plan_to_dict(plan: Plan) -> dict:
         # each carrying leg's orbit, planned in its moving frame (route.leg_mission), with its speed
         out["route"] = {"speed_mps": list(plan.route.leg_speed_mps), "orbits": [_orbit_dict(p.orbit) for p in plan.route.legs[1:]],
                         "max_speeds": list(plan.route.max_speeds)}  # how each speed "max" was found, for the summary
-    out["summary"] = summary(plan)
+    # how the designer got there, for the summary of a plan read back (its rounds with the lines in the loop)
+    out["design"] = {"line_rounds": list((plan.info or {}).get("line_rounds", []))}
+    # the summary without the design's wall time: the same mission gives the same file, byte for byte
+    out["summary"] = {k: v for k, v in summary(plan).items() if k != "plan_time_s"}
     return out
 
 
@@ -100,10 +103,10 @@ def load_plan(path: str | Path) -> Plan:
         raise InputError(f"{path}: plan has no method") from None
     if method not in METHODS:
         raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
-    summary_ = data.get("summary")
-    plan_time = summary_.get("plan_time_s", 0.0) if isinstance(summary_, dict) else 0.0
-    plan_time = float(plan_time) if isinstance(plan_time, (int, float)) else 0.0
-    plan = _read_plan(path, m, data.get("orbit"), "orbit", method, plan_time)
+    rounds = data.get("design", {}).get("line_rounds", []) if isinstance(data.get("design", {}), dict) else None
+    if not (isinstance(rounds, list) and all(isinstance(r, dict) for r in rounds)):
+        raise InputError(f"{path}: design.line_rounds must be a list of the designer's rounds")
+    plan = _read_plan(path, m, data.get("orbit"), "orbit", method, {"line_rounds": rounds})
     if m.route is None:
         if "route" in data:
             raise InputError(f"{path}: the plan has a route section but its mission has no route")
@@ -125,7 +128,7 @@ def load_plan(path: str | Path) -> Plan:
         if not (math.isfinite(v) and 0 < v <= 30) or (leg.speed_mps != "max" and v != leg.speed_mps):
             raise InputError(f"{path}: route.speed_mps[{j}] is {v!r}, the mission's leg says {leg.speed_mps!r}")
         lm = leg_mission(m, leg_velocity(leg, v), plan.orbit.length_m)
-        legs.append(_read_plan(path, lm, od, f"route.orbits[{j}]", method, 0.0))
+        legs.append(_read_plan(path, lm, od, f"route.orbits[{j}]", method, None))
     try:
         r = build_route(m, legs, speeds)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
@@ -139,8 +142,9 @@ def load_plan(path: str | Path) -> Plan:
     return dataclasses.replace(plan, route=dataclasses.replace(r, max_speeds=tuple(found)))
 
 
-def _read_plan(path: Path, m, od, where: str, method: str, plan_time: float) -> Plan:
-    """One orbit section read back and checked as a plan of mission m."""
+def _read_plan(path: Path, m, od, where: str, method: str, info: dict | None) -> Plan:
+    """One orbit section read back and checked as a plan of mission m (info: the designer's, as
+    the file keeps it)."""
     try:
         coef = np.array(od["force_coef_n"], dtype=float)
         lengths = np.array(od["length_m"], dtype=float)
@@ -182,6 +186,6 @@ def _read_plan(path: Path, m, od, where: str, method: str, plan_time: float) -> 
             raise InputError(f"{path}: {where}.line_offset_coef_m does not fit the embedded mission's lines (residual "
                              f"{orbit.line.residual_m:.3g} m, the plan says {stored_residual:.3g} m)")
     try:
-        return checked_plan(m, method, orbit, plan_time_s=plan_time)
+        return checked_plan(m, method, orbit, plan_time_s=None, info=info)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError) as e:
         raise InputError(f"{path}: the orbit cannot be checked ({type(e).__name__}: {e})") from None

@@ -103,7 +103,7 @@ def format_table(plan: Plan, searched: Advice | None = None) -> str:
     """The readable report `nonstop-mav plan` prints (searched: the advice search's result, see summary)."""
     sm = summary(plan, searched)
     lines = [f"mission {sm['mission']}: method {sm['method']}, {sm['n']} carriers, period {sm['period_s']:.2f} s, "
-             f"planned in {sm['plan_time_s']:.2f} s"]
+             + ("read from its plan file" if sm["plan_time_s"] is None else f"planned in {sm['plan_time_s']:.2f} s")]
     hdr = f"{'carrier':>7} {'airspeed [m/s]':>15} {'bank':>6} {'fpa':>5} {'tension [N]':>12} {'cable [m]':>10} {'closest':>14} {'tilt':>8}"
     lines += [hdr, f"{'':>7} {'min - max':>15} {'[deg]':>6} {'[deg]':>5} {'min - max':>12} {'rest':>10} {'(carrier: m)':>14} {'[deg/m]':>8}"]
     for c in sm["carriers"]:
