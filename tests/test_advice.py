@@ -13,8 +13,9 @@ import yaml
 
 from nonstop_mav.mission import load_mission, parse_mission
 from nonstop_mav.planner.advice import _knobs, search_advice
-from nonstop_mav.planner.plan import make_plan
-from nonstop_mav.planner.report import format_table, summary
+from nonstop_mav.planner.designer import make_orbit
+from nonstop_mav.planner.plan import checked_plan, make_plan
+from nonstop_mav.planner.report import LINE_HEAVY_SHARE, advice, format_table, line_weight_n, summary
 
 ROOT = Path(__file__).resolve().parents[1]
 RING8 = ROOT / "missions" / "set" / "ring8-stiff.yaml"
@@ -110,3 +111,22 @@ def test_the_recorded_advice_makes_the_refused_mission_flyable(path, binding, ke
     print(path, refused.report.worst, p.report.worst)
     assert p.feasible
     assert 0.5 * margin < p.report.worst[3] < 2.0 * margin
+
+
+def test_a_line_too_heavy_to_tow_is_named_not_the_load(n5_realistic_plan):
+    """n5's flyable orbit checked with 12 g/m line (2 mm braid, 9.2 N on the longest carrier,
+    2.4x its carrier's 3.9 N share of the load): refused on tension and thrust, and the advice
+    names the line's weight and drag, not "a lighter load", which was all it said."""
+    src = copy.deepcopy(n5_realistic_plan.mission.source)
+    src["cables"]["line"].update(mass_kg_per_m=0.012, diameter_m=0.002)
+    heavy = parse_mission(src)
+    o = n5_realistic_plan.orbit
+    plan = checked_plan(heavy, "fixed-wing", make_orbit(heavy, o.force, o.length_m, o.time_law, o.stretch_planned))
+    assert not plan.feasible
+    said = advice(plan)
+    weight = line_weight_n(plan)
+    assert weight.max() == pytest.approx(9.81 * (0.012 * (80 - 4.348) + 0.007 * 4.348), rel=1e-3)  # 80 m, of it a 4.35 m elastic
+    assert any(f"a lighter or thinner line (each weighs up to {weight.max():.1f} N" in a for a in said), said
+    assert not any("lighter load" in a for a in said), said
+    # the shipped 0.3 mm line is light (0.04 N on 80 m): a refusal of the shipped mission keeps the load's advice
+    assert line_weight_n(n5_realistic_plan).max() < LINE_HEAVY_SHARE * n5_realistic_plan.mission.load.mass_kg * 9.81 / 5

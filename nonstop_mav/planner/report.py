@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from ..physics.constants import GRAVITY_MPS2
 from .advice import Advice
 from .air_response import MARGIN as AIR_MARGIN
 from .constraints import CONSTRAINTS, UNITS
@@ -202,12 +203,33 @@ def air_advice(plan: Plan) -> list[str]:
     return out
 
 
+def line_weight_n(plan: Plan) -> np.ndarray | None:
+    """Each physical line's own weight (n,), elastic included, N; None for straight massless lines."""
+    ln = plan.orbit.line
+    if ln is None:
+        return None
+    lm = ln.lines
+    le = np.broadcast_to(np.asarray(lm.elastic_length_m, float), np.shape(lm.rest_length_m))
+    return GRAVITY_MPS2 * (lm.line.mass_kg_per_m * (np.asarray(lm.rest_length_m) - le) + lm.elastic.mass_kg_per_m * le)
+
+
+LINE_HEAVY_SHARE = 0.25
+"""A line heavier than this share of its carrier's part of the load's weight is what the
+advice names first: a lighter load would not help a carrier that mostly tows its line."""
+
+
 def advice(plan: Plan) -> list[str]:
     """What would make a refused plan fly, one line per kind of violation (empty if flyable)."""
     if plan.feasible:
         return []
     r, m = plan.report, plan.mission
     ex, k, b = r.extremes, plan.orbit.cables.stiffness_n_per_m, m.design.tracking_budget
+    weight = line_weight_n(plan)
+    share = m.load.mass_kg * GRAVITY_MPS2 / m.n
+    heavy = weight is not None and float(weight.max()) > LINE_HEAVY_SHARE * share
+    lighter = (f"a lighter or thinner line (each weighs up to {float(weight.max()):.1f} N against the load's "
+               f"{share:.1f} N per carrier, and its drag costs up to {float(ex['line_extra_thrust_max_n'].max()):.2f} N "
+               "of thrust)") if heavy else "a lighter load"
     out = []
     bad = {name for name in r.lower_bound if np.any(r.lower_bound[name] <= 0)}
     if bad & {"tension_min", "tension_max"}:
@@ -220,17 +242,17 @@ def advice(plan: Plan) -> list[str]:
                        f"an in-line elastic element of at most {k * room / (2 * dT):.3g} N/m would leave room for it")
         elif room > 0:
             out.append(f"the planned tensions themselves ({float(ex['tension_min_n'].min()):.2f} to {float(ex['tension_max_n'].max()):.2f} N) "
-                       f"come within the budget's {dT:.2f} N of the limits: a lighter load, more carriers, or a wider tension range")
+                       f"come within the budget's {dT:.2f} N of the limits: {lighter}, more carriers, or a wider tension range")
         else:
             out.append(f"the planned tensions alone span {float(ex['tension_max_n'].max() - ex['tension_min_n'].min()):.2f} N of the "
-                       f"{m.aircraft.tension_max_n - m.aircraft.tension_min_n:.2f} N range: a lighter load, more carriers, or a wider tension range")
+                       f"{m.aircraft.tension_max_n - m.aircraft.tension_min_n:.2f} N range: {lighter}, more carriers, or a wider tension range")
     if bad & {"load_tilt", "load_shift", "load_tilt_sensitivity", "load_stability"}:
         out.append("the load answers carrier errors too strongly: softer lines, a wider attachment ring or longer lines "
                    "(load tilt up to {:.1f} deg, shift up to {:.2f} m inside the budget)".format(
                        float(ex["budget_load_tilt_deg"][0]), float(ex["budget_load_shift_m"][0])))
     if bad & {"airspeed_min", "airspeed_max", "bank", "excess_thrust", "braking", "flight_path_angle"}:
-        out.append("the orbits ask more of the aircraft than its limits less the budget: longer lines (a wider, slower orbit), "
-                   "a lighter load or more carriers")
+        out.append("the orbits ask more of the aircraft than its limits less the budget: "
+                   + (f"{lighter}, or more carriers" if heavy else "longer lines (a wider, slower orbit), a lighter load or more carriers"))
     if bad & {"separation", "altitude"}:
         out.append("the carriers come too close to each other or the ground: longer lines or fewer carriers")
     return out
