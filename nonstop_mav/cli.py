@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import json
 import math
 import signal
@@ -30,9 +29,9 @@ from .mavlink.conventions import default_endpoints
 from .mavlink.signing import new_key, read_key, write_key
 from .mavlink.dialects import DIALECTS
 from .mavlink.streamer import StreamerConfig
-from .mission import WORLDS, load_mission, planning_source
+from .mission import WORLDS, load_mission
 from .planner.advice import search_advice
-from .planner.plan_file import load_plan, save_plan
+from .planner.plan_file import plan_for, save_plan
 from .planner.route import plan_mission, route_margins
 from .planner.report import format_table, summary
 from .plots import plot_orbit_3d, plot_profiles, plot_route_3d, plot_route_margins
@@ -133,14 +132,7 @@ def _check_clock_args(args: argparse.Namespace) -> None:
 def _mission_and_plan(args: argparse.Namespace):
     m = load_mission(args.mission, getattr(args, "world", None))
     if args.plan:
-        plan = load_plan(args.plan)
-        made, here = planning_source(plan.mission.source), planning_source(m.source)
-        if made != here:
-            if {**made, "world": here["world"]} == here:  # the same mission in another world: its lines differ
-                raise InputError(f"--plan {args.plan}: the plan was made in the {made['world']} world, this flight is in the "
-                                 f"{here['world']} world; plan it there (nonstop-mav plan {args.mission} --world {here['world']})")
-            raise InputError(f"--plan {args.plan}: the plan was made for another mission than {args.mission}")
-        return m, dataclasses.replace(plan, mission=m)  # the mission's own flight section
+        return m, plan_for(args.plan, m, args.mission)
     return m, plan_mission(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
 
 
@@ -219,7 +211,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 print(format_replay(r))
             return 1 if r["identical"] is False else EXIT.get(r["row"]["status"], 1)
         opts = SweepOptions(runs=args.runs, out=out, scheduler=args.scheduler, workers=args.workers,
-                            keep_files=args.keep_files, progress=not args.quiet)
+                            keep_files=args.keep_files, progress=not args.quiet, plan=args.plan)
         s = sweep(args.mission, args.spec, opts)
     except NotFlyable as e:
         print(f"nonstop-mav: error: {e}", file=sys.stderr)
@@ -427,6 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("mission", help="mission file (YAML)")
     sw.add_argument("--spec", metavar="FILE", help="sweep file: seed, periods, factors (default: the built-in campaign)")
     sw.add_argument("--runs", type=int, default=40, metavar="N", help="how many runs (default 40)")
+    sw.add_argument("--plan", metavar="FILE", help="fly this plan of the mission (plan.json) instead of planning it (a store flies its own)")
     sw.add_argument("--out", metavar="DIR", help="the campaign's store (default out/sweep-MISSION); rerun to resume")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a local cluster)")
     sw.add_argument("--workers", type=int, metavar="N", help="local cluster: worker processes (default: one per core)")

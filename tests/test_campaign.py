@@ -32,6 +32,7 @@ from nonstop_mav.cli import main
 from nonstop_mav.errors import InputError
 from nonstop_mav.flight.fly import FlyOptions, fly
 from nonstop_mav.mission import load_mission
+from nonstop_mav.planner.plan_file import save_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 N5_FILE = ROOT / "missions" / "n5.yaml"
@@ -44,6 +45,15 @@ def N5(tmp_path_factory):
     p = tmp_path_factory.mktemp("missions") / "n5.yaml"
     p.write_text(yaml.safe_dump(ideal_yaml(N5_FILE)))
     return p
+
+@pytest.fixture(scope="module")
+def N5_PLAN(tmp_path_factory, n5_ideal_plan):
+    """N5's plan file, for the sweeps that test the campaign, not the planning (`sweep --plan`:
+    8 s of planning less in each)."""
+    p = tmp_path_factory.mktemp("plans") / "n5.json"
+    save_plan(n5_ideal_plan, p)
+    return p
+
 
 SHORT = """seed: 3
 duration_s: 6
@@ -258,6 +268,21 @@ def test_a_store_is_flown_by_one_sweep_at_a_time(small_sweep, N5):
     assert "Traceback" not in r.stderr and sorted(_rows(out)) == [0, 1, 2, 3]
 
 
+def test_a_plan_file_other_than_the_one_a_store_flies_is_refused(small_sweep, N5, N5_PLAN, tmp_path):
+    """`--plan` on a store: its own plan agrees; another plan of the same mission (one line half a
+    metre longer) is refused before anything flies, and a plan file that is not there is one line."""
+    spec, out, _ = small_sweep
+    d = json.loads((out / "plan.json").read_text())
+    d["orbit"]["length_m"][0] += 0.5
+    (tmp_path / "other.json").write_text(json.dumps(d))
+    rows = _rows(out)
+    r = _sweep([N5, "--spec", spec, "--runs", 4, "--out", out, "--plan", tmp_path / "other.json"])
+    assert r.returncode == 2 and "the store's runs fly another plan (its plan.json)" in r.stderr, r.stderr
+    r = _sweep([N5, "--spec", spec, "--runs", 4, "--out", out, "--plan", ROOT / "tests" / "data" / "nope.json"])
+    assert r.returncode == 2 and "no such plan file" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert _rows(out) == rows
+
+
 def test_a_replay_beyond_the_stored_runs_is_refused(small_sweep, N5, capsys):
     spec, out, _ = small_sweep
     assert main(["sweep", str(N5), "--spec", str(spec), "--out", str(out), "--replay", "9"]) == 2
@@ -337,11 +362,12 @@ def test_a_scheduler_without_workers_is_waited_for_aloud():
         assert not t.is_alive()
 
 
-def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
+def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5, N5_PLAN):
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
     out = tmp_path / "store"
-    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json"]
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 4, "--out", out, "--workers", 1, "--json",
+            "--plan", N5_PLAN]
     p = subprocess.Popen(list(map(str, args)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline and len(list(out.glob("runs/*.json"))) < 2:
@@ -363,13 +389,14 @@ def test_an_interrupted_sweep_resumes_from_what_is_stored(tmp_path, N5):
 
 
 @pytest.mark.xdist_group("wallclock")  # two local workers, and its stop is timed (conftest.py)
-def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path, N5):
+def test_a_campaign_of_a_hundred_thousand_runs_starts_and_stops_at_once(tmp_path, N5, N5_PLAN):
     """Its runs are handed to Dask a few at a time: submitting all 10^5 took tens of seconds
     before the first run finished, and cancelling them 49 s after Ctrl-C, flying meanwhile."""
     spec = tmp_path / "short.yaml"
     spec.write_text(SHORT)
     out = tmp_path / "store"
-    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 100_000, "--out", out, "--workers", 2]
+    args = [sys.executable, "-m", "nonstop_mav", "sweep", N5, "--spec", spec, "--runs", 100_000, "--out", out, "--workers", 2,
+            "--plan", N5_PLAN]
     p = subprocess.Popen(list(map(str, args)), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline and "sweep: 2/100000 runs" not in (line := p.stderr.readline()):
@@ -393,7 +420,7 @@ def test_the_shipped_sweep_file_draws_what_it_says(N5):
     assert 0.0 <= min(speeds) < 0.3 and 4.7 < max(speeds) <= 5.0  # uniform on [0, 5] m/s
 
 
-def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5):
+def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5, N5_PLAN):
     """`dask scheduler` and `dask worker` started as README's Campaigns section says (on
     127.0.0.1), then `sweep --scheduler`: the runs are flown by that cluster's workers."""
     dask_cli = Path(sys.executable).with_name("dask")
@@ -409,7 +436,8 @@ def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5):
         spec.write_text(SHORT)
         out = tmp_path / "store"
         time.sleep(3.0)  # the worker joins the scheduler
-        r = _sweep([N5, "--spec", spec, "--runs", 2, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}", "--json", "--quiet"])
+        r = _sweep([N5, "--spec", spec, "--runs", 2, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}", "--json", "--quiet",
+                    "--plan", N5_PLAN])
         assert r.returncode == 0, r.stderr[-2000:]
         s = json.loads(r.stdout)
         assert s["counts"]["ok"] == 2
@@ -421,13 +449,13 @@ def test_a_sweep_on_a_running_scheduler_as_the_readme_starts_one(tmp_path, N5):
             p.wait(timeout=30)
 
 
-def test_a_world_without_a_trim_for_the_plans_start_is_unflyable_not_failed(tmp_path, N5):
+def test_a_world_without_a_trim_for_the_plans_start_is_unflyable_not_failed(tmp_path, N5, N5_PLAN):
     """20 m/s of unplanned wind: a carrier's planned ground track asks for an airspeed the X8
     cannot trim at. The run is a result (unflyable, with the reason, not retried), exit 1."""
     spec = tmp_path / "gale.yaml"
     spec.write_text("duration_s: 3\nfactors: {wind_speed_mps: 20, wind_from_deg: 0}\n")
     out = tmp_path / "store"
-    r = _sweep([N5, "--spec", spec, "--runs", 1, "--out", out, "--workers", 1, "--json", "--quiet"])
+    r = _sweep([N5, "--spec", spec, "--runs", 1, "--out", out, "--workers", 1, "--json", "--quiet", "--plan", N5_PLAN])
     assert r.returncode == 1, r.stderr[-2000:]
     row = _rows(out)[0]
     assert row["status"] == "unflyable" and "cannot trim" in row["reasons"] and row["attempt"] == 1

@@ -41,7 +41,7 @@ from ..errors import InputError
 from ..files import atomic_writer
 from ..flight.fly import start_fork_server
 from ..mission import load_mission
-from ..planner.plan_file import save_plan
+from ..planner.plan_file import plan_for, plan_to_dict, save_plan
 from ..planner.route import plan_mission
 from ..plots import plot_sweep
 from .runs import FIGURES, campaign_plan, run_one, warm_worker, write_row
@@ -60,6 +60,7 @@ class SweepOptions:
     workers: int | None = None  # local cluster: worker processes (default: one per core)
     keep_files: bool = False  # keep every run's CSV, .tlog and plot (a replay makes them again)
     progress: bool = True
+    plan: Path | None = None  # the mission's plan file (`--plan`), flown instead of planning it again
 
 
 MAX_RUNS = 100_000
@@ -77,11 +78,12 @@ of a sweep instead of 0.20-0.27 s, and the client (scheduler and nannies) 0.15-0
 
 
 def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, runs: int = 1,
-             checked: Callable[[], None] | None = None):
+             checked: Callable[[], None] | None = None, plan_path: str | Path | None = None):
     """Check everything, then plan and open the store; (mission, spec, plan, fingerprint).
     Nothing is written until the mission, the sweep file, every run's draw and the store have
     been found good. checked(): called once the mission, the sweep file and the store are, just
-    before planning (the sweep starts its cluster then)."""
+    before planning (the sweep starts its cluster then). The plan: the store's own when it has
+    one (what its runs flew), else the plan file plan_path (`--plan`), else made now."""
     m = load_mission(mission_path)
     spec = load_spec(spec_path)
     fp = fingerprint(m.source, spec)
@@ -101,11 +103,13 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
             raise InputError(f"--out {out}: campaign.json is unreadable; choose another --out") from None
         if old["fingerprint"] != fp:
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
-    if not fresh and (out / "plan.json").exists():
-        campaign_plan(out)  # the store's plan is what its runs fly: a damaged one is said now (and kept for a replay)
+    stored = campaign_plan(out) if not fresh and (out / "plan.json").exists() else None  # a damaged one is said now
+    given = None if plan_path is None else plan_for(plan_path, m, str(mission_path))
+    if stored is not None and given is not None and plan_to_dict(given)["orbit"] != plan_to_dict(stored)["orbit"]:
+        raise InputError(f"--plan {plan_path}: the store's runs fly another plan (its plan.json); leave --plan out to resume it")
     if checked is not None:
         checked()
-    plan = plan_mission(m)
+    plan = stored if stored is not None else given if given is not None else plan_mission(m)
     if not plan.feasible:
         raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
     for k in range(runs):  # every draw checked before anything is written or flown
@@ -294,7 +298,7 @@ def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, l
     loud: what is said even under --quiet (a scheduler that has no worker to fly on)."""
     checked, background = _cluster_while_planning(opts, out, opts.runs, mission_path)
     try:
-        m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked)
+        m, spec, plan, fp = _prepare(mission_path, spec_path, out, opts.runs, checked, opts.plan)
         if lock_when_made is not None:
             lock_when_made.enter_context(_lock(out))
     except BaseException:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import atomic_writer
-from ..mission import METHODS, parse_mission
+from ..mission import METHODS, Mission, parse_mission, planning_source
 from ..paper.periodic import TrigSeries, certified_min
 from .designer import make_orbit
 from .kinematics import TimeLaw
@@ -74,6 +74,20 @@ def save_plan(plan: Plan, path: str | Path) -> None:
     with atomic_writer(path) as f:
         json.dump(plan_to_dict(plan), f, indent=1)
         f.write("\n")
+
+
+def plan_for(path: str | Path, m: Mission, mission_name: str) -> Plan:
+    """The plan file at `path` read back for mission m (`--plan`), with m's own flight section;
+    InputError when it was made for another mission, or for this one in another world (whose
+    lines it shapes otherwise). mission_name: how the user named the mission, for the message."""
+    plan = load_plan(path)
+    made, here = planning_source(plan.mission.source), planning_source(m.source)
+    if made != here:
+        if {**made, "world": here["world"]} == here:
+            raise InputError(f"--plan {path}: the plan was made in the {made['world']} world, this flight is in the "
+                             f"{here['world']} world; plan it there (nonstop-mav plan {mission_name} --world {here['world']})")
+        raise InputError(f"--plan {path}: the plan was made for another mission than {mission_name}")
+    return dataclasses.replace(plan, mission=m)
 
 
 def load_plan(path: str | Path) -> Plan:
