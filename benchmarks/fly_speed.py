@@ -28,7 +28,8 @@ import numpy as np  # noqa: E402
 from nonstop_mav.carriers.autopilot.fixed_wing import FixedWingAutopilot
 from nonstop_mav.carriers.base import CarrierState
 from nonstop_mav.carriers.jsbsim_aircraft import JSBSimAircraft
-from nonstop_mav.flight.fly import FlyOptions, fly, team_load_sim
+from nonstop_mav.flight.fly import FlyOptions, fly
+from nonstop_mav.flight.team import team_load_sim
 from nonstop_mav.mavlink.bridge import VehicleBridge
 from nonstop_mav.mavlink.conventions import new_parser, parse_datagram
 from nonstop_mav.mavlink.signing import key_of, pack_next, sign_outgoing

@@ -78,7 +78,7 @@ def run(plan, mission_file: Path, case: str, work: Path) -> dict:
         mf = work / "hold.yaml"
         mf.write_text(yaml.safe_dump(d))
         plan = make_plan(load_mission(mf))
-        from nonstop_mav.flight.fly import failsafe_config
+        from nonstop_mav.flight.team import failsafe_config
 
         fs = failsafe_config(plan)
         opts = FlyOptions(duration_s=4.0 + 5.5 + fs.descent_m / fs.descent_mps + 10.0, lockstep=True, **kw)

@@ -24,8 +24,9 @@ from . import __version__
 from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
-from .flight.fly import FlyOptions, LinkSpec, failsafe_config, flight_dialect, flight_duration_s, fly
+from .flight.fly import FlyOptions, LinkSpec, flight_dialect, flight_duration_s, fly
 from .flight.streamer_process import team_streamer
+from .flight.team import failsafe_config
 from .mavlink.conventions import default_endpoints
 from .mavlink.signing import new_key, read_key, write_key
 from .mavlink.dialects import DIALECTS

@@ -93,7 +93,7 @@ def test_a_flight_of_a_plan_not_flyable_in_its_air_is_not_ok(n5_ideal_plan):
     """A plan that keeps its margins but whose load the prediction does not hold inside
     flight.safety with MARGIN (NOT FLYABLE IN THIS AIR), flown anyway: the flight is degraded and
     says why, however still the load stayed (here: the laboratory world, 0.03 m and 0.5 deg)."""
-    from nonstop_mav.flight.fly import classify
+    from nonstop_mav.flight.status import classify
     from nonstop_mav.flight.inprocess import fly_in_process
 
     plan = n5_ideal_plan

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import parse_yaml, read_text
-from ..flight.fly import GUIDANCES, World
+from ..flight.team import GUIDANCES, World
 from ..mission import Mission
 from ..physics.air import SEVERITY_WIND_AT_20FT_MPS, TURBULENCE_FIELDS, AirConfig, TurbulenceConfig
 

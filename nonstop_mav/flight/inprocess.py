@@ -1,7 +1,7 @@
 """Flights without MAVLink: the mission's carriers, load and lines in one process, for experiments
 that script the flight (the load loop's identification and step responses).
 
-The same carriers and load simulation as `fly` (fly.team_carriers, fly.team_load_sim), flying a
+The same carriers and load simulation as `fly` (team.team_carriers, team.team_load_sim), flying a
 TargetSource directly; with a load controller, it is fed by the load's own GNSS/INS
 (the mission's load_sensors: rate, latency, noise) as the streamer's is over the load's link,
 and the carriers take their setpoints from it every setpoint_period_s (what the streamer knows
@@ -22,7 +22,7 @@ from ..sim.fleet import LocalFleet
 from ..sim.load import LoadSim, StepRecord
 from ..sim.log import FlightLog
 from ..sim.loop import planned_start, simulate
-from .fly import team_carriers, team_load_sim
+from .team import team_carriers, team_load_sim
 
 
 def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: TargetSource | None = None,
