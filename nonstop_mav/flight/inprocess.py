@@ -16,13 +16,12 @@ from ..carriers.base import TargetSource
 from ..carriers.sensing import LoadSensor
 from ..control.load import LoadController
 from ..mission import Mission
-from ..physics.rotations import quat_to_R
 from ..planner.kinematics import Orbit
 from ..sim.fleet import LocalFleet
 from ..sim.load import LoadSim, StepRecord
 from ..sim.log import FlightLog
 from ..sim.loop import planned_start, simulate
-from .team import team_carriers, team_load_sim
+from .team import sample_load, team_carriers, team_load_sim
 
 
 def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: TargetSource | None = None,
@@ -45,10 +44,7 @@ def fly_in_process(m: Mission, orbit: Orbit, duration_s: float, *, targets: Targ
         sensor = LoadSensor(m.load_sensors, seed)
 
         def observe(rec: StepRecord) -> None:
-            ld = rec.load
-            if rec.time_s + 1e-9 >= sensor.next_s:
-                R = quat_to_R(ld.quat_wxyz)
-                sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
+            sample_load(sensor, rec)
             for r in sensor.delivered(rec.time_s):
                 controller.observe(r.valid_s, r.pos_ned_m, r.R_ned_from_frd, r.vel_ned_mps, r.omega_ned_rps)
 

@@ -101,15 +101,21 @@ def team_load_sim(m: Mission, orbit, dt_s: float, world: World | None = None, wi
     return LoadSim(load, b_true, cables, dt_s, wind, lines=lines, load_air=load_air, air_field=air)
 
 
+def sample_load(sensor: LoadSensor, rec: StepRecord) -> None:
+    """Give the load's sensor the true state of the step rec when it is due a sample (the
+    sensor keeps its own rate)."""
+    ld = rec.load
+    if rec.time_s + 1e-9 >= sensor.next_s:
+        R = quat_to_R(ld.quat_wxyz)
+        sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
+
+
 def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, float] | None = None):
     """An observer that gives the load's sensor the true state every step and sends what it
     delivers on the load's link (the sensor keeps its own rate and latency); down: the link
     is dead in that window (fault injection)."""
     def observe(rec: StepRecord) -> None:
-        ld = rec.load
-        if rec.time_s + 1e-9 >= sensor.next_s:
-            R = quat_to_R(ld.quat_wxyz)
-            sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
+        sample_load(sensor, rec)
         for r in sensor.delivered(rec.time_s):
             if down is not None and down[0] <= rec.time_s < down[1]:
                 continue
