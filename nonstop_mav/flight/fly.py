@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import InputError
 from ..carriers.sensing import LoadSensor
 from ..control.load import LoadControlConfig
-from ..mavlink.bridge import LoadNode, LoadPublisher
+from ..mavlink.load_link import LoadNode, LoadPublisher
 from ..mavlink.conventions import default_endpoints
 from ..mavlink.signing import new_key, read_key, write_key
 from ..mavlink.dialects import dialect as get_dialect

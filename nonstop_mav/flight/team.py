@@ -15,7 +15,7 @@ from ..carriers.companion import FailsafeConfig
 from ..carriers.autopilot.fixed_wing import GUIDANCES
 from ..carriers.factory import make_carriers
 from ..carriers.sensing import LoadSensor
-from ..mavlink.bridge import LoadNode, LoadPublisher
+from ..mavlink.load_link import LoadNode, LoadPublisher
 from ..mavlink.dialects import autopilot_fields
 from ..mavlink.dialects import dialect as get_dialect
 from ..mission import Mission

@@ -1,4 +1,4 @@
-"""The simulation side of MAVLink: one MAVLink 2 vehicle per carrier, and the load's publisher.
+"""The simulation side of MAVLink: one MAVLink 2 vehicle per carrier (the load's links: load_link.py).
 
 Each vehicle speaks one flight stack's dialect (mavlink/dialects.py: generic, px4, ardupilot):
 its HEARTBEAT and modes, AUTOPILOT_VERSION, parameters, and which setpoints it honours and how
@@ -37,52 +37,33 @@ What a vehicle obeys (its authority rules):
   the .tlog keep the default periods of conventions.TELEMETRY_PERIODS_S.
 Refusals are counted per reason in stats.refused, sent as NAMED_VALUE_INT REFUSED at 1 Hz, and
 said once per source in a STATUSTEXT. Malformed datagrams and unknown messages change nothing.
+
+Here: the vehicle, what it receives and whom it obeys; what it sends is telemetry.py's, how it
+reads a setpoint setpoints.py's, its commands, modes and parameters commands.py's (mixins).
 """
 
 from __future__ import annotations
 
 import dataclasses
-
-import math
-import struct
 import time
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from ..carriers.base import Carrier, CarrierState, Setpoint
-from ..physics.geodesy import GeodeticOrigin, geodetic_to_ned, ned_to_geodetic
-from ..physics.rotations import R_to_euler, quat_to_R
-from .conventions import (
-    CARRIER_COMPID,
-    GCS_COMPID,
-    GCS_SYSID,
-    IGNORE_ACC,
-    IGNORE_POS,
-    IGNORE_VEL,
-    LOAD_SYSID,
-    STREAMER_SYSID,
-    TELEMETRY_MSGIDS,
-    TELEMETRY_PERIODS_S,
-    apm2,
-    carrier_link_id,
-    mavlink2,
-    new_parser,
-    parse_datagram,
-)
+from ..carriers.base import Carrier, Setpoint
+from ..physics.geodesy import GeodeticOrigin
+from .commands import VehicleCommands, _is_gcs
+from .conventions import (CARRIER_COMPID, TELEMETRY_MSGIDS, TELEMETRY_PERIODS_S, apm2, carrier_link_id, mavlink2, new_parser,
+                          parse_datagram)
 from .dialects import GENERIC, Dialect
-from .signing import Verifier, pack_next, sign_outgoing
-from .tlog import EPOCH_US, TlogWriter
+from .setpoints import VehicleSetpoints
+from .signing import Verifier, sign_outgoing
+from .telemetry import SEVERITY_WARNING, Outlet, VehicleTelemetry
 from .udp import LinkImpairment, UdpSocket
 
 M = mavlink2
-SEVERITY_NOTICE = M.MAV_SEVERITY_NOTICE
-SEVERITY_WARNING = M.MAV_SEVERITY_WARNING
 
-SETPOINT_STALE_S = 0.5
-"""A setpoint stamped this far behind the vehicle's clock is dropped, not flown (PX4's offboard
-loss timeout is of this order): after a stall, what was queued is history."""
 SETPOINT_FUTURE_S = 2.0
 """A setpoint stamped further ahead of the vehicle's clock than this is refused (the streamer
 runs at most half a second ahead)."""
@@ -93,44 +74,6 @@ READ_ONLY_COMMANDS = {M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAP
 STREAM_BY_ID = {float(i): name for name, i in TELEMETRY_MSGIDS.items()}
 """The telemetry streams by SET_MESSAGE_INTERVAL's param1 (a float)."""
 
-
-
-ATT_IGNORE_THRUST = 0b01000000  # SET_ATTITUDE_TARGET type_mask bits
-ATT_IGNORE_ATTITUDE = 0b10000000
-PX4_SETPOINT_TYPE_BITS = 0x7000  # type_mask bits 12-14: takeoff, land, loiter, idle setpoints (PX4)
-PX4_LOITER_SETPOINT = 0x3000
-
-
-def _px4_path(sp: Setpoint, mask: int) -> Setpoint | None:
-    """What PX4's fixed-wing offboard takes of a position target: with position and horizontal
-    velocity, the path through the point tangent to the velocity (vz and speed dropped), its
-    curvature from the acceleration's horizontal normal part; a position alone (or a loiter
-    setpoint type) is loitered around; velocity or acceleration without a position, and the
-    takeoff, land and idle setpoint types, are not supported (None)."""
-    kind = mask & PX4_SETPOINT_TYPE_BITS
-    if sp.pos_ned_m is None or (kind and kind != PX4_LOITER_SETPOINT):
-        return None
-    v = sp.vel_ned_mps
-    if v is None or kind == PX4_LOITER_SETPOINT or math.hypot(v[0], v[1]) < 1e-3:
-        return Setpoint(sp.time_s, sp.pos_ned_m, np.zeros(3), np.zeros(3))
-    vh = np.array([v[0], v[1], 0.0])
-    acc = np.zeros(3)
-    if sp.acc_ned_mps2 is not None:
-        t = vh / np.linalg.norm(vh)
-        ah = np.array([sp.acc_ned_mps2[0], sp.acc_ned_mps2[1], 0.0])
-        acc = ah - np.dot(ah, t) * t
-    return Setpoint(sp.time_s, sp.pos_ned_m, vh, acc)
-
-
-def reported_state(st: CarrierState) -> CarrierState:
-    """What the vehicle reports: its estimator's state where it has one (a real autopilot
-    knows nothing better), the truth only for a carrier that flies on the truth."""
-    nav = st.nav
-    if nav is None:
-        return st
-    return dataclasses.replace(st, hook_pos_ned_m=nav.hook_pos_ned_m, vel_ned_mps=nav.hook_vel_ned_mps,
-                               roll_rad=nav.rpy_rad[0], pitch_rad=nav.rpy_rad[1], yaw_rad=nav.rpy_rad[2],
-                               body_rates_frd_rps=nav.pqr_rps, airspeed_mps=nav.airspeed_mps)
 
 class RateBudget:
     """At most rate_per_s events a (wall) second, in bursts of up to `burst`: a token bucket."""
@@ -147,19 +90,6 @@ class RateBudget:
             self.tokens -= 1.0
             return True
         return False
-
-
-class Outlet:
-    """Where a vehicle's packets go besides its own peer: the ground station and the .tlog."""
-
-    def __init__(self, gcs: UdpSocket | None, tlog: TlogWriter | None):
-        self.gcs, self.tlog = gcs, tlog
-
-    def copy(self, time_s: float, packet: bytes) -> None:
-        if self.gcs is not None:
-            self.gcs.send(packet)
-        if self.tlog is not None:
-            self.tlog.write(time_s, packet)
 
 
 @dataclass
@@ -184,11 +114,7 @@ class BridgeStats:
     arrival_wall_s: dict[int, float] = field(default_factory=dict)
 
 
-def _is_gcs(src_system: int, src_component: int) -> bool:
-    return src_system == GCS_SYSID or src_component == GCS_COMPID
-
-
-class VehicleBridge:
+class VehicleBridge(VehicleTelemetry, VehicleSetpoints, VehicleCommands):
     """MAVLink face of one simulated carrier (system id sysid, component 1, fixed wing).
 
     Setpoints are honoured only from the controller, in OFFBOARD and while armed; each carries
@@ -256,141 +182,6 @@ class VehicleBridge:
         self._lapsed = False
         self._guided_point: np.ndarray | None = None  # ArduPlane: the point GUIDED loiters about
 
-    # --- sending
-    def _send(self, msg, time_s: float, to_peer: bool = True) -> None:
-        packet = pack_next(self.mav, msg)
-        if to_peer and not self.link_down:
-            self.sock.send(packet)
-        self.outlet.copy(time_s, packet)
-
-    @property
-    def link_down(self) -> bool:
-        """Fault injection: the radio is dead from link_down_at_s until link_up_at_s (None: for good)."""
-        return (self.link_down_at_s is not None and self.time_s >= self.link_down_at_s
-                and (self.link_up_at_s is None or self.time_s < self.link_up_at_s))
-
-    def _heartbeat_msg(self):
-        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        if self.armed:
-            base |= M.MAV_MODE_FLAG_SAFETY_ARMED
-        if self.reported_mode == self.d.follow:
-            base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
-        elif self.reported_mode == self.d.loiter:
-            base |= M.MAV_MODE_FLAG_AUTO_ENABLED
-        status = M.MAV_STATE_ACTIVE if self.armed else M.MAV_STATE_STANDBY
-        return self.mav.heartbeat_encode(M.MAV_TYPE_FIXED_WING, self.d.autopilot, base, self.reported_mode, status)
-
-    def mode_label(self, st: CarrierState) -> str:
-        """The carrier's mode as its stack names it (for logs): the companion's own modes as they
-        are (HOLD, DESCEND, LOW), the autopilot's fallback as the stack shows it (PX4 LOITER;
-        ArduPlane stays in GUIDED and circles: GUIDED.LOITER), else the commanded mode."""
-        d = self.d
-        if st.mode == "LOITER" and self.mode == d.follow:
-            name = d.mode_name(d.lapse_mode)
-            return f"{name}.LOITER" if d.lapse_mode == d.follow else name
-        if st.mode == "OFFBOARD":
-            return d.mode_name(self.mode)
-        return st.mode
-
-    def heartbeat(self, time_s: float) -> None:
-        self._send(self._heartbeat_msg(), time_s)
-
-    def _system_time_msg(self, time_s: float):
-        return self.mav.system_time_encode(EPOCH_US + int(round(time_s * 1e6)), int(round(time_s * 1000)))
-
-    def system_time(self, time_s: float) -> None:
-        """SYSTEM_TIME now: in lockstep it tells the streamer where the clock stands."""
-        self._send(self._system_time_msg(time_s), time_s)
-
-    def statustext(self, time_s: float, text: str, severity: int = SEVERITY_NOTICE) -> None:
-        self._send(self.mav.statustext_encode(severity, text.encode()[:50]), time_s)
-
-    def publish(self, time_s: float, st: CarrierState, tension_n: float) -> None:
-        """Telemetry due at time_s (simulation clock), on each link at its own periods."""
-        self.time_s = time_s
-        self._tension_n = tension_n
-        self._track_mode(time_s, st)
-        if time_s + 1e-9 < self._next_due:
-            return
-        st = reported_state(st)
-        nxt, nxt_link = self._next, self._next_link
-        for name, period in self.periods_s.items():
-            if time_s + 1e-9 < nxt[name]:
-                continue
-            nxt[name] = max(nxt[name] + period, time_s)
-            link_period = self.link_periods_s[name]
-            peer = link_period is not None and time_s + 1e-9 >= nxt_link[name]
-            if peer:  # then the first slot of the default schedule at least link_period on
-                nxt_link[name] = time_s + link_period - 0.5 * period
-            self._send(self._telemetry(name, time_s, st, tension_n), time_s, to_peer=peer)
-        self._next_due = min(nxt.values())
-
-    def _telemetry(self, name: str, time_s: float, st: CarrierState, tension_n: float):
-        """The telemetry message `name` (a key of TELEMETRY_PERIODS_S) of state st at time_s."""
-        ms = int(round(time_s * 1000))
-        if name == "HEARTBEAT":
-            return self._heartbeat_msg()
-        if name == "SYS_STATUS":
-            sensors = M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_GPS
-            healthy = sensors | M.MAV_SYS_STATUS_GEOFENCE  # no fence, and none breached (MAVProxy reads this bit)
-            cur = st.aero.current_a if st.aero is not None else 0.0
-            return self.mav.sys_status_encode(sensors, sensors, healthy, 200, 16000, int(cur * 100), -1, 0, 0, 0, 0, 0, 0)
-        if name == "SYSTEM_TIME":
-            return self._system_time_msg(time_s)
-        if name == "GLOBAL_POSITION_INT":
-            lat, lon, alt = ned_to_geodetic(self.origin, np.asarray(st.hook_pos_ned_m))
-            v = st.vel_ned_mps
-            hdg = int(round(math.degrees(st.yaw_rad) * 100)) % 36000
-            return self.mav.global_position_int_encode(ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
-                                                       int(round(float(alt) * 1000)), int(round(-st.hook_pos_ned_m[2] * 1000)),
-                                                       int(round(v[0] * 100)), int(round(v[1] * 100)), int(round(v[2] * 100)), hdg)
-        if name == "LOCAL_POSITION_NED":
-            p, v = st.hook_pos_ned_m, st.vel_ned_mps
-            return self.mav.local_position_ned_encode(ms, p[0], p[1], p[2], v[0], v[1], v[2])
-        if name == "ATTITUDE":
-            return self.mav.attitude_encode(ms, st.roll_rad, st.pitch_rad, st.yaw_rad, *st.body_rates_frd_rps)
-        if name == "VFR_HUD":
-            v = st.vel_ned_mps
-            return self.mav.vfr_hud_encode(st.airspeed_mps, math.hypot(v[0], v[1]), int(round(math.degrees(st.yaw_rad))) % 360,
-                                           int(round(100 * st.throttle)), float(self.origin.alt_m - st.hook_pos_ned_m[2]), -v[2])
-        if name == "NAMED_VALUE_FLOAT":  # the load cell's reading where one is fitted
-            return self.mav.named_value_float_encode(ms, b"TENSION", float(tension_n if st.load_cell_n is None else st.load_cell_n))
-        if name == "NAMED_VALUE_INT":
-            return self.mav.named_value_int_encode(ms, b"REFUSED", sum(self.stats.refused.values()))
-        if name == "WIND":  # ArduPilot's: where the wind comes from (deg), its 3-D speed, its down component
-            w = st.air_wind_ned_mps if st.air_wind_ned_mps is not None else (0.0, 0.0, 0.0)
-            return self.mav.wind_encode(math.degrees(math.atan2(-w[1], -w[0])) % 360.0, math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2), w[2])
-        raise KeyError(name)
-
-    def _track_mode(self, time_s: float, st: CarrierState) -> None:
-        """The mode a ground station sees: the commanded one, or LOITER when the autopilot fell
-        back after losing its setpoints (said once, with the reason); a companion that took
-        over the orbit, or began the team's safe action, says so too."""
-        mode = self.mode
-        d = self.d
-        lapsed = self.mode == d.follow and st.mode == "LOITER"
-        if lapsed and d.lapse_mode != d.follow:
-            mode = d.lapse_mode
-        if lapsed != self._lapsed:
-            self._lapsed = lapsed
-            if lapsed:
-                self.statustext(time_s, "setpoints lost: loitering around the last target", SEVERITY_WARNING)
-            elif self.mode == d.follow:
-                self.statustext(time_s, f"setpoints resumed: {d.mode_name(d.follow)}")
-        if mode != self.reported_mode:
-            self.reported_mode = mode
-            self.heartbeat(time_s)
-        if st.mode != self._companion_mode:
-            texts = {"HOLD": ("ground link lost: companion flies the plan", SEVERITY_WARNING),
-                     "DESCEND": ("team safe action: lowering the load", SEVERITY_WARNING),
-                     "LOW": ("team safe action: holding at the floor", SEVERITY_WARNING)}
-            if st.mode in texts:
-                self.statustext(time_s, *texts[st.mode])
-            elif self._companion_mode == "HOLD" and st.mode == "OFFBOARD":
-                self.statustext(time_s, "ground link back: streamer in control")
-            self._companion_mode = st.mode
-
-    # --- receiving
     def poll(self, time_s: float) -> None:
         """Read and act on every waiting datagram."""
         self.time_s = time_s
@@ -508,324 +299,3 @@ class VehicleBridge:
             self._send(self.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type), time_s)
         else:
             self.stats.ignored += 1
-
-    def _setpoint(self, t: str, msg) -> Setpoint | None:
-        """The Setpoint a message gives under this dialect's rules (None: not honoured)."""
-        if t == "SET_ATTITUDE_TARGET":
-            return self._attitude_setpoint(msg)
-        sp = self._position_setpoint(t, msg)
-        if sp is None or self.d.setpoints == "full":
-            return sp
-        if self.d.setpoints == "path":
-            return _px4_path(sp, int(msg.type_mask))
-        return self._ardupilot_altitude(t, sp)
-
-    def _attitude_setpoint(self, msg) -> Setpoint | None:
-        """SET_ATTITUDE_TARGET: roll and pitch from the quaternion, throttle from thrust; body
-        rates are not used (ArduPlane ignores them; for PX4 they would replace the attitude,
-        which nonstop-mav's autopilot does not take). Generic: not honoured."""
-        mask = int(msg.type_mask)
-        if self.d.setpoints == "full" or mask & ATT_IGNORE_ATTITUDE or mask & ATT_IGNORE_THRUST:
-            return None
-        q = [float(v) for v in msg.q]
-        thrust = float(msg.thrust)
-        n = math.sqrt(sum(v * v for v in q))
-        if not all(math.isfinite(v) for v in q + [thrust]) or n < 1e-6 or not 0.0 <= thrust <= 1.0:
-            return None
-        roll, pitch, _ = R_to_euler(quat_to_R(np.array(q) / n))
-        return Setpoint(msg.time_boot_ms / 1000.0, attitude=(roll, pitch, thrust))
-
-    def _ardupilot_altitude(self, t: str, sp: Setpoint) -> Setpoint | None:
-        """ArduPlane GUIDED takes only the altitude of SET_POSITION_TARGET_GLOBAL_INT: the guided
-        point (where it loiters) moves to that height. LOCAL_NED is not honoured."""
-        if t != "SET_POSITION_TARGET_GLOBAL_INT" or sp.pos_ned_m is None:
-            return None
-        guided = self.carrier.state.hook_pos_ned_m if self._guided_point is None else self._guided_point
-        self._guided_point = np.array([guided[0], guided[1], sp.pos_ned_m[2]])
-        return Setpoint(sp.time_s, self._guided_point.copy(), np.zeros(3), np.zeros(3))
-
-    def _position_setpoint(self, t: str, msg) -> Setpoint | None:
-        mask = int(msg.type_mask)
-        if t == "SET_POSITION_TARGET_LOCAL_NED":
-            if msg.coordinate_frame != M.MAV_FRAME_LOCAL_NED:
-                return None
-            pos = None if mask & IGNORE_POS else np.array([msg.x, msg.y, msg.z])
-        else:
-            frame = msg.coordinate_frame
-            if frame not in (M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-                return None
-            pos = None
-            if not mask & IGNORE_POS:
-                alt = msg.alt + (self.origin.alt_m if frame == M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT else 0.0)
-                pos = geodetic_to_ned(self.origin, msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt)
-        vel = None if mask & IGNORE_VEL else (msg.vx, msg.vy, msg.vz)
-        acc = None if mask & IGNORE_ACC else (msg.afx, msg.afy, msg.afz)
-        vals = [x for x in (pos, vel, acc) if x is not None]
-        if not vals or not all(math.isfinite(v) for x in vals for v in x):
-            return None
-        return Setpoint(msg.time_boot_ms / 1000.0, pos, None if vel is None else np.array(vel), None if acc is None else np.array(acc))
-
-    def _ack(self, cmd: int, result: int, src: tuple[int, int], time_s: float) -> None:
-        self._send(self.mav.command_ack_encode(cmd, result, 0, 0, src[0], src[1]), time_s)
-
-    def _command(self, msg, time_s: float, src: tuple[int, int], addr) -> None:
-        cmd = msg.command
-        if cmd == M.MAV_CMD_DO_SET_MODE:
-            custom = self.d.custom_mode_of_command(msg.param2, msg.param3)
-            self._set_mode(int(msg.param1), custom, time_s, src, addr, ack=cmd)
-            return
-        if cmd in (M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
-            what = int(msg.param1) if cmd == M.MAV_CMD_REQUEST_MESSAGE else M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-            self._ack(cmd, M.MAV_RESULT_ACCEPTED if what in (M.MAVLINK_MSG_ID_HEARTBEAT, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
-                      else M.MAV_RESULT_UNSUPPORTED, src, time_s)
-            if what == M.MAVLINK_MSG_ID_HEARTBEAT:
-                self.heartbeat(time_s)
-            elif what == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-                self._send(self.mav.autopilot_version_encode(self.d.capabilities, self.d.version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
-                                                             0, 0, self.sysid), time_s)
-            return
-        if cmd not in (M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_SET_MESSAGE_INTERVAL):
-            self._ack(cmd, M.MAV_RESULT_UNSUPPORTED, src, time_s)  # whoever asks: nothing else is implemented
-            return
-        if src != self.controller:
-            why = "not the controller" if self.controller is not None else "no controller yet"
-            self._refuse("command from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
-            self._ack(cmd, M.MAV_RESULT_DENIED, src, time_s)
-            return
-        if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
-            self._ack(cmd, self._set_interval(msg.param1, msg.param2), src, time_s)
-            return
-        result = M.MAV_RESULT_ACCEPTED
-        if msg.param1 == 1:
-            self.armed = True
-        elif msg.param1 == 0 and time_s <= 0:
-            self.armed = False
-        else:
-            result = M.MAV_RESULT_DENIED  # a flying fixed-wing does not stop its motor on request
-        self._ack(cmd, result, src, time_s)
-        if result == M.MAV_RESULT_ACCEPTED:
-            self.heartbeat(time_s)
-
-    def _set_interval(self, msg_id: float, interval_us: float) -> int:
-        """MAV_CMD_SET_MESSAGE_INTERVAL (the controller's): the interval of one telemetry stream
-        on this socket's link, in microseconds: -1 off, 0 the default, or at least the default
-        period (a stream is sent on its default schedule, so no faster; DENIED). The outlet's
-        streams (ground station, .tlog) do not change. Returns the MAV_RESULT."""
-        name = self.stream_by_id.get(msg_id)
-        if name is None:
-            return M.MAV_RESULT_UNSUPPORTED
-        if interval_us == -1:
-            self.link_periods_s[name] = None
-        elif interval_us == 0:
-            self.link_periods_s[name] = self.periods_s[name]
-        elif math.isfinite(interval_us) and interval_us * 1e-6 >= self.periods_s[name] - 1e-9:
-            self.link_periods_s[name] = interval_us * 1e-6
-        else:
-            return M.MAV_RESULT_DENIED
-        return M.MAV_RESULT_ACCEPTED
-
-    def _set_mode(self, base: int, custom: int, time_s: float, src: tuple[int, int], addr, ack: int | None) -> None:
-        """A mode change (COMMAND_LONG DO_SET_MODE, acknowledged, or the SET_MODE message)."""
-        result = M.MAV_RESULT_ACCEPTED
-        d = self.d
-        taking = self.controller is None and custom == d.follow and not _is_gcs(*src)
-        if not base & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or custom not in d.modes:
-            result = M.MAV_RESULT_DENIED
-        elif taking and d.stream_before_mode and not self._streaming(src):
-            result = M.MAV_RESULT_DENIED  # PX4: OFFBOARD only once setpoints arrive at >= 2 Hz
-            self._refuse("OFFBOARD before a setpoint stream", src, time_s)
-        elif src == self.controller or taking:
-            if self.controller is None:
-                self.controller, self.controller_addr = src, addr
-                if addr is not None:
-                    self.sock.add_peer(addr, pin=True)
-                self.statustext(time_s, f"controller {src[0]}/{src[1]} took control")
-            if custom != self.mode:
-                self.mode = custom
-                self.statustext(time_s, f"mode {d.mode_name(custom)}")
-                if custom == d.follow:
-                    self._guided_point = None
-            if custom != d.follow:
-                self.queue.clear()
-        elif _is_gcs(*src) and custom == d.loiter and self.on_abort is not None and self.on_abort(time_s):
-            self.statustext(time_s, f"team abort from {src[0]}/{src[1]}: safe action", SEVERITY_WARNING)
-        else:
-            result = M.MAV_RESULT_DENIED
-            why = f"a GCS may only abort ({d.mode_name(d.loiter)})" if _is_gcs(*src) else "not the controller"
-            self._refuse("mode change from another than the controller", src, time_s, f"denied {src[0]}/{src[1]}: {why}")
-        if ack is not None:
-            self._ack(ack, result, src, time_s)
-        if result == M.MAV_RESULT_ACCEPTED:
-            self.heartbeat(time_s)
-
-    def _streaming(self, src: tuple[int, int]) -> bool:
-        """Whether src's setpoints arrive at 2 Hz or more now (its last three within a second,
-        the newest within half a second; wall clock, as PX4 times its offboard signal)."""
-        a = self._stream_wall.get(src, [])
-        return len(a) == 3 and a[-1] - a[0] <= 1.0 and time.time() - a[-1] <= 0.5
-
-    def _param(self, t: str, msg, time_s: float, src: tuple[int, int]) -> None:
-        """The parameter protocol: list and read to anyone; set only by the controller, and only
-        the dialect's settable parameters within their range (the autopilot is retuned at once);
-        every set is answered with the value the parameter has afterwards."""
-        names = list(self.params)
-
-        def value(i):
-            name = names[i]
-            prm, v = self.params[name]
-            kind = prm.kind if prm is not None else M.MAV_PARAM_TYPE_REAL32
-            if kind != M.MAV_PARAM_TYPE_REAL32 and self.d.int_params == "bytewise":  # PX4: the int's bytes in the float
-                v = struct.unpack("<f", struct.pack("<i", int(v)))[0]
-            elif kind != M.MAV_PARAM_TYPE_REAL32:
-                v = float(int(v))  # ArduPilot: the int cast to float
-            self._send(self.mav.param_value_encode(name.encode(), v, kind, len(names), i), time_s)
-
-        if t == "PARAM_REQUEST_LIST":
-            for i in range(len(names)):
-                value(i)
-            return
-        pid = msg.param_id.decode(errors="replace") if isinstance(msg.param_id, bytes) else str(msg.param_id)
-        pid = pid.rstrip("\x00")
-        idx = names.index(pid) if pid in names else (int(msg.param_index) if t == "PARAM_REQUEST_READ" else -1)
-        if not 0 <= idx < len(names):
-            self._refuse("unknown parameter", src, time_s)
-            return
-        if t == "PARAM_SET":
-            self._param_set(names[idx], float(msg.param_value), src, time_s)
-        value(idx)
-
-    def _param_set(self, name: str, raw: float, src: tuple[int, int], time_s: float) -> None:
-        prm = self.params[name][0]
-        if prm is None or prm.settable is None:
-            self._refuse("parameter is read-only", src, time_s, f"{name} is read-only here")
-            return
-        if src != self.controller:
-            self._refuse("parameter set from another than the controller", src, time_s)
-            return
-        v = raw
-        if prm.kind != M.MAV_PARAM_TYPE_REAL32 and self.d.int_params == "bytewise":
-            v = float(struct.unpack("<i", struct.pack("<f", raw))[0])
-        lo, hi = (float(self.params[b][1]) if isinstance(b, str) else b for b in prm.settable)  # a bound may be another parameter
-        if not (math.isfinite(v) and lo <= v <= hi):
-            self._refuse("parameter out of range", src, time_s, f"{name} = {v:g} is outside [{lo:g}, {hi:g}]")
-            return
-        self.params[name] = (prm, v)
-        self.stats.params_set[name] = self.stats.params_set.get(name, 0) + 1
-        if self.lockstep:  # a PARAM_SET carries no time: it rides on the setpoint after it, so the flight replays exactly
-            self._pending_settings[prm.field] = v
-        else:
-            self.carrier.tune(**{prm.field: v})
-
-    # --- handing setpoints to the carrier
-    def apply_due(self, time_s: float, tolerance_s: float) -> None:
-        """Give the carrier the newest queued setpoint whose time has come (time <= now + tol,
-        and past any impairment's latency)."""
-        if not self.queue:
-            return
-        last = self.applied_time_s if self.applied_time_s is not None else -math.inf
-        last = max(last, time_s - SETPOINT_STALE_S)
-        due = [e for e in self.queue if last < e[0].time_s <= time_s + tolerance_s and e[1] <= time_s + 1e-9]
-        if not due:
-            if self.queue and self.queue[0][0].time_s <= last:
-                self.queue = [e for e in self.queue if e[0].time_s > last]  # older than what flies: stale
-            return
-        sp = max(due, key=lambda e: e[0].time_s)[0]
-        self.queue = [e for e in self.queue if e[0].time_s > sp.time_s]
-        self.carrier.set_setpoint(sp)
-        self.applied_time_s = sp.time_s
-        self.stats.setpoints_applied += 1
-        if self.stats.first_setpoint_s is None:
-            self.stats.first_setpoint_s = time_s
-        self.stats.last_setpoint_s = time_s
-
-    def has_setpoint_for(self, ms: int) -> bool:
-        return self.latest_ms >= ms
-
-    @property
-    def ready(self) -> bool:
-        """Armed, in OFFBOARD and holding the first setpoint: ready to start the clock."""
-        return self.armed and self.mode == self.d.follow and self.latest_ms >= 0
-
-
-class LoadPublisher:
-    """The load's pose for ground stations: a MAV_TYPE_GENERIC vehicle, system id 100."""
-
-    def __init__(self, origin: GeodeticOrigin, outlet: Outlet, key: bytes | None = None):
-        self.origin, self.outlet = origin, outlet
-        self.mav = new_parser(LOAD_SYSID, 1)
-        if key is not None:
-            sign_outgoing(self.mav, key, carrier_link_id(LOAD_SYSID))
-        self._next_hb = 0.0
-        self._next_pos = 0.0
-
-    @property
-    def next_s(self) -> float:
-        """When the next message is due (the caller skips computing the pose before then)."""
-        return min(self._next_hb, self._next_pos)
-
-    def publish(self, time_s: float, pos_ned_m, vel_ned_mps, rpy_rad, pos_err_m: float, att_err_deg: float) -> None:
-        """The load's pose (m, m/s, rad; NED) and its errors from the held pose (m, deg), as
-        GLOBAL_POSITION_INT, ATTITUDE and NAMED_VALUE_FLOAT POS_ERR / ATT_ERR at 10 Hz."""
-        ms = int(round(time_s * 1000))
-        out = []
-        if time_s + 1e-9 >= self._next_hb:
-            self._next_hb = max(self._next_hb + 1.0, time_s)
-            out.append(self.mav.heartbeat_encode(M.MAV_TYPE_GENERIC, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE))
-        if time_s + 1e-9 >= self._next_pos:
-            self._next_pos = max(self._next_pos + 0.1, time_s)
-            lat, lon, alt = ned_to_geodetic(self.origin, np.asarray(pos_ned_m))
-            v = vel_ned_mps
-            out.append(self.mav.global_position_int_encode(ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), int(round(float(alt) * 1000)),
-                                                           int(round(-pos_ned_m[2] * 1000)), int(round(v[0] * 100)), int(round(v[1] * 100)),
-                                                           int(round(v[2] * 100)), int(round(math.degrees(rpy_rad[2]) * 100)) % 36000))
-            out.append(self.mav.attitude_encode(ms, *rpy_rad, 0.0, 0.0, 0.0))
-            out.append(self.mav.named_value_float_encode(ms, b"POS_ERR", float(pos_err_m)))
-            out.append(self.mav.named_value_float_encode(ms, b"ATT_ERR", float(att_err_deg)))
-        for msg in out:
-            self.outlet.copy(time_s, pack_next(self.mav, msg))
-
-
-class LoadNode:
-    """The load's own sensor node on its own radio link: system LOAD_SYSID, component 2, sending
-    its estimated pose to the team's controller (the streamer) once it has heard the
-    controller's heartbeat, signed with the team key where the controller's is. Each output is
-    one datagram of LOCAL_POSITION_NED and ATTITUDE_QUATERNION with the time it is valid for in
-    time_boot_ms (the link's loss takes or leaves the pair together); the angular rates are the
-    quaternion message's (NED, not body: rollspeed, pitchspeed, yawspeed carry x, y, z)."""
-
-    COMPID = 2
-
-    def __init__(self, sock: UdpSocket, key: bytes | None = None, impairment: LinkImpairment | None = None):
-        self.sock, self.impairment = sock, impairment
-        self.mav = new_parser(LOAD_SYSID, self.COMPID)
-        if key is not None:
-            sign_outgoing(self.mav, key, carrier_link_id(LOAD_SYSID) + 1)
-        self.verifier = Verifier(key)
-        self.parser = new_parser()
-        self.sent = self.dropped = self.refused = 0
-
-    def poll(self) -> None:
-        """Learn the controller's address from its (signed) heartbeat; anything else is ignored."""
-        for data, addr, _ in self.sock.recv_all():
-            for msg in parse_datagram(self.parser, data):
-                if msg.get_type() != "HEARTBEAT" or msg.get_srcSystem() != STREAMER_SYSID:
-                    continue
-                if self.verifier.check(msg.get_msgbuf(), msg.get_srcSystem(), msg.get_srcComponent()) is not None:
-                    self.refused += 1
-                    continue
-                self.sock.add_peer(addr, pin=True)
-
-    def send(self, time_s: float, valid_s: float, pos_ned_m, vel_ned_mps, quat_wxyz, omega_ned_rps) -> None:
-        """One output, valid at valid_s, on the link at time_s (s, the flight's clock; SI, NED)."""
-        self.poll()
-        ms = int(round(valid_s * 1000))
-        p, v, q, w = (np.asarray(a, float) for a in (pos_ned_m, vel_ned_mps, quat_wxyz, omega_ned_rps))
-        pkt = (pack_next(self.mav, self.mav.local_position_ned_encode(ms, *map(float, p), *map(float, v)))
-               + pack_next(self.mav, self.mav.attitude_quaternion_encode(ms, *map(float, q), *map(float, w))))
-        if self.impairment is not None and not self.impairment.started:
-            self.impairment.start(time_s)
-        if self.impairment is not None and not self.impairment.passes(time_s, pkt):
-            self.dropped += 1
-            return
-        self.sock.send(pkt)
-        self.sent += 1
