@@ -40,7 +40,8 @@ from _args import mission_name  # noqa: E402
 
 from nonstop_mav.flight.fly import FlyOptions, fly  # noqa: E402
 from nonstop_mav.mission import parse_mission  # noqa: E402
-from nonstop_mav.planner.route import plan_mission, route_margins  # noqa: E402
+from nonstop_mav.planner.route import route_margins  # noqa: E402
+from nonstop_mav.planner.route_planning import plan_mission  # noqa: E402
 from nonstop_mav.plots import plot_route_3d, plot_route_margins  # noqa: E402
 from nonstop_mav.sim.metrics import load_errors  # noqa: E402
 

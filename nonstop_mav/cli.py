@@ -34,7 +34,8 @@ from .mavlink.streamer import StreamerConfig
 from .mission import WORLDS, load_mission, planning_source
 from .planner.advice import search_advice
 from .planner.plan_file import load_plan, save_plan
-from .planner.route import plan_mission, route_margins
+from .planner.route import route_margins
+from .planner.route_planning import plan_mission
 from .planner.report import format_table, summary
 from .plots import plot_orbit_3d, plot_profiles, plot_route_3d, plot_route_margins
 

@@ -26,8 +26,9 @@ from nonstop_mav.mission import parse_mission
 from nonstop_mav.paper.periodic import TWO_PI
 from nonstop_mav.physics.rotations import rotvec_to_R
 from nonstop_mav.planner.plan_file import load_plan, save_plan
-from nonstop_mav.planner.route import Segment, _with_nodes, check_transition, plan_mission, smoothstep
+from nonstop_mav.planner.route_planning import plan_mission
 from nonstop_mav.planner.stiffness import error_wrench, load_stiffness
+from nonstop_mav.planner.transition import Segment, _with_nodes, check_transition, smoothstep
 from nonstop_mav.sim.metrics import load_errors
 
 ROOT = Path(__file__).resolve().parents[1]

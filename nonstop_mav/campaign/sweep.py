@@ -42,7 +42,7 @@ from ..files import atomic_writer
 from ..flight.fly import start_fork_server
 from ..mission import load_mission
 from ..planner.plan_file import save_plan
-from ..planner.route import plan_mission
+from ..planner.route_planning import plan_mission
 from ..plots import plot_sweep
 from .runs import FIGURES, campaign_plan, run_one, warm_worker, write_row
 from .spec import FACTORS, SweepSpec, draw_run, fingerprint, load_spec

@@ -9,7 +9,7 @@ still keeps every limit in that wind.
 Replan. For a new wind the designer plans the hold again on the lines flown (their rest lengths
 cannot change in flight), warm-started from the orbit flown, so that it stays on the same
 family; the team then deforms one into the other exactly as a route's transition does
-(planner/route.py), over the shortest span of half-periods that the transition check certifies
+(planner/transition.py), over the shortest span of half-periods that the transition check certifies
 with the air changing from the old wind to the new one as sigma does, and with that whole
 schedule off by `offset_mps` either way along the change (the estimate's error, and the wind
 not keeping to the schedule). The result is the route flown so far with the transition and
@@ -28,7 +28,8 @@ from .constraints import budgeted_channels, scales
 from .designer import _setup
 from .kinematics import Orbit
 from .plan import Plan, make_plan
-from .route import MAX_ROUTE_S, RoutePlan, Segment, TransitionReport, _load_model, _orbit_segment, _with_nodes, check_transition, leg_mission
+from .route import MAX_ROUTE_S, RoutePlan, _orbit_segment, leg_mission
+from .transition import Segment, TransitionReport, _load_model, _with_nodes, check_transition
 
 TOLERANCE_GRID = 128  # phases per period of the tolerance's grid check
 SPANS_PERIODS = (0.5, 1.0, 1.5, 2.0, 3.0)  # the transitions tried, shortest first
