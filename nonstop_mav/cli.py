@@ -23,8 +23,9 @@ from . import __version__
 from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
-from .flight.fly import FlyOptions, LinkSpec, failsafe_config, flight_dialect, flight_duration_s, fly
+from .flight.fly import FlyOptions, LinkSpec, flight_dialect, flight_duration_s, fly
 from .flight.streamer_process import team_streamer
+from .flight.team import failsafe_config
 from .mavlink.conventions import default_endpoints
 from .mavlink.signing import new_key, read_key, write_key
 from .mavlink.dialects import DIALECTS
@@ -32,7 +33,8 @@ from .mavlink.streamer import StreamerConfig
 from .mission import WORLDS, load_mission
 from .planner.advice import search_advice
 from .planner.plan_file import plan_for, save_plan
-from .planner.route import plan_mission, route_margins
+from .planner.route import route_margins
+from .planner.route_planning import plan_mission
 from .planner.report import format_table, summary
 from .plots import plot_orbit_3d, plot_profiles, plot_route_3d, plot_route_margins
 
