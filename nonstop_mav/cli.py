@@ -297,12 +297,14 @@ def format_flight(s: dict) -> str:
     if "sim_time_s" not in s:  # nothing flew
         return f"flight {s['mission']}: {s['status']}; {s['carriers']} carriers; wrote {', '.join(s['files'].values())}"
     p, a = s["load_position_error_m"], s["load_attitude_error_deg"]
+    after = ("after the first period" if s["figures_from_s"] > 0 else
+             "over the whole flight (shorter than one period: the settling is in)")
     lines = [
         f"flight {s['mission']}: {s['status']}; {s['carriers']} {s['carrier_model']} carriers, {s['clock']}, signing {s['signing']}",
         *(f"  {r}" for r in s["status_reasons"]),
         f"  {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s ({s['real_time_factor']:.1f}x real time)",
-        f"  load position error after the first period: max {p['max']:.3f} m, rms {p['rms']:.3f} m",
-        f"  load attitude error after the first period: max {a['max']:.2f} deg, rms {a['rms']:.2f} deg",
+        f"  load position error {after}: max {p['max']:.3f} m, rms {p['rms']:.3f} m",
+        f"  load attitude error {after}: max {a['max']:.2f} deg, rms {a['rms']:.2f} deg",
         f"  airspeed {s['airspeed_mps']['min']:.2f} - {s['airspeed_mps']['max']:.2f} m/s, bank max {s['bank_deg_max']:.1f} deg, "
         f"tension {s['tension_n']['min']:.2f} - {s['tension_n']['max']:.2f} N, slack events {s['slack_events']}",
         f"  setpoints received {s['setpoints_received']}, rate {s['setpoint_rate_hz']['min']:.2f} - {s['setpoint_rate_hz']['max']:.2f} Hz"

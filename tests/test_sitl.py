@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from harness import cli_mission, free_ports, ideal_mission, plan_file
 from pymavlink import mavutil
 
@@ -319,11 +320,15 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_logs(n5_plan, tmp_path):
     assert not (tmp_path / "out" / ".flight.tlog.part").exists()
 
 
-def test_cli_fly_json(tmp_path):
+def test_cli_fly_json(tmp_path, n5_ideal_plan):
+    """`fly --json --quiet`: one JSON object on stdout and not a line on stderr (the start's and
+    the streamer's lines were printed under --quiet)."""
     mf = cli_mission(tmp_path)
-    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "10", "--gcs", "off",
-                        "--json", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(plan_file(tmp_path, n5_ideal_plan)), "--lockstep",
+                        "--duration", "10", "--gcs", "off", "--json", "--quiet", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr
+    assert r.stderr == ""
     s = json.loads(r.stdout)
     for k in ("status", "carriers", "sim_time_s", "wall_time_s", "real_time_factor", "load_position_error_m", "load_attitude_error_deg",
               "airspeed_mps", "bank_deg_max", "tension_n", "slack_events", "setpoints_received", "setpoint_rate_hz", "link_losses"):
@@ -346,6 +351,26 @@ def test_stream_to_vehicles_that_are_not_there_says_so_while_it_waits_and_ends_n
     assert err[-1].startswith("nonstop-mav: no heartbeat from udpout:127.0.0.1:") and err[-1].endswith("within 6 s")
     assert json.loads(r.stdout)["status"] == err[-1][len("nonstop-mav: "):]
     assert 6.0 <= waited < 60.0  # --wait is the wait
+
+
+def test_a_lost_load_is_exit_3_saying_when_and_a_short_flights_figures_say_they_are_the_whole_flight(tmp_path, n5_ideal_plan):
+    """A safety envelope of 1 mm and 0.02 deg, which the load leaves while the team settles: lost,
+    exit 3, the reason saying when (in the first period, which the figures leave out) and the
+    whole flight's worst; the 3 s flight, shorter than its 19.7 s period, labels its figures as the
+    whole flight's (they read "after the first period" and a lost run's row disagreed with its reason)."""
+    mf = cli_mission(tmp_path)
+    d = yaml.safe_load(mf.read_text())
+    d["flight"]["safety"] = {"load_position_error_max_m": 0.001, "load_attitude_error_max_deg": 0.02}
+    mf.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(plan_file(tmp_path, n5_ideal_plan)), "--lockstep",
+                        "--duration", "3", "--gcs", "off", "--quiet", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=300, cwd=ROOT)
+    out = r.stdout.splitlines()
+    assert r.returncode == 3 and out[0].startswith("flight n5: lost;"), r.stdout + r.stderr
+    why = out[1].strip()
+    assert why.startswith("the load left its safety envelope at t = ") and "(in the first period, which the flight's figures leave out)" in why
+    assert "at worst (flight.safety: 0.001 m, 0.02 deg)" in why
+    assert any(x.strip().startswith("load attitude error over the whole flight (shorter than one period") for x in out), out
 
 
 def test_a_team_of_sixteen_plans_and_flies(tmp_path):

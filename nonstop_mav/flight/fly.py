@@ -268,7 +268,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                          speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
                          plan=flown, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
                          link_down=dict(opts.link_down),
-                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say)
+                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say, progress=opts.progress)
     if opts.free_ports:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 

@@ -87,10 +87,11 @@ class MavlinkFleet:
                  impairment: Callable[[int], LinkImpairment] | None = None, params: dict[str, float] | None = None,
                  dialect: Dialect = GENERIC,
                  link_down: dict[int, float | tuple[float, float]] | None = None, connect_timeout_s: float = 60.0,
-                 controller_alive: Callable[[], bool] = lambda: True, say=None):
+                 controller_alive: Callable[[], bool] = lambda: True, say=None, progress: bool = True):
         self.lockstep, self.speedup, self.rate_hz = lockstep, speedup, rate_hz
         self.connect_timeout_s, self.controller_alive = connect_timeout_s, controller_alive
         self.say = say or (lambda s: None)
+        self.progress = progress  # the start's line (events are said whatever it is)
         self.socks: list[UdpSocket] = []
         self.gcs = None
         try:
@@ -140,8 +141,9 @@ class MavlinkFleet:
             if b.impairment is not None:
                 b.impairment.start(time_s)
         d = self.bridges[0].d
-        self.say(f"fly: {self.n} carriers armed in {d.mode_name(d.follow)}; flying "
-                 f"{'in lockstep' if self.lockstep else f'at {self.speedup:g}x real time'}")
+        if self.progress:
+            self.say(f"fly: {self.n} carriers armed in {d.mode_name(d.follow)}; flying "
+                     f"{'in lockstep' if self.lockstep else f'at {self.speedup:g}x real time'}")
         self.wall_start = time.perf_counter()
         return states
 

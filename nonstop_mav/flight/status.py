@@ -52,9 +52,13 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
     safe = m.flight.safety
     ref = plan.orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m
     pe, ae = load_errors(flog, ref, plan.orbit.R_ned_from_frd)
-    if pe.max() > safe.load_position_error_max_m or ae.max() > safe.load_attitude_error_max_deg:
-        return "lost", [f"the load left its safety envelope: {pe.max():.2f} m and {ae.max():.1f} deg "
-                        f"(flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"]
+    out = (pe > safe.load_position_error_max_m) | (ae > safe.load_attitude_error_max_deg)
+    if np.any(out):
+        # when, and the whole flight's worst: a flight's figures leave its first period out, its envelope does not
+        t_out = float(flog.time_s[np.argmax(out)])
+        when = " (in the first period, which the flight's figures leave out)" if t_out < plan.targets.period_s else ""
+        return "lost", [f"the load left its safety envelope at t = {t_out:.1f} s{when}: {pe.max():.2f} m and {ae.max():.1f} deg "
+                        f"at worst (flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"]
     reasons = []
     ac = m.aircraft
     ex = plan.report.extremes
@@ -182,6 +186,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "sim_time_s": met["sim_time_s"],
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),
+        # the figures below are from this time on: the first period, or the whole flight if it is shorter
+        "figures_from_s": orbit.period_s if flog.time_s[-1] >= orbit.period_s else 0.0,
         "load_position_error_m": met["load_position_error_m"],
         "load_attitude_error_deg": met["load_attitude_error_deg"],
         "whole_flight": {"load_position_error_m": whole["load_position_error_m"], "load_attitude_error_deg": whole["load_attitude_error_deg"]},
