@@ -167,6 +167,21 @@ def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_
         matched += 1
     print(f"{matched} reported positions matched; estimate off the truth by {np.mean(est_err):.4f} m on average")
     assert matched > 150 and np.mean(est_err) > 0.004  # the truth was not what was sent: 197 matched, 0.0096 m off
+    # The load (system 100) as its own node measures it (RTK, 0.02 m vertical, 0.2 deg), stamped
+    # with the time its measurement is valid for: what a ground station sees is not the truth.
+    log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
+    dz, droll = [], []
+    while (m := log.recv_match(type=["GLOBAL_POSITION_INT", "ATTITUDE"])) is not None:
+        r = rows.get(round(m.time_boot_ms / 1000.0, 3))
+        if m.get_srcSystem() != 100 or r is None:
+            continue
+        if m.get_type() == "GLOBAL_POSITION_INT":
+            dz.append(-m.relative_alt / 1000.0 - float(r["load_d_m"]))
+        else:
+            droll.append(np.degrees(m.roll) - float(r["load_roll_deg"]))
+    print(f"load: {len(dz)} positions, {len(droll)} attitudes; off the truth by {np.std(dz):.4f} m (down), {np.std(droll):.3f} deg (roll)")
+    assert len(dz) > 150 and len(droll) > 150
+    assert 0.013 < np.std(dz) < 0.03 and 0.13 < np.std(droll) < 0.3  # the node's 0.02 m and 0.2 deg: measured 0.0191 m, 0.189 deg
 
 
 def test_the_paper_mission_flies_over_mavlink_with_ideal_carriers(tmp_path):

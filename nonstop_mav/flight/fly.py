@@ -55,7 +55,7 @@ from ..sim.loop import Progress, planned_start, simulate
 from .host import FlightAborted, MavlinkFleet, bind_ports
 from .status import _summary, load_reference
 from .streamer_process import run_streamer_process
-from .team import World, failsafe_config, load_node_observer, load_observer, team_carriers, team_load_sim
+from .team import World, failsafe_config, load_node_observer, team_carriers, team_load_sim
 
 
 STREAMER_SILENT_S = 1.5
@@ -291,9 +291,8 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     fleet.controller_alive = proc.is_alive
     load_sim = team_load_sim(m, orbit, fleet.dt_s, w, wind, seed, duration)
     watch = StreamerWatch(proc, fleet, say)
-    observers = [load_observer(LoadPublisher(m.origin, fleet.outlet, key), plan), watch]
-    if node is not None:
-        observers.append(load_node_observer(LoadSensor(m.load_sensors, seed), node, opts.load_link_down))
+    observers = [load_node_observer(plan, LoadSensor(m.load_sensors, seed), LoadPublisher(m.origin, fleet.outlet, key), node,
+                                    opts.load_link_down), watch]
     if opts.progress:
         observers.append(Progress(orbit, m.aircraft.airspeed_min_mps, say=say,
                                   goal=None if plan.route is None else (lambda t: plan.load_goal_ned_m(np.array([t]))[0])))

@@ -110,32 +110,24 @@ def sample_load(sensor: LoadSensor, rec: StepRecord) -> None:
         sensor.sample(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R, R @ ld.omega_frd_rps)
 
 
-def load_node_observer(sensor: LoadSensor, node: LoadNode, down: tuple[float, float] | None = None):
-    """An observer that gives the load's sensor the true state every step and sends what it
-    delivers on the load's link (the sensor keeps its own rate and latency); down: the link
-    is dead in that window (fault injection)."""
-    def observe(rec: StepRecord) -> None:
-        sample_load(sensor, rec)
-        for r in sensor.delivered(rec.time_s):
-            if down is not None and down[0] <= rec.time_s < down[1]:
-                continue
-            node.send(rec.time_s, r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_quat(r.R_ned_from_frd), r.omega_ned_rps)
-    return observe
-
-
-def load_observer(pub: LoadPublisher, plan: Plan):
-    """An observer that publishes the load's pose and its errors from its goal (the held pose,
-    or where the route has it) whenever the publisher is due (the pose is not converted on the
-    steps in between)."""
+def load_node_observer(plan: Plan, sensor: LoadSensor, pub: LoadPublisher, node: LoadNode | None = None,
+                       down: tuple[float, float] | None = None):
+    """The load's own node as an observer: its sensor sampled from the true state every step (at
+    its own rate and latency), what it delivers sent on the team's load link (node; None: no load
+    controller listens) and published to ground stations as the node measured it, with its errors
+    from the load's goal (the held pose, or where the route has it); the truth stays in the
+    flight's log. down: the load link is dead in that window (fault injection)."""
     R_goal = plan.orbit.R_ned_from_frd
 
     def observe(rec: StepRecord) -> None:
-        if rec.time_s + 1e-9 >= pub.next_s:
-            ld = rec.load
-            R = quat_to_R(ld.quat_wxyz)
-            goal = plan.load_goal_ned_m(np.array([rec.time_s]))[0]
-            pub.publish(rec.time_s, ld.pos_ned_m, ld.vel_ned_mps, R_to_euler(R),
-                        float(np.linalg.norm(ld.pos_ned_m - goal)), rotation_angle_deg(R, R_goal))
+        sample_load(sensor, rec)
+        for r in sensor.delivered(rec.time_s):
+            if node is not None and not (down is not None and down[0] <= rec.time_s < down[1]):
+                node.send(rec.time_s, r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_quat(r.R_ned_from_frd), r.omega_ned_rps)
+            if r.valid_s + 1e-9 >= pub.next_s:
+                goal = plan.load_goal_ned_m(np.array([r.valid_s]))[0]
+                pub.publish(r.valid_s, r.pos_ned_m, r.vel_ned_mps, R_to_euler(r.R_ned_from_frd),
+                            float(np.linalg.norm(r.pos_ned_m - goal)), rotation_angle_deg(r.R_ned_from_frd, R_goal))
     return observe
 
 
