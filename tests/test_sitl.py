@@ -388,6 +388,36 @@ def test_a_lost_load_is_exit_3_saying_when_and_a_short_flights_figures_say_they_
     assert any(x.strip().startswith("load attitude error over the whole flight (shorter than one period") for x in out), out
 
 
+def test_a_second_flight_on_the_machine_flies_on_free_ports_and_a_named_port_stays_the_missions(tmp_path, n5_ideal_plan):
+    """The default ports held by another flight (here one of them by this test): `fly` says so and
+    flies on free ports, named in its summary (it was refused: `cannot listen on 127.0.0.1:14601`);
+    a port the mission names is the mission's, and taken it is refused in one line."""
+    pf = plan_file(tmp_path, n5_ideal_plan)
+    held = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        try:
+            held.bind(("127.0.0.1", 14603))
+        except OSError:
+            pass  # held by another flight already: the same case
+        r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", "missions/n5.yaml", "--world", "ideal", "--plan", str(pf),
+                            "--lockstep", "--duration", "2", "--gcs", "off", "--json", "--out", str(tmp_path / "out")],
+                           capture_output=True, text=True, timeout=300, cwd=ROOT)
+        assert r.returncode == 0, r.stderr
+        assert "warning: the default carrier ports 14601-14605 are taken" in r.stderr
+        eps = json.loads(r.stdout)["carrier_endpoints"]
+        assert len(eps) == 5 and not {int(e.rsplit(":", 1)[1]) for e in eps} & set(range(14601, 14606))
+        mf = cli_mission(tmp_path)
+        d = yaml.safe_load(mf.read_text())
+        d["flight"]["carriers"][2] = "udpout:127.0.0.1:14603"  # held, by this test or another flight
+        mf.write_text(yaml.safe_dump(d))
+        r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(pf), "--lockstep", "--duration", "2",
+                            "--gcs", "off", "--out", str(tmp_path / "out2")], capture_output=True, text=True, timeout=300, cwd=ROOT)
+        assert r.returncode == 2 and "flight.carriers[2]: cannot listen on 127.0.0.1:14603" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
+    finally:
+        held.close()
+
+
 def test_a_team_of_sixteen_plans_and_flies(tmp_path):
     """The issue's 16-carrier ring (it used to arm and then never advance): planned flyable
     inside the tracking budget, flown in lockstep over MAVLink, every carrier streamed to,

@@ -52,7 +52,7 @@ from ..plots import plot_flight
 from ..sim.load import StepRecord
 from ..sim.log import FlightLog, write_csv
 from ..sim.loop import Progress, planned_start, simulate
-from .host import FlightAborted, MavlinkFleet, bind_ports
+from .host import FlightAborted, MavlinkFleet, bind_ports, ports_taken
 from .status import _summary, load_reference
 from .streamer_process import run_streamer_process
 from .team import World, failsafe_config, load_node_observer, team_carriers, team_load_sim
@@ -234,13 +234,20 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
     n = orbit.n
     duration = flight_duration_s(plan, opts.duration_s)
     rate = m.flight.setpoint_rate_hz
-    if opts.free_ports:
-        ports = [0] * n  # bound by the fleet below; the streamer is told the ports it got
-    else:
+    free = opts.free_ports
+    if not free:
         endpoints = list(opts.endpoints or m.flight.carriers or default_endpoints(n))
         if len(endpoints) != n:
             raise InputError(f"flight.carriers: {len(endpoints)} endpoints for {n} carriers")
         ports = bind_ports(endpoints)
+        taken = [] if opts.endpoints or m.flight.carriers else ports_taken(ports)
+        if taken:  # the default ports, held by another flight on this machine: fly on free ones (ports a mission names stay its own)
+            free = True
+            say(f"nonstop-mav: warning: the default carrier ports {ports[0]}-{ports[-1]} are taken (another flight on this "
+                f"machine?): the carriers listen on free ports, in the summary's carrier_endpoints; both flights' telemetry "
+                f"goes to the same ground station port unless --gcs says otherwise")
+    if free:
+        ports = [0] * n  # bound by the fleet below; the streamer is told the ports it got
     gcs_spec = m.flight.gcs if opts.gcs == "mission" else opts.gcs
     w = opts.world
     wind = np.asarray(w.wind_ned_mps if w.wind_ned_mps is not None else m.wind_ned_mps, float)
@@ -269,7 +276,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
                          plan=flown, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
                          link_down=dict(opts.link_down),
                          connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say, progress=opts.progress)
-    if opts.free_ports:
+    if free:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 
     node = node_sock = None
@@ -343,6 +350,7 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
         summary["wind_replan"] = {"replans": ww.get("replans", []), "refused": ww.get("refused", []), "segments": segs,
                                   "estimates": ww.get("estimates", [])}
     summary["dialect"] = dialect  # the flight stack the carriers spoke and flew
+    summary["carrier_endpoints"] = endpoints  # where the carriers listened (a `stream` joins them there)
     summary["lockstep_waits_given_up"] = fleet.stall_events  # which carrier lockstep stopped waiting for, when
     ac = m.aircraft
     if opts.products:

@@ -57,6 +57,17 @@ def bind_ports(endpoints: list[str]) -> list[int]:
     return ports
 
 
+def ports_taken(ports: list[int]) -> list[int]:
+    """Those of `ports` another process listens on (UDP, 127.0.0.1) at this moment."""
+    taken = []
+    for port in ports:
+        try:
+            UdpSocket(bind=("127.0.0.1", port)).close()
+        except OSError:
+            taken.append(port)
+    return taken
+
+
 def gcs_socket(gcs: str | None, source: str = "--gcs") -> UdpSocket | None:
     """The ground-station link (telemetry out to udpout:HOST:PORT), or None; errors name `source`."""
     if gcs is None:
