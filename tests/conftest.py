@@ -20,6 +20,7 @@ keeps the files' order.
 
 import nonstop_mav  # noqa: F401 - first: it pins numpy's and OpenBLAS's CPU kernels before numpy loads
 
+import fcntl
 from pathlib import Path
 
 import pytest
@@ -28,6 +29,7 @@ from harness import ideal_mission
 
 from nonstop_mav.mission import load_mission
 from nonstop_mav.planner.plan import make_plan
+from nonstop_mav.planner.plan_file import load_plan, save_plan
 
 N5_FILE = Path(__file__).resolve().parents[1] / "missions" / "n5.yaml"
 
@@ -107,21 +109,38 @@ def sandbox(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
+def shared_plan(name: str, make, tmp_path_factory, worker_id: str):
+    """make() once for the whole run: the first pytest-xdist worker to ask plans and writes the
+    plan file where every worker's temporary directories are, the others read it back (a plan
+    file reads back bit for bit; the designer's wall time is the one thing it does not keep)."""
+    if worker_id == "master":  # not distributed
+        return make()
+    root = tmp_path_factory.getbasetemp().parent
+    path = root / f"{name}.plan.json"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.exists():
+            return load_plan(path)
+        plan = make()
+        save_plan(plan, path)
+        return plan
+
+
 @pytest.fixture(scope="session")
-def n5_ideal_plan():
+def n5_ideal_plan(tmp_path_factory, worker_id):
     """missions/n5.yaml planned once in the laboratory world for every module that flies or checks
     it (a plan is immutable and make_plan deterministic: test_design re-plans and compares bits)."""
-    return make_plan(ideal_mission(N5_FILE))
+    return shared_plan("n5-ideal", lambda: make_plan(ideal_mission(N5_FILE)), tmp_path_factory, worker_id)
 
 
 @pytest.fixture(scope="session")
-def n10_ideal_plan():
+def n10_ideal_plan(tmp_path_factory, worker_id):
     """missions/n10.yaml planned once in the laboratory world."""
-    return make_plan(ideal_mission(N5_FILE.with_name("n10.yaml")))
+    return shared_plan("n10-ideal", lambda: make_plan(ideal_mission(N5_FILE.with_name("n10.yaml"))), tmp_path_factory, worker_id)
 
 
 @pytest.fixture(scope="session")
-def n5_realistic_plan():
+def n5_realistic_plan(tmp_path_factory, worker_id):
     """missions/n5.yaml as shipped (the realistic world, lines solved by the designer), planned
-    once for the session."""
-    return make_plan(load_mission(N5_FILE))
+    once for the run."""
+    return shared_plan("n5-realistic", lambda: make_plan(load_mission(N5_FILE)), tmp_path_factory, worker_id)

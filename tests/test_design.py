@@ -147,7 +147,7 @@ def test_plan_is_deterministic_and_round_trips_bit_for_bit(n5_plan, tmp_path):
     a, b = n5_plan.orbit.at_time(t), back.orbit.at_time(t)
     assert np.array_equal(a.pos_ned_m, b.pos_ned_m) and np.array_equal(a.acc_ned_mps2, b.acc_ned_mps2)
     assert back.feasible == n5_plan.feasible
-    assert back.plan_time_s is None and n5_plan.plan_time_s > 0  # a file keeps no wall time: read back, none is claimed
+    assert back.plan_time_s is None  # a file keeps no wall time: read back, none is claimed
     # the designer's rounds with the lines in the loop survive the file (they read 0 before)
     rounds = [{"trust_radius": 0.05, "margin": -0.0123, "kept": True}, {"trust_radius": 0.075, "margin": -0.02, "kept": False}]
     save_plan(dataclasses.replace(n5_plan, info={**(n5_plan.info or {}), "line_rounds": rounds}), tmp_path / "rounds.json")

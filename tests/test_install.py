@@ -65,13 +65,14 @@ def test_plan_and_fly_from_another_directory(installed, tmp_path):
     d["flight"]["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(5)]
     (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
     exe = str(installed / "bin" / "nonstop-mav")
-    r = subprocess.run([exe, "plan", "m.yaml", "--json", "--out", "planned"], capture_output=True, text=True, timeout=300, cwd=tmp_path,
-                       env=ENV)
+    # the laboratory world: what is installed is the question here, not the realistic world's planning (8 s against 25 s)
+    r = subprocess.run([exe, "plan", "m.yaml", "--world", "ideal", "--json", "--out", "planned"], capture_output=True, text=True,
+                       timeout=300, cwd=tmp_path, env=ENV)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["feasible"] is True
-    # the plan just made, from its file: fly does not plan the realistic n5 (lines solved) again
-    r = subprocess.run([exe, "fly", "m.yaml", "--plan", "planned/plan.json", "--lockstep", "--duration", "3", "--gcs", "off", "--quiet",
-                        "--json"], capture_output=True, text=True, timeout=300, cwd=tmp_path, env=ENV)
+    # the plan just made, from its file
+    r = subprocess.run([exe, "fly", "m.yaml", "--world", "ideal", "--plan", "planned/plan.json", "--lockstep", "--duration", "3", "--gcs",
+                        "off", "--quiet", "--json"], capture_output=True, text=True, timeout=300, cwd=tmp_path, env=ENV)
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["status"] == "ok" and s["carrier_model"] == "jsbsim" and s["sim_time_s"] >= 3.0 - 0.02

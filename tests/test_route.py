@@ -178,21 +178,34 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
 LOOP_M, LOOP_DEG = 0.037, 0.77
 
 
+def mavlink_route():
+    """The route the MAVLink flights carry (160 m, transitions of one period and more)."""
+    return short_route(accel_max_mps2=0.3, transition_periods_min=1,
+                       legs=[{"hold_periods": 1}, {"move_by_ned_m": [160, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
+
+
+@pytest.fixture(scope="module")
+def mavlink_route_plan(tmp_path_factory):
+    """mavlink_route() planned once, as a plan file for both loops' flights."""
+    path = tmp_path_factory.mktemp("route") / "plan.json"
+    save_plan(plan_mission(parse_mission(mavlink_route())), path)
+    return path
+
+
 @pytest.mark.parametrize("loop", ["off", "on"])
-def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop):
-    """The whole chain: plan, plan file, streamer process, bridges, JSBSim X8s, the load carried
+def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop, mavlink_route_plan):
+    """The whole chain: plan file, streamer process, bridges, JSBSim X8s, the load carried
     (160 m, transitions of one period and more: about the shortest route with every kind of
     segment that the transition check certifies); open loop, and with the team's load controller
     fed by the load's GNSS/INS over its own link, learning on the route's phase."""
-    src = short_route(accel_max_mps2=0.3, transition_periods_min=1,
-                      legs=[{"hold_periods": 1}, {"move_by_ned_m": [160, 0, 0], "speed_mps": 3}, {"hold_periods": 1}])
+    src = mavlink_route()
     # free ports, not fixed ones: the two loops' flights may run at once (pytest -n 2)
     src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{p}" for p in free_ports(5)], "gcs": None}
     path = tmp_path / "route.yaml"
     path.write_text(yaml.safe_dump(src))
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--lockstep", "--json", "--out", str(out),
-                        "--load-control", loop], capture_output=True, text=True, timeout=600)
+    p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--plan", str(mavlink_route_plan), "--lockstep", "--json",
+                        "--out", str(out), "--load-control", loop], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     sm = json.loads(p.stdout)
     rt = sm["route"]
