@@ -7,7 +7,8 @@ same worker as every other test of that group, one after another:
 - "wallclock": the flights in real time (or 2-3x) and the campaigns flown by two local Dask
   workers. Their assertions hold what happens to the wall clock (a silent streamer seen within
   2 s, a link lost and regained inside its window, a stream paced at 3x, a new streamer taking
-  over mid-flight, a 10^5-run campaign stopping within 8 s), which holds only while their
+  over mid-flight, a 10^5-run campaign stopping within 8 s, a wind replan ready before its
+  switch), which holds only while their
   processes find a core free. One after another, each has at most one other test beside it, and
   every other test takes at most about one core.
 - the tests sharing an expensive module-scoped fixture (SHARED below): their worker computes it
@@ -59,7 +60,6 @@ FIRST = (  # the longest tests (or groups) outside the wallclock group, longest 
     "test_install.py::test_the_installed_package_is_the_wheels_and_ships_its_models",  # its group 29 s
     "test_load_control.py::test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back",  # 22 s
     "test_design.py::test_plans_are_bit_identical_whatever_the_blas_thread_settings",  # 20 s
-    "test_wind.py::test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink",  # 20 s
     "test_advice.py::test_the_recorded_advice_makes_the_refused_mission_flyable",  # 35 s in all
     "test_links.py::test_after_the_hold_the_team_lowers_the_load_together",  # 20 s
     "test_advice.py::test_the_search_finds_a_line_that_flies_the_stiff_ring",  # its group 18 s

@@ -142,6 +142,7 @@ def test_what_cannot_replan_is_refused_before_anything_is_written(n10_ideal_plan
         flight_dialect(m, FlyOptions(dialect="px4", wind_replan=True))
 
 
+@pytest.mark.xdist_group("wallclock")  # the replan races the lockstep flight in wall time: short of a core it is late (conftest.py)
 def test_the_team_moves_to_a_plan_for_the_new_wind_over_mavlink(n10_ideal_plan, tmp_path):
     """n10 (laboratory world) over MAVLink with JSBSim carriers, lockstep, signing on: the wind
     rises from calm to 3 m/s over 20 s during the hold. The watch replans in flight, the team
