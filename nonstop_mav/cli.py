@@ -24,6 +24,7 @@ from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
 from .flight.fly import FlyOptions, LinkSpec, flight_dialect, flight_duration_s, fly
+from .flight.host import gcs_socket
 from .flight.streamer_process import team_streamer
 from .flight.team import failsafe_config
 from .mavlink.conventions import default_endpoints
@@ -159,6 +160,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.wind_budget) and 1.0 <= args.wind_budget <= 600.0):
         raise InputError(f"--wind-budget: must be a number of seconds in [1, 600], got {args.wind_budget:g}")
     link = _link_spec(args)
+    if args.gcs not in (None, "off"):
+        gcs_socket(args.gcs, "--gcs").close()  # a bad ground-station string fails before planning
     m = load_mission(args.mission)
     signing = args.signing or m.flight.signing
     if signing not in ("auto", "off"):
@@ -169,6 +172,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     out_arg = args.out or str(Path("out") / m.name)
     made = not Path(out_arg).exists()
     out = _out_dir(out_arg)  # before planning: a bad folder fails at once
+    signal.signal(signal.SIGTERM, _on_sigterm)  # a batch system's time limit, from planning on
     with _taken_back_if_empty(out if made else None):
         m, plan = _mission_and_plan(args)
     if not plan.feasible:
@@ -185,8 +189,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
                       out=out, progress=not args.quiet, streamer_log=not args.quiet, signing=args.signing or "mission", link=link,
                       load_control=args.load_control or "mission", dialect=args.dialect or "mission", wind_replan=args.wind_replan,
                       wind_budget_s=args.wind_budget)
-    signal.signal(signal.SIGTERM, _on_sigterm)
-    summary = fly(plan, opts)
+    with _taken_back_if_empty(out if made else None):  # a flight refused before it started leaves no folder
+        summary = fly(plan, opts)
     if _TERMINATED and summary["status"] != "lost":
         summary["status"] = "terminated"
         summary["status_reasons"] = ["terminated (SIGTERM)" if r == "interrupted" else r for r in summary.get("status_reasons", [])]
@@ -263,11 +267,12 @@ def cmd_stream(args: argparse.Namespace) -> int:
     _check_clock_args(args)
     if not (math.isfinite(args.wait) and 1.0 <= args.wait <= 3600.0):
         raise InputError(f"--wait: must be a number of seconds in [1, 3600], got {args.wait:g}")
-    m, plan = _mission_and_plan(args)
-    choice = args.signing or m.flight.signing
+    choice = args.signing or load_mission(args.mission, args.world).flight.signing  # the key before planning
     if choice == "auto":
         raise InputError("--signing: a streamer joins a team: give the team's key file (or 'off')")
     key = None if choice == "off" else read_key(choice)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    m, plan = _mission_and_plan(args)
     endpoints = list(m.flight.carriers or default_endpoints(m.n))
     failsafe = failsafe_config(plan)
     cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
@@ -280,7 +285,7 @@ def cmd_stream(args: argparse.Namespace) -> int:
     except ValueError as e:
         raise InputError(f"flight.carriers: {e}") from None
     if rep.status != "ok":
-        print(f"nonstop-mav: {rep.status}", file=sys.stderr)
+        print(f"nonstop-mav: error: {rep.status}", file=sys.stderr)
     print(json.dumps(json_safe(rep.__dict__)))
     return 0 if rep.status == "ok" else 1
 
@@ -358,6 +363,8 @@ def _promise_lines(pc: dict | None) -> list[str]:
     t, b = pc["tracking"], pc["budget"]
     track = (f"tracking {t['along_cable_m']:.3f}/{b['along_cable_m']:g} m along, {t['across_cable_m']:.3f}/{b['across_cable_m']:g} m "
              f"across, {t['airspeed_mps']:.2f}/{b['airspeed_mps']:g} m/s, +{t['bank_deg']:.1f}/{b['bank_deg']:g} deg bank")
+    if pc["kept"] is None:
+        return [f"  no promise to keep: the plan is not flyable; {track} (flown/budget)"]
     return [f"  plan's promise {'kept' if pc['kept'] else 'BROKEN'}; {track} (flown/budget)"]
 
 

@@ -52,12 +52,21 @@ def test_fly_with_another_missions_plan_is_refused_and_leaves_no_folder(tmp_path
     shapes the lines, the ideal world's has straight ones): each refusal names what differs."""
     pf = plan_file(tmp_path, n5_ideal_plan)
     out = tmp_path / "fly"
-    for args, says in ((["missions/n10.yaml"], "made for another mission than missions/n10.yaml"),
+    for args, says in ((["missions/n10.yaml"], "the plan was made for mission 'n5' (another mission), not missions/n10.yaml; "
+                                               "plan this one (nonstop-mav plan missions/n10.yaml --out DIR)"),
                        (["missions/n5.yaml"], "the plan was made in the ideal world, this flight is in the realistic world; "
-                                              "plan it there (nonstop-mav plan missions/n5.yaml --world realistic)")):
+                                              "fly it with --world ideal, or plan it there (nonstop-mav plan missions/n5.yaml "
+                                              "--world realistic --out DIR)")):
         r = run("fly", *args, "--plan", str(pf), "--out", str(out))
         assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_a_bad_ground_station_is_refused_before_planning_and_leaves_no_folder(tmp_path):
+    r = run("fly", "missions/n5.yaml", "--gcs", "bogus", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        "nonstop-mav: error: --gcs: 'bogus' is not a udpin:HOST:PORT or udpout:HOST:PORT connection string"], r.stderr
+    assert not (tmp_path / "o").exists()
 
 
 def test_sigterm_while_planning_is_one_line_exit_143_and_no_folder(tmp_path):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from harness import cli_mission, free_ports, ideal_mission, plan_file
+from harness import cli_mission, free_ports, ideal_mission, ideal_yaml, plan_file
 from pymavlink import mavutil
 
 from nonstop_mav.carriers.ideal import KinematicCarrier
@@ -363,8 +363,8 @@ def test_stream_to_vehicles_that_are_not_there_says_so_while_it_waits_and_ends_n
     err = r.stderr.strip().splitlines()
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     assert any(x.startswith("streamer: waiting for 5 of 5 carriers (udpout:127.0.0.1:") for x in err), err
-    assert err[-1].startswith("nonstop-mav: no heartbeat from udpout:127.0.0.1:") and err[-1].endswith("within 6 s")
-    assert json.loads(r.stdout)["status"] == err[-1][len("nonstop-mav: "):]
+    assert err[-1].startswith("nonstop-mav: error: no heartbeat from udpout:127.0.0.1:") and err[-1].endswith("within 6 s")
+    assert json.loads(r.stdout)["status"] == err[-1][len("nonstop-mav: error: "):]
     assert 6.0 <= waited < 60.0  # --wait is the wait
 
 
@@ -413,9 +413,25 @@ def test_a_second_flight_on_the_machine_flies_on_free_ports_and_a_named_port_sta
         r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--plan", str(pf), "--lockstep", "--duration", "2",
                             "--gcs", "off", "--out", str(tmp_path / "out2")], capture_output=True, text=True, timeout=300, cwd=ROOT)
         assert r.returncode == 2 and "flight.carriers[2]: cannot listen on 127.0.0.1:14603" in r.stderr, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1
+        assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out2").exists()  # its plan and key taken back
     finally:
         held.close()
+
+
+def test_a_plan_that_is_not_flyable_flown_anyway_promises_nothing_and_is_degraded(tmp_path):
+    """missions/set/ring8-stiff.yaml (refused: its stiff lines break tension_max) flown for 3 s
+    anyway: degraded with the plan's refusal as the reason, exit 1, and no promise said kept (the
+    summary read "plan's promise kept")."""
+    d = ideal_yaml(ROOT / "missions" / "set" / "ring8-stiff.yaml")
+    d.setdefault("flight", {})["carriers"] = [f"udpout:127.0.0.1:{p}" for p in free_ports(8)]
+    mf = tmp_path / "r8.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(mf), "--lockstep", "--duration", "3", "--gcs", "off", "--json",
+                        "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    s = json.loads(r.stdout)
+    assert r.returncode in (1, 3) and s["status"] in ("degraded", "lost"), r.stderr
+    assert any(x.startswith("flown from a plan that is not flyable (tension_max on carrier") for x in s["status_reasons"]), s["status_reasons"]
+    assert s["plan_check"]["kept"] is None and s["plan_check"]["broken"] == []
 
 
 def test_a_team_of_sixteen_plans_and_flies(tmp_path):

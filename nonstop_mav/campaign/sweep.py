@@ -317,8 +317,8 @@ def _fly_campaign(mission_path, spec_path, opts: SweepOptions, out: Path, say, l
     else:
         client, cluster = started or _cluster(opts, mission_path)
         try:
-            say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, "
-                f"{len(client.scheduler_info()['workers'])} workers")
+            nw = len(client.scheduler_info()["workers"])
+            say(f"sweep: Dask {'scheduler ' + opts.scheduler if opts.scheduler else 'local cluster'}, {nw} worker{'' if nw == 1 else 's'}")
             if opts.scheduler is not None:
                 _await_workers(client, opts.scheduler, loud)
             waiting, store = iter(todo), str(out.resolve())

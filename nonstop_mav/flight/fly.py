@@ -271,11 +271,15 @@ def fly(plan: Plan, opts: FlyOptions, log=None) -> dict:
             return LinkImpairment(ln.loss, ln.burst_s, ln.burst_rate_hz, ln.latency_s, seed=ln.seed * 1000 + i)
     params = {"NAV_FS_TAKEOVER": failsafe.takeover_s, "NAV_FS_HOLD": failsafe.hold_s,
               "NAV_FS_DESCENT": failsafe.descent_m, "NAV_FS_DESC_RATE": failsafe.descent_mps}
-    fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
-                         speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
-                         plan=flown, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
-                         link_down=dict(opts.link_down),
-                         connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say, progress=opts.progress)
+    try:
+        fleet = MavlinkFleet(carriers, ports, m.origin, gcs_spec, str(out / "flight.tlog"), lockstep=opts.lockstep,
+                             speedup=opts.speedup, rate_hz=rate, gcs_source="flight.gcs" if opts.gcs == "mission" else "--gcs",
+                             plan=flown, failsafe=failsafe, key=key, impairment=impair, params=params, dialect=get_dialect(dialect),
+                             link_down=dict(opts.link_down),
+                             connect_timeout_s=2 * opts.connect_timeout_s + 30.0, say=say, progress=opts.progress)
+    except InputError:  # a port taken, a ground station that cannot be reached: nothing of this flight is left
+        _remove_new(out, existed)
+        raise
     if free:
         endpoints = [f"udpout:127.0.0.1:{sk.port}" for sk in fleet.socks]
 

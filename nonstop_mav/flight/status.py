@@ -53,21 +53,24 @@ def classify(plan: Plan, flog: FlightLog, met: dict, host_stats: list[dict], wat
     ref = plan.orbit.load_pos_ned_m if load_ref_ned_m is None else load_ref_ned_m
     pe, ae = load_errors(flog, ref, plan.orbit.R_ned_from_frd)
     out = (pe > safe.load_position_error_max_m) | (ae > safe.load_attitude_error_max_deg)
+    unflyable = []
+    if not plan.feasible:
+        # flown anyway: said whatever the flight did; for the fixed-wing method it also makes an
+        # otherwise clean flight degraded (the paper's method is judged against the limits its plan keeps)
+        name, carrier, margin, _, _ = plan.report.worst
+        why = f"{name} on carrier {carrier}: margin {margin:+.3g}" if not plan.report.feasible else "its route"
+        unflyable.append(f"flown from a plan that is not flyable ({why})")
     if np.any(out):
         # when, and the whole flight's worst: a flight's figures leave its first period out, its envelope does not
         t_out = float(flog.time_s[np.argmax(out)])
         when = " (in the first period, which the flight's figures leave out)" if t_out < plan.targets.period_s else ""
         return "lost", [f"the load left its safety envelope at t = {t_out:.1f} s{when}: {pe.max():.2f} m and {ae.max():.1f} deg "
-                        f"at worst (flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"]
+                        f"at worst (flight.safety: {safe.load_position_error_max_m:g} m, {safe.load_attitude_error_max_deg:g} deg)"] + unflyable
     reasons = []
     ac = m.aircraft
     ex = plan.report.extremes
     if m.design.method == "fixed-wing" and not plan.feasible:
-        # flown anyway: a flight of a plan that breaks a limit is not ok, whatever it met
-        # (the paper's method is judged against the limits its plan keeps, below)
-        name, carrier, margin, _, _ = plan.report.worst
-        why = f"{name} on carrier {carrier}: margin {margin:+.3g}" if not plan.report.feasible else "its route"
-        reasons.append(f"flown from a plan that is not flyable ({why})")
+        reasons += unflyable
     elif plan.feasible and not plan.holds_in_air:
         a = plan.air
         reasons.append(f"flown from a plan NOT FLYABLE IN THIS AIR (predicted {a.attitude_max_deg:.1f} deg, "
@@ -139,6 +142,8 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
     met = flight_metrics(flog, orbit, load_ref_ned_m=ref)
     whole = flight_metrics(flog, orbit, skip_s=0.0, load_ref_ned_m=ref)
     check = plan_check(plan, flog, t_safe if t_safe is not None else np.inf, ref)
+    if not plan.feasible:  # a plan that is not flyable promised nothing: its figures, no verdict
+        check = {**check, "kept": None, "broken": []}
     w = opts.world  # the air flown: a campaign run's own turbulence and wind
     air_prediction = predict(w.mission(plan.mission), plan.orbit, wind_ned_mps=w.wind_ned_mps)
     verdict, reasons = classify(plan, flog, met, host_stats, watch_events, srep, ref, check)

@@ -85,8 +85,11 @@ def plan_for(path: str | Path, m: Mission, mission_name: str) -> Plan:
     if made != here:
         if {**made, "world": here["world"]} == here:
             raise InputError(f"--plan {path}: the plan was made in the {made['world']} world, this flight is in the "
-                             f"{here['world']} world; plan it there (nonstop-mav plan {mission_name} --world {here['world']})")
-        raise InputError(f"--plan {path}: the plan was made for another mission than {mission_name}")
+                             f"{here['world']} world; fly it with --world {made['world']}, or plan it there "
+                             f"(nonstop-mav plan {mission_name} --world {here['world']} --out DIR)")
+        raise InputError(f"--plan {path}: the plan was made for mission {plan.mission.name!r} "
+                         f"({'another version of it' if plan.mission.name == m.name else 'another mission'}), not {mission_name}; "
+                         f"plan this one (nonstop-mav plan {mission_name} --out DIR)")
     return dataclasses.replace(plan, mission=m)
 
 
