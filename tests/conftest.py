@@ -1,8 +1,9 @@
 """Shared fixtures, and how the suite runs on several cores.
 
-`python -m pytest -q -n 2` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
-pyproject.toml) runs the tests on two workers. A test marked `xdist_group(NAME)` runs on the
-same worker as every other test of that group, one after another:
+`python -m pytest -q -n 3` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
+pyproject.toml) runs the tests on three workers on a two-core machine: one runs the wallclock
+group at normal priority, the others at nice 10 (pytest_runtest_setup below). A test marked
+`xdist_group(NAME)` runs on the same worker as every other test of that group, one after another:
 
 - "wallclock": the flights in real time (or 2-3x) and the campaigns flown by two local Dask
   workers. Their assertions hold what happens to the wall clock (a silent streamer seen within
@@ -22,6 +23,7 @@ keeps the files' order.
 import nonstop_mav  # noqa: F401 - first: it pins numpy's and OpenBLAS's CPU kernels before numpy loads
 
 import fcntl
+import os
 from pathlib import Path
 
 import pytest
@@ -99,6 +101,27 @@ def pytest_collection_modifyitems(config, items):
         return 1 + next((i for i, prefix in enumerate(FIRST) if nodeid.startswith(prefix)), len(FIRST))
 
     items.sort(key=rank)  # stable: within a rank, the files' order
+
+
+_NICED = []  # this worker has lowered its priority (it cannot raise it again)
+
+
+def pytest_runtest_setup(item):
+    """On a pytest-xdist worker, the first test outside the wallclock group lowers the worker's
+    CPU priority (nice 10, inherited by its flights' processes) for the rest of the run: with
+    three workers on two cores (`-n 3`) the wallclock worker, which runs that group first and
+    alone, still finds a core when its real-time flights need one, and the other two fill what
+    its flights leave idle. A wallclock test never runs on a lowered worker: the group comes
+    first on its worker, and a worker lowers itself only on leaving it."""
+    if not hasattr(item.config, "workerinput"):
+        return
+    mark = item.get_closest_marker("xdist_group")
+    wallclock = mark is not None and mark.args and mark.args[0] == WALLCLOCK
+    if wallclock:
+        assert not _NICED, f"{item.nodeid}: a wallclock test on a worker that lowered its priority"
+    elif not _NICED:
+        os.nice(10)
+        _NICED.append(True)
 
 
 @pytest.fixture

@@ -75,7 +75,8 @@ factors:
     ("factors: {wind_speed_mps: {gauss: [1, 2]}}", "unknown distribution 'gauss'"),
     ("factors: {link_loss: {uniform: [0, 1.5]}}", "factors.link_loss: 1.5 outside the factor's range"),
     ("periods: 3\nduration_s: 10", "duration_s: give periods or duration_s, not both"),
-    ("periods: 0.01", "periods: between 1 and 1000 (each run's load figures leave out its first period)"),
+    ("periods: 0.01", "periods: between 2 and 1000 (each run's load figures leave out its first period"),
+    ("periods: 1.5", "periods: between 2 and 1000"),
     ("seed: -1", "seed: a non-negative integer"),
     ("runs: 5", "runs: unknown sweep key"),
     ("factors: {wind_speed_mps: {normal: [1]}}", "two numbers"),
@@ -184,6 +185,7 @@ def test_a_small_sweep_on_a_local_dask_cluster(small_sweep):
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["status"] == "done" and s["stored"] == 4 and s["counts"]["ok"] == 4, s
+    assert not [x for x in r.stderr.splitlines() if x.startswith("sweep")], r.stderr  # --quiet: no header, cluster or progress lines
     rows = _rows(out)
     assert sorted(rows) == [0, 1, 2, 3]
     assert len({r["worker"] for r in rows.values()}) >= 2  # more than one worker process flew

@@ -206,8 +206,9 @@ def parse_spec(data: Any) -> SweepSpec:
             raise InputError(f"duration_s: between 0.1 s and a day (86400 s), got {duration:g}")
     else:
         periods = _number(data.get("periods", 5.0), "periods")
-        if not 1.0 <= periods <= 1000.0:  # a run's figures leave out its first period: less is no run to judge
-            raise InputError(f"periods: between 1 and 1000 (each run's load figures leave out its first period), got {periods:g}")
+        if not 2.0 <= periods <= 1000.0:  # a run's figures leave out its first period: one more at least to judge
+            raise InputError(f"periods: between 2 and 1000 (each run's load figures leave out its first period, "
+                             f"and judge at least one more), got {periods:g}")
     raw = data.get("factors", DEFAULT_FACTORS)
     if not isinstance(raw, dict):
         raise InputError(f"factors: a mapping of factor names to distributions, got {type(raw).__name__}")
