@@ -1,9 +1,10 @@
 """Shared fixtures, and how the suite runs on several cores.
 
-`python -m pytest -q -n 3` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
-pyproject.toml) runs the tests on three workers on a two-core machine: one runs the wallclock
-group at normal priority, the others at nice 10 (pytest_runtest_setup below). A test marked
-`xdist_group(NAME)` runs on the same worker as every other test of that group, one after another:
+`python -m pytest -q -n 2` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
+pyproject.toml) runs the tests on two workers: the one that takes the wallclock group runs it
+first at normal priority, every other test runs at nice 10 (pytest_runtest_setup below). A
+test marked `xdist_group(NAME)` runs on the same worker as every other test of that group, one
+after another:
 
 - "wallclock": the flights in real time (or 2-3x) and the campaigns flown by two local Dask
   workers. Their assertions hold what happens to the wall clock (a silent streamer seen within
@@ -108,11 +109,12 @@ _NICED = []  # this worker has lowered its priority (it cannot raise it again)
 
 def pytest_runtest_setup(item):
     """On a pytest-xdist worker, the first test outside the wallclock group lowers the worker's
-    CPU priority (nice 10, inherited by its flights' processes) for the rest of the run: with
-    three workers on two cores (`-n 3`) the wallclock worker, which runs that group first and
-    alone, still finds a core when its real-time flights need one, and the other two fill what
-    its flights leave idle. A wallclock test never runs on a lowered worker: the group comes
-    first on its worker, and a worker lowers itself only on leaving it."""
+    CPU priority (nice 10, inherited by its flights' processes) for the rest of the run, so that
+    the wallclock tests' real-time flights find a core when they need one. A wallclock test never
+    runs on a lowered worker: the group comes first on its worker, and a worker lowers itself
+    only on leaving it. (Three workers on two cores, measured: 9 min 41 s against two's 9 min
+    14 s: a lockstep flight hands every step between two processes, and a third worker makes
+    each hand-over wait for a core.)"""
     if not hasattr(item.config, "workerinput"):
         return
     mark = item.get_closest_marker("xdist_group")

@@ -107,13 +107,13 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
     given = None if plan_path is None else plan_for(plan_path, m, str(mission_path))
     if stored is not None and given is not None and plan_to_dict(given)["orbit"] != plan_to_dict(stored)["orbit"]:
         raise InputError(f"--plan {plan_path}: the store's runs fly another plan (its plan.json); leave --plan out to resume it")
+    for k in range(runs):  # every draw checked before planning, writing or flying (the orbit's attachments are the mission's)
+        draw_run(spec, m, np.asarray(m.load.attachments_frd_m, float), k)
     if checked is not None:
         checked()
     plan = stored if stored is not None else given if given is not None else plan_mission(m)
     if not plan.feasible:
         raise NotFlyable(f"{mission_path}: the plan is not flyable (nonstop-mav plan says why): nothing to sweep")
-    for k in range(runs):  # every draw checked before anything is written or flown
-        draw_run(spec, m, plan.orbit.b_frd_m, k)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
