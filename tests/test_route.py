@@ -176,6 +176,7 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
 # the short route closed loop (calm_team, designed guidance): measured 0.0185 m and 0.385 deg RMS
 # (open loop 0.0208 m, 0.538 deg; its holds of one period and 50 s cruise leave the loop little time)
 LOOP_M, LOOP_DEG = 0.037, 0.77
+OPEN_M, OPEN_END_M = 0.03, 0.09  # the open loop's first 55 s: measured 0.0147 m RMS after its first period, 0.043 m off the goal at its end
 
 
 def mavlink_route():
@@ -196,24 +197,33 @@ def mavlink_route_plan(tmp_path_factory):
 def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop, mavlink_route_plan):
     """The whole chain: plan file, streamer process, bridges, JSBSim X8s, the load carried
     (160 m, transitions of one period and more: about the shortest route with every kind of
-    segment that the transition check certifies); open loop, and with the team's load controller
-    fed by the load's GNSS/INS over its own link, learning on the route's phase."""
+    segment that the transition check certifies); with the team's load controller fed by the
+    load's GNSS/INS over its own link, learning on the route's phase, the whole route; open loop,
+    its first 55 s (the hold, the speed-up and the cruise's start: what the open loop adds to
+    the chain, at a third of the cost)."""
     src = mavlink_route()
     # free ports, not fixed ones: the two loops' flights may run at once (pytest -n 2)
     src["flight"] = {"setpoint_rate_hz": 50, "carriers": [f"udpout:127.0.0.1:{p}" for p in free_ports(5)], "gcs": None}
     path = tmp_path / "route.yaml"
     path.write_text(yaml.safe_dump(src))
     out = tmp_path / "out"
+    whole = loop == "on"
     p = subprocess.run([sys.executable, "-m", "nonstop_mav", "fly", str(path), "--plan", str(mavlink_route_plan), "--lockstep", "--json",
-                        "--out", str(out), "--load-control", loop], capture_output=True, text=True, timeout=600)
+                        "--out", str(out), "--load-control", loop, *([] if whole else ["--duration", "55"])],
+                       capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     sm = json.loads(p.stdout)
     rt = sm["route"]
-    print(loop, sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"], sm["load_control"])
+    goal = load_plan(mavlink_route_plan).load_goal_ned_m(np.array([sm["sim_time_s"]]))[0]
+    off_goal = float(np.linalg.norm(np.array(rt["load_end_ned_m"]) - goal))
+    print(loop, sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"], off_goal, sm["load_control"])
     assert sm["status"] == "ok", sm["status_reasons"]
-    assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
-    assert abs(rt["carried_m"] - 160.0) < 0.35  # measured 159.96 m; the load's own error at any instant reached 0.32 m
-    assert sm["load_position_error_m"]["rms"] < 0.042  # measured 0.0208 m against the moving goal (the loop on: LOOP_M)
+    assert off_goal < (0.35 if whole else OPEN_END_M)  # where the route has the load at the end (its error at an instant reached 0.32 m)
+    if whole:
+        assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
+        assert abs(rt["carried_m"] - 160.0) < 0.35  # measured 159.96 m
+    else:
+        assert sm["load_position_error_m"]["rms"] < OPEN_M  # against the moving goal, after the first period
     if loop == "on":
         lc = sm["load_control"]
         assert lc["measurements"] > 0 and lc["move_max_m"] <= lc["limit_m"] + 1e-12  # every move inside the tracking budget

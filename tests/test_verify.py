@@ -93,11 +93,12 @@ def test_paper_A_is_the_best_conditioned_of_its_draws():
     assert np.linalg.cond(A) == pytest.approx(best_cond, rel=1e-9)
 
 
-@pytest.mark.parametrize("setup", ["n5", "n10"])
-def test_a_random_A_solves_problem1_almost_surely(setup):
-    """The paper's claim on its two setups, 20 seeds each, proven by certified bounds."""
+@pytest.mark.parametrize("setup, seeds", [("n5", 20), ("n10", 10)])
+def test_a_random_A_solves_problem1_almost_surely(setup, seeds):
+    """The paper's claim on its two setups, proven by certified bounds for 20 seeds of n5 and 10
+    of n10 (each n10 seed's certified bounds cost about 0.8 s)."""
     w = gravity_wrench(PAPER_LOAD_MASS_KG)
-    for seed in range(20):
+    for seed in range(seeds):
         rng = np.random.default_rng(seed)
         b = paper_n5_attachments(rng) if setup == "n5" else ring_attachments(10)
         g = make_grasp(b)
