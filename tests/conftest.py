@@ -1,10 +1,18 @@
 """Shared fixtures, and how the suite runs on several cores.
 
-`python -m pytest -q -n 2` (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
-pyproject.toml) runs the tests on two workers: the one that takes the wallclock group runs it
-first at normal priority, every other test runs at nice 10 (pytest_runtest_setup below). A
-test marked `xdist_group(NAME)` runs on the same worker as every other test of that group, one
-after another:
+Two tiers, both run by CI (.ci/run) and named in README.md:
+
+    python -m pytest -q -n 2 -m "not realtime"   # every test but the wallclock group's
+    python -m pytest -q -m realtime              # the wallclock group, one test at a time
+
+The wallclock group's tests (marked `realtime` here) hold what happens on the wall clock and
+mostly wait for it: beside the other tests they left a core idle for five minutes, and the
+suite took 8 min 38 s to 8 min 46 s in one run on two cores (2026-12-25). `python -m pytest -q
+-n 2` still runs everything at once (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
+pyproject.toml): the worker that takes the wallclock group runs it first at normal priority,
+every other test runs at nice 10 (pytest_runtest_setup below). A test marked
+`xdist_group(NAME)` runs on the same worker as every other test of that group, one after
+another:
 
 - "wallclock": the flights in real time (or 2-3x) and the campaigns flown by two local Dask
   workers. Their assertions hold what happens to the wall clock (a silent streamer seen within
@@ -83,6 +91,12 @@ FIRST = (  # the longest tests (or groups) outside the wallclock group, longest 
 )
 
 
+def _wallclock(item) -> bool:
+    mark = item.get_closest_marker("xdist_group")
+    return mark is not None and bool(mark.args) and mark.args[0] == WALLCLOCK
+
+
+@pytest.hookimpl(tryfirst=True)  # before `-m` selects: the realtime mark is given here
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
@@ -91,6 +105,8 @@ def pytest_collection_modifyitems(config, items):
                 if group is not None:
                     item.add_marker(pytest.mark.xdist_group(group))
                     break
+        if _wallclock(item):
+            item.add_marker(pytest.mark.realtime)  # the second tier: `-m realtime`
     if not hasattr(config, "workerinput"):  # not a pytest-xdist worker: the files' order
         return
 
@@ -117,9 +133,7 @@ def pytest_runtest_setup(item):
     each hand-over wait for a core.)"""
     if not hasattr(item.config, "workerinput"):
         return
-    mark = item.get_closest_marker("xdist_group")
-    wallclock = mark is not None and mark.args and mark.args[0] == WALLCLOCK
-    if wallclock:
+    if _wallclock(item):
         assert not _NICED, f"{item.nodeid}: a wallclock test on a worker that lowered its priority"
     elif not _NICED:
         os.nice(10)
