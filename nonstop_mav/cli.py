@@ -24,7 +24,7 @@ from .campaign.sweep import NotFlyable, SweepOptions, replay, sweep
 from .carriers.factory import CARRIER_KINDS
 from .errors import InputError
 from .flight.fly import FlyOptions, LinkSpec, flight_dialect, flight_duration_s, fly
-from .flight.host import gcs_socket
+from .flight.host import gcs_target
 from .flight.streamer_process import team_streamer
 from .flight.team import failsafe_config
 from .mavlink.conventions import default_endpoints
@@ -132,8 +132,9 @@ def _check_clock_args(args: argparse.Namespace) -> None:
         raise InputError(f"--duration: must be a number of seconds in [0.1, 86400], got {args.duration:g}")
 
 
-def _mission_and_plan(args: argparse.Namespace):
-    m = load_mission(args.mission, getattr(args, "world", None))
+def _mission_and_plan(args: argparse.Namespace, m=None):
+    """The mission (read now unless given) and its plan: --plan's file, or planned now."""
+    m = m if m is not None else load_mission(args.mission, getattr(args, "world", None))
     if args.plan:
         return m, plan_for(args.plan, m, args.mission)
     return m, plan_mission(m, None if getattr(args, "quiet", False) else _progress_to_stderr)
@@ -161,7 +162,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         raise InputError(f"--wind-budget: must be a number of seconds in [1, 600], got {args.wind_budget:g}")
     link = _link_spec(args)
     if args.gcs not in (None, "off"):
-        gcs_socket(args.gcs, "--gcs").close()  # a bad ground-station string fails before planning
+        gcs_target(args.gcs, "--gcs")  # a bad ground-station string fails before planning
     m = load_mission(args.mission)
     signing = args.signing or m.flight.signing
     if signing not in ("auto", "off"):
@@ -267,19 +268,19 @@ def cmd_stream(args: argparse.Namespace) -> int:
     _check_clock_args(args)
     if not (math.isfinite(args.wait) and 1.0 <= args.wait <= 3600.0):
         raise InputError(f"--wait: must be a number of seconds in [1, 3600], got {args.wait:g}")
-    choice = args.signing or load_mission(args.mission, args.world).flight.signing  # the key before planning
+    m = load_mission(args.mission, args.world)
+    choice = args.signing or m.flight.signing  # the key before planning
     if choice == "auto":
         raise InputError("--signing: a streamer joins a team: give the team's key file (or 'off')")
     key = None if choice == "off" else read_key(choice)
     signal.signal(signal.SIGTERM, _on_sigterm)
-    m, plan = _mission_and_plan(args)
+    m, plan = _mission_and_plan(args, m)
     endpoints = list(m.flight.carriers or default_endpoints(m.n))
     failsafe = failsafe_config(plan)
     cfg = StreamerConfig(endpoints=endpoints, rate_hz=m.flight.setpoint_rate_hz, frame=args.frame, lockstep=args.lockstep,
                          speedup=args.speedup, duration_s=flight_duration_s(plan, args.duration), key=key,
                          hold_after_loss_s=failsafe.takeover_s + failsafe.hold_s, dialect=args.dialect or m.flight.dialect,
                          connect_timeout_s=args.wait)
-    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         rep = team_streamer(plan, cfg, failsafe).run()
     except ValueError as e:

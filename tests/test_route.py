@@ -176,6 +176,7 @@ def test_a_leg_too_short_for_its_ramps_is_refused_with_the_distance_they_need():
 # the short route closed loop (calm_team, designed guidance): measured 0.0185 m and 0.385 deg RMS
 # (open loop 0.0208 m, 0.538 deg; its holds of one period and 50 s cruise leave the loop little time)
 LOOP_M, LOOP_DEG = 0.037, 0.77
+LOOP_END_M = 0.01  # the closed loop at the route's end: measured 0.0036 m off the goal (the bound was 0.35 m)
 OPEN_M, OPEN_END_M = 0.03, 0.09  # the open loop's first 55 s: measured 0.0147 m RMS after its first period, 0.043 m off the goal at its end
 
 
@@ -218,10 +219,10 @@ def test_the_route_flies_over_mavlink_with_jsbsim_carriers(tmp_path, loop, mavli
     off_goal = float(np.linalg.norm(np.array(rt["load_end_ned_m"]) - goal))
     print(loop, sm["status"], sm["load_position_error_m"], sm["load_attitude_error_deg"], rt["carried_m"], off_goal, sm["load_control"])
     assert sm["status"] == "ok", sm["status_reasons"]
-    assert off_goal < (0.35 if whole else OPEN_END_M)  # where the route has the load at the end (its error at an instant reached 0.32 m)
+    assert off_goal < (LOOP_END_M if whole else OPEN_END_M)  # where the route has the load at the flight's end
     if whole:
         assert rt["flown_to_s"] >= rt["planned_duration_s"]  # the flight ran the route's own length
-        assert abs(rt["carried_m"] - 160.0) < 0.35  # measured 159.96 m
+        assert abs(rt["carried_m"] - 160.0) < LOOP_END_M  # measured 159.9994 m
     else:
         assert sm["load_position_error_m"]["rms"] < OPEN_M  # against the moving goal, after the first period
     if loop == "on":

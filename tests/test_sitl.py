@@ -365,7 +365,8 @@ def test_stream_to_vehicles_that_are_not_there_says_so_while_it_waits_and_ends_n
     assert any(x.startswith("streamer: waiting for 5 of 5 carriers (udpout:127.0.0.1:") for x in err), err
     assert err[-1].startswith("nonstop-mav: error: no heartbeat from udpout:127.0.0.1:") and err[-1].endswith("within 6 s")
     assert json.loads(r.stdout)["status"] == err[-1][len("nonstop-mav: error: "):]
-    assert 6.0 <= waited < 60.0  # --wait is the wait
+    print(f"stream waited {waited:.1f} s for --wait 6")
+    assert 6.0 <= waited < 20.0  # --wait is the wait, not the default 30 s: measured 8.9 s (the start-up and the plan file's read included)
 
 
 def test_a_lost_load_is_exit_3_saying_when_and_a_short_flights_figures_say_they_are_the_whole_flight(tmp_path, n5_ideal_plan):

@@ -41,7 +41,7 @@ from ..errors import InputError
 from ..files import atomic_writer
 from ..flight.fly import start_fork_server
 from ..mission import load_mission
-from ..planner.plan_file import plan_for, plan_to_dict, save_plan
+from ..planner.plan_file import plan_for, same_orbits, save_plan
 from ..planner.route_planning import plan_mission
 from ..plots import plot_sweep
 from .runs import FIGURES, campaign_plan, run_one, warm_worker, write_row
@@ -105,7 +105,7 @@ def _prepare(mission_path: str | Path, spec_path: str | Path | None, out: Path, 
             raise InputError(f"--out {out}: holds another campaign (its mission or sweep file differ); choose another --out")
     stored = campaign_plan(out) if not fresh and (out / "plan.json").exists() else None  # a damaged one is said now
     given = None if plan_path is None else plan_for(plan_path, m, str(mission_path))
-    if stored is not None and given is not None and plan_to_dict(given)["orbit"] != plan_to_dict(stored)["orbit"]:
+    if stored is not None and given is not None and not same_orbits(given, stored):
         raise InputError(f"--plan {plan_path}: the store's runs fly another plan (its plan.json); leave --plan out to resume it")
     for k in range(runs):  # every draw checked before planning, writing or flying (the orbit's attachments are the mission's)
         draw_run(spec, m, np.asarray(m.load.attachments_frd_m, float), k)

@@ -68,16 +68,22 @@ def ports_taken(ports: list[int]) -> list[int]:
     return taken
 
 
-def gcs_socket(gcs: str | None, source: str = "--gcs") -> UdpSocket | None:
-    """The ground-station link (telemetry out to udpout:HOST:PORT), or None; errors name `source`."""
-    if gcs is None:
-        return None
+def gcs_target(gcs: str, source: str = "--gcs") -> tuple[str, int]:
+    """(host, port) of a ground-station link string udpout:HOST:PORT; errors name `source`."""
     try:
         kind, host, port = parse_udp_endpoint(gcs)
     except ValueError as e:
         raise InputError(f"{source}: {e}") from None
     if kind != "udpout":
         raise InputError(f"{source}: telemetry is sent out to a ground station: use udpout:HOST:PORT, got {gcs!r}")
+    return host, port
+
+
+def gcs_socket(gcs: str | None, source: str = "--gcs") -> UdpSocket | None:
+    """The ground-station link (telemetry out to udpout:HOST:PORT), or None; errors name `source`."""
+    if gcs is None:
+        return None
+    host, port = gcs_target(gcs, source)
     return UdpSocket(bind=("127.0.0.1" if host in ("127.0.0.1", "localhost") else "0.0.0.0", 0), target=(host, port))
 
 

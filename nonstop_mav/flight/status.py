@@ -192,7 +192,7 @@ def _summary(status, plan, flog, host_stats, srep, watch_events, wall_total, rat
         "wall_time_s": wall_total,
         "real_time_factor": met["sim_time_s"] / max(wall_total, 1e-9),
         # the figures below are from this time on: the first period, or the whole flight if it is shorter
-        "figures_from_s": orbit.period_s if flog.time_s[-1] >= orbit.period_s else 0.0,
+        "figures_from_s": met["figures_from_s"],
         "load_position_error_m": met["load_position_error_m"],
         "load_attitude_error_deg": met["load_attitude_error_deg"],
         "whole_flight": {"load_position_error_m": whole["load_position_error_m"], "load_attitude_error_deg": whole["load_attitude_error_deg"]},

@@ -69,6 +69,14 @@ def _orbit_dict(o) -> dict:
     return orbit
 
 
+def same_orbits(a: Plan, b: Plan) -> bool:
+    """Whether two plans fly the same orbits (the hold's and every carrying leg's), as their
+    files would write them."""
+    def orbits(p: Plan) -> list[dict]:
+        return [_orbit_dict(o) for o in [p.orbit] + ([q.orbit for q in p.route.legs[1:]] if p.route is not None else [])]
+    return orbits(a) == orbits(b)
+
+
 def save_plan(plan: Plan, path: str | Path) -> None:
     """Write the plan file (temp file + rename: never half a file)."""
     with atomic_writer(path) as f:
@@ -120,7 +128,8 @@ def load_plan(path: str | Path) -> Plan:
         raise InputError(f"{path}: plan has no method") from None
     if method not in METHODS:
         raise InputError(f"{path}: method must be one of {', '.join(METHODS)}, got {method!r}")
-    rounds = data.get("design", {}).get("line_rounds", []) if isinstance(data.get("design", {}), dict) else None
+    design = data.get("design", {})  # older files have none
+    rounds = design.get("line_rounds", []) if isinstance(design, dict) else None
     if not (isinstance(rounds, list) and all(isinstance(r, dict) for r in rounds)):
         raise InputError(f"{path}: design.line_rounds must be a list of the designer's rounds")
     plan = _read_plan(path, m, data.get("orbit"), "orbit", method, {"line_rounds": rounds})

@@ -42,6 +42,8 @@ def flight_metrics(log: FlightLog, orbit: Orbit, skip_s: float | None = None, lo
 
     return {
         "sim_time_s": float(log.time_s[-1]),
+        # where the figures start: the window's first step, or 0 when it took the whole flight (shorter than the window's start)
+        "figures_from_s": 0.0 if after.all() else float(log.time_s[after][0]),
         "load_position_error_m": mx_rms(pe),
         "load_attitude_error_deg": mx_rms(ae),
         "load_vertical_offset_m": {"mean": float(np.mean(dz[after])), "max_abs": float(np.max(np.abs(dz[after])))},
