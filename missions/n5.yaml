@@ -4,7 +4,7 @@
 # written out: b_i = [Rz(2 pi i / 5 + 0.2 r) [1.2, 0], r'] with r in [-0.2, 0] rad and r' in
 # [0, 1] m above the centre of mass (FRD z = -r'). Everything else is scaled to small electric
 # fixed-wing carriers: 50 to 80 m cables with a compliant (bungee) section, so that a metre
-# of carrier error changes the tension by 5 N instead of yanking the aircraft.
+# of carrier error changes the tension by 10 N instead of yanking the aircraft.
 name: n5
 seed: 5
 origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
@@ -26,7 +26,11 @@ cables:
   # five soft lines, answers that. In the day's breeze (4 seeds, 6 periods, open loop) 60-120 m
   # lines held it to 2.96 deg RMS (12 deg at worst), 50-80 m to 1.59 deg (5.7 deg).
   length_m: {min: 50, max: 80}
-  stiffness_n_per_m: 5
+  # 10 N/m, not 5: the stiffer line makes the load's slow modes faster and less excited by the air
+  # on the lines. Through the breezy-day sweep (docs/air.md) 5 N/m held the load to 1.75 deg RMS
+  # median (10.5 deg at worst), 10 N/m to 1.17 deg (6.2 deg); the plan's tension margin is then
+  # small (tension_max binds), and 20 N/m breaks it.
+  stiffness_n_per_m: 10
   damping_ns_per_m: 1.5
   # The line itself (the realistic world; `world: ideal` flies straight massless lines): these
   # are the defaults, written out. 0.3 mm UHMWPE braid with a shock-cord elastic at the load,

@@ -125,7 +125,7 @@ def test_a_line_too_heavy_to_tow_is_named_not_the_load(n5_realistic_plan):
     assert not plan.feasible
     said = advice(plan)
     weight = line_weight_n(plan)
-    assert weight.max() == pytest.approx(9.81 * (0.012 * (80 - 4.348) + 0.007 * 4.348), rel=1e-3)  # 80 m, of it a 4.35 m elastic
+    assert weight.max() == pytest.approx(9.81 * (0.012 * (80 - 1.826) + 0.007 * 1.826), rel=1e-3)  # 80 m, of it a 1.83 m elastic
     assert any(f"a lighter or thinner line (each weighs up to {weight.max():.1f} N" in a for a in said), said
     assert not any("lighter load" in a for a in said), said
     # the shipped 0.3 mm line is light (0.04 N on 80 m): a refusal of the shipped mission keeps the load's advice

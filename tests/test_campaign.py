@@ -155,7 +155,7 @@ def test_a_run_draws_its_sensors_model_error_and_turbulence_and_flies_them(n5_re
     print({k: (v["carrier_tracking_error_m"], v["simulated_world"]["turbulence"]) for k, v in out.items()})
     assert out["calm"]["simulated_world"]["turbulence"] is None
     assert out["moderate"]["simulated_world"]["turbulence"] == "dryden, wind at 20 ft 15.43 m/s"
-    # measured 0.89 m against 0.32 m RMS (2.8x)
+    # measured 0.148 m against 0.057 m RMS (2.6x)
     assert out["moderate"]["carrier_tracking_error_m"]["rms"] > 2 * out["calm"]["carrier_tracking_error_m"]["rms"]
 
 

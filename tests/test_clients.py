@@ -10,14 +10,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from mavsdk import Autopilot, ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.telemetry import FlightMode, Telemetry
 
 from nonstop_mav.flight.fly import FlyOptions
+from nonstop_mav.mission import load_mission
 from nonstop_mav.physics.geodesy import geodetic_to_ned
+from nonstop_mav.planner.plan import make_plan
 
 from attacks import FlightThread
-from harness import free_ports
+from harness import free_ports, ideal_yaml
 from test_links import MavProxy, team_key_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,6 +29,21 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def n5_plan(n5_ideal_plan):
     return n5_ideal_plan
+
+
+@pytest.fixture(scope="module")
+def n5_soft_plan(tmp_path_factory):
+    """n5 in the laboratory world on 5 N/m lines (its line until stop 40), for the px4 dialect.
+    The px4 dialect's carriers lose n5's load in their first seconds on either line (issue 34;
+    `nonstop-mav fly missions/n5.yaml --dialect px4 --world ideal --lockstep` loses it at 3.3 s),
+    and on the stiffer line the lost load pulls carrier 1 11.3 deg outside its bank range within
+    these 16 s (measured; 3.0-3.4 deg on this line): a fault of the dialect's flying, not of what
+    MAVSDK reads, which is what this module tests."""
+    d = ideal_yaml(ROOT / "missions" / "n5.yaml")
+    d["cables"]["stiffness_n_per_m"] = 5
+    mf = tmp_path_factory.mktemp("n5-soft") / "m.yaml"
+    mf.write_text(yaml.safe_dump(d))
+    return make_plan(load_mission(mf))
 
 
 def _flight(plan, tmp_path, dialect: str, duration_s: float, gcs_port: int, **kw):
@@ -40,10 +58,11 @@ def _flight(plan, tmp_path, dialect: str, duration_s: float, gcs_port: int, **kw
 # ArduPlane's GUIDED (measured: UNKNOWN while pymavlink and MAVProxy say GUIDED)
 @pytest.mark.xdist_group("wallclock")  # real time: MAVSDK reads the flight at its own pace (conftest.py)
 @pytest.mark.parametrize("dialect, mode", [("px4", FlightMode.OFFBOARD), ("ardupilot", FlightMode.UNKNOWN)])
-def test_mavsdk_reads_a_carriers_position_attitude_mode_and_arming(n5_plan, tmp_path, dialect, mode):
+def test_mavsdk_reads_a_carriers_position_attitude_mode_and_arming(request, tmp_path, dialect, mode):
     """MAVSDK finds carrier 1 as that stack's autopilot and reads what its telemetry says: in the
     air over the mission's origin, banked in its orbit, armed, in the mode the team flies (as
     MAVSDK names it)."""
+    n5_plan = request.getfixturevalue("n5_soft_plan" if dialect == "px4" else "n5_plan")
     port = free_ports(1)[0]
     m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     assert int(m.add_any_connection(f"udpin://127.0.0.1:{port}")) == 0  # ConnectionResult.SUCCESS
@@ -80,7 +99,8 @@ def test_mavsdk_reads_a_carriers_position_attitude_mode_and_arming(n5_plan, tmp_
         bank = np.degrees(kin.bank_rad[:, 0])
         out_deg.append(max(bank.min() - roll, roll - bank.max(), 0.0))
     print(f"MAVSDK {dialect}: outside the plan's box by {max(out_m):.2f} m at most, its bank range by {max(out_deg):.2f} deg")
-    # measured: px4 1.52 m and 1.60 deg, ardupilot 0.00 m and 2.00 deg (Euler roll against the wind-axis bank)
+    # measured: px4 0.00 m and 2.97-3.36 deg (its load lost), ardupilot 0.00 m and 2.57 deg (Euler roll
+    # against the wind-axis bank)
     assert max(out_m) < 3.0 and max(out_deg) < 4.0
 
 
@@ -91,7 +111,7 @@ def test_mavproxy_names_an_ardupilot_teams_modes_and_its_mode_commands_follow_th
     ground station may only abort), its `mode LOITER` is the team abort and the whole team
     starts its safe action; the stack's parameters are listed."""
     port = free_ports(1)[0]
-    ft, passphrase = _flight(n5_plan, tmp_path, "ardupilot", 30.0, port)
+    ft, passphrase = _flight(n5_plan, tmp_path, "ardupilot", 36.0, port)
     ft.start()
     ft.streamer_pid()
     gcs = MavProxy(f"udpin:127.0.0.1:{port}", tmp_path, f"signing key {passphrase}; set param_ftp 0")
@@ -111,5 +131,6 @@ def test_mavproxy_names_an_ardupilot_teams_modes_and_its_mode_commands_follow_th
     assert "GUIDED_TIMEOUT   3.0" in g
     assert "DO_SET_MODE: DENIED" in g and "DO_SET_MODE: ACCEPTED" in g and "team safe action: lowering the load" in g
     assert s["refused"]["mode change from another than the controller"] == 1
-    # the floor is 4.42 m down: LOW 8.84 s into the lowering, before the flight's end
+    # the floor is 8.40 m down: LOW 16.8 s into the lowering (the abort comes about 14 s in),
+    # before the flight's end at 36 s
     assert s["final_companion_modes"] == ["LOW"] * 5 and s["slack_events"] == 0

@@ -6,9 +6,9 @@ team abort), the companions' failsafe (streamer stalled, killed and restarted, t
 into the safe action), degraded radios, link states, SIGTERM, bad command lines, fuzzing.
 
 Normal figures of n5 in lockstep over 40 s, after the first period (the baseline fixture):
-load 0.030 m, 0.47 deg. A streamer stalled or restarted, bridged by the companions, leaves the
-load within 0.052 m and 0.98 deg (STALL_M, STALL_DEG: twice that); a lowering, the team's safe
-action, within 0.146 m and 4.24 deg (DESCENT_M, DESCENT_DEG: twice that).
+load 0.0091 m, 0.16 deg. A streamer stalled or restarted, bridged by the companions, leaves the
+load within 0.033 m and 0.57 deg (STALL_M, STALL_DEG: twice that); a lowering, the team's safe
+action, within 0.046 m and 0.96 deg (DESCENT_M, DESCENT_DEG: twice that).
 """
 
 import json
@@ -51,9 +51,9 @@ from nonstop_mav.planner.plan import make_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 M = mavlink2
-NORMAL_M, NORMAL_DEG = 0.030, 0.467  # n5 after the first period (measured; the baseline fixture re-measures it)
-STALL_M, STALL_DEG = 0.11, 2.0  # twice the worst measured: 0.0521 m, 0.975 deg (the 3 s stall)
-DESCENT_M, DESCENT_DEG = 0.30, 8.5  # twice the worst measured: 0.146 m, 4.24 deg (the lowering after the hold)
+NORMAL_M, NORMAL_DEG = 0.0091, 0.159  # n5 after the first period (measured; the baseline fixture re-measures it)
+STALL_M, STALL_DEG = 0.07, 1.2  # twice the worst measured: 0.0332 m (the 3 s stall), 0.575 deg (the 10 s stall)
+DESCENT_M, DESCENT_DEG = 0.10, 2.0  # twice the worst measured: 0.0457 m (MAVProxy's abort), 0.964 deg (the lowering after the hold)
 
 
 @pytest.fixture(scope="module")
@@ -282,8 +282,8 @@ def test_ground_station_link_modes_parameters_commands_and_the_team_abort(n5_pla
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
     assert len(starts) == 1 and abs(starts.pop() - t_abort) < 0.5  # all five at the same instant
     assert s["status"] == "degraded" and any(r.startswith("the failsafe flew: DESCEND") for r in s["status_reasons"])
-    # the ramp (4.42 m at a mean 0.5 m/s, 8.8 s) runs to its floor or the flight's end; the load's
-    # error from the lowered pose during the descent 0.121 m, 2.33 deg
+    # the ramp (8.40 m at a mean 0.5 m/s, 16.8 s) runs to its floor or the flight's end; the load's
+    # error from the lowered pose during the descent 0.037 m, 0.80 deg
     ramp_s = sa["depth_m"] / sa["rate_mps"]
     if 100.0 - t_abort > ramp_s + 1.0:
         assert sa["lowered_m"] == pytest.approx(sa["depth_m"], abs=0.05)
@@ -378,7 +378,7 @@ def test_a_killed_streamer_is_seen_at_once_and_a_new_one_retakes_control(n5_plan
 
 def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     """flight.failsafe.hold_s 5: with the streamer dead, the companions hold the orbit 5 s, then
-    lower the formation to its floor (4.42 m down: the lowest carrier's altitude floor, less
+    lower the formation to its floor (8.40 m down: the lowest carrier's altitude floor, less
     2 m, at a mean 0.5 m/s) and hold there; the load comes down with it inside DESCENT_M and
     DESCENT_DEG."""
     d = ideal_yaml(ROOT / "missions" / "n5.yaml")
@@ -388,9 +388,9 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
     plan = make_plan(load_mission(mf))
     ports = free_ports(5)
     gcs = GroundStation()
-    # LOW at 18.3 s (measured HOLD 4.65 s, DESCEND 9.40 s, then the 8.84 s ramp), so LOW by the
-    # end of 30 s even after a kill 10 s later than here
-    opts = FlyOptions(duration_s=30.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
+    # LOW at 26.1 s (measured HOLD 4.55 s, DESCEND 9.30 s, then the 16.8 s ramp), so LOW by the
+    # end of 34 s even after a kill 7 s later than here
+    opts = FlyOptions(duration_s=34.0, lockstep=True, gcs=gcs.url, out=tmp_path / "out", progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports])
     ft = FlightThread(plan, opts)
     ft.start()
@@ -405,8 +405,8 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
         assert (m1, m2, m3) == ("HOLD", "DESCEND", "LOW")
         assert abs(t_desc - (t_hold - 0.25 + 5.0)) < 0.05  # the hold counts from the last setpoint
         assert abs(t_low - t_desc - sa["depth_m"] / 0.5) < 0.05
-    assert abs(sa["depth_m"] - 4.42) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
-    # measured during the descent: 0.146 m, 4.24 deg from the lowered pose
+    assert abs(sa["depth_m"] - 8.405) < 0.01 and abs(sa["lowered_m"] - sa["depth_m"]) < 1e-9
+    # measured during the descent: 0.043 m, 0.96 deg from the lowered pose
     assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG
     assert s["slack_events"] == 0 and s["status"] == "degraded" and s["final_companion_modes"] == ["LOW"] * 5
 
@@ -414,8 +414,8 @@ def test_after_the_hold_the_team_lowers_the_load_together(tmp_path):
 def test_lossy_links_hold_the_load_within_centimetres_and_a_degree(n5_plan, baseline, tmp_path):
     """20 % random loss and 200 ms outages every 2 s on every carrier's incoming link: each outage
     is a companion's takeover and hand-back, a small capture each time. Against the baseline's
-    0.030 m and 0.47 deg that is about twice (measured 2.19x, 2.15x): the load still within
-    7 cm and 1 deg."""
+    0.0091 m and 0.16 deg that is four to five times (measured 5.31x, 3.95x): the load still
+    within 5 cm and 0.7 deg."""
     ports = free_ports(5)
     opts = FlyOptions(duration_s=40.0, lockstep=True, gcs=None, out=tmp_path, progress=False, products=False,
                       endpoints=[f"udpout:127.0.0.1:{p}" for p in ports], link=LinkSpec(0.2, 0.2, 0.5, 0.0, 1))
@@ -425,8 +425,8 @@ def test_lossy_links_hold_the_load_within_centimetres_and_a_degree(n5_plan, base
     print(f"lossy links: dropped {s['dropped_by_impairment']}, load {s['load_position_error_m']} m ({r_pos:.3f}x), "
           f"{s['load_attitude_error_deg']} deg ({r_att:.3f}x); companion takeovers {len(companion_events(s)) // 2}")
     assert s["dropped_by_impairment"] > 0.2 * sum(s["setpoints_received"])
-    assert r_pos < 3.0 and r_att < 3.0 and s["slack_events"] == 0  # measured 2.19x, 2.15x
-    assert s["load_position_error_m"]["max"] < 0.13 and s["load_attitude_error_deg"]["max"] < 2.0  # measured 0.066 m, 1.01 deg
+    assert r_pos < 8.0 and r_att < 8.0 and s["slack_events"] == 0  # measured 5.31x, 3.95x
+    assert s["load_position_error_m"]["max"] < 0.1 and s["load_attitude_error_deg"]["max"] < 1.25  # measured 0.048 m, 0.63 deg
     # Each outage is bridged by that carrier's companion and handed back when setpoints resume
     # (measured 0.02 to 0.27 s each); one may still be open when the flight ends. No safe action.
     assert s["status"] in ("ok", "degraded")
@@ -743,7 +743,7 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     set_mode packs PX4's mode tuple as one float; `long DO_SET_MODE base main sub` is what works.)"""
     key_path, passphrase, _ = team_key_file(tmp_path)
     ports = free_ports(6)
-    opts = FlyOptions(duration_s=30.0, gcs=f"udpout:127.0.0.1:{ports[5]}", out=tmp_path / "out", progress=False, signing=str(key_path),
+    opts = FlyOptions(duration_s=36.0, gcs=f"udpout:127.0.0.1:{ports[5]}", out=tmp_path / "out", progress=False, signing=str(key_path),
                       products=False, endpoints=[f"udpout:127.0.0.1:{p}" for p in ports[:5]])
     ft = FlightThread(n5_plan, opts)
     ft.start()
@@ -769,10 +769,11 @@ def test_mavproxy_sees_the_team_right_and_commands_nothing_it_should_not(n5_plan
     assert "Detected vehicle" not in x and s["refused"]["unsigned"] > 0
     assert s["refused"]["mode change from another than the controller"] == 1
     starts = {t for _, (t, mode) in s["failsafe"]["events"] if mode == "DESCEND"}
-    # the floor is 4.42 m down: LOW 8.84 s into the lowering, before the flight's end
+    # the floor is 8.40 m down: LOW 16.8 s into the lowering (measured: the abort at 13.95 s), before
+    # the flight's end at 36 s
     assert len(starts) == 1 and s["final_companion_modes"] == ["LOW"] * 5 and s["slack_events"] == 0
     sa = s["failsafe"]["safe_action"]
-    assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG  # measured 0.144 m, 2.16 deg
+    assert sa["load_position_error_m_max"] < DESCENT_M and sa["load_attitude_error_deg_max"] < DESCENT_DEG  # measured 0.046 m, 0.88 deg
 
 
 def test_a_lossy_link_drops_the_same_packets_however_they_interleave():

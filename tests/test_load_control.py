@@ -180,8 +180,9 @@ def _attitude_rms_deg(log, orbit, t_from_s):
 def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_path):
     """Five periods of n5 in the laboratory world over MAVLink: the load's node sends its pose at
     10 Hz on its own signed link, the streamer's controller learns the orbit's periodic error.
-    Open loop for comparison, two periods: with the designed guidance the carriers leave the
-    load 0.49 deg RMS in its second period; the learning takes what repeats of that."""
+    Open loop for comparison, two periods: with the designed guidance, on 10 N/m lines, the
+    carriers leave the load 0.16 deg RMS in its second period (0.49 deg on 5 N/m lines); the
+    learning takes what repeats of that."""
     m, plan = n5
     o = plan.orbit
     off, log_off = _fly(plan, tmp_path, "off", 2, load_control="off")
@@ -191,8 +192,8 @@ def test_the_team_holds_the_load_in_closed_loop_over_the_loads_own_link(n5, tmp_
     assert off["load_control"] is None and on["status"] == "ok"
     assert on["load_control"]["measurements"] >= 0.95 * 10 * 5 * o.period_s  # measured 980
     assert on["load_control"]["move_max_m"] <= on["load_control"]["limit_m"] + 1e-12
-    assert last_off > 0.3  # measured 0.49 deg (its second period)
-    assert last_on < 0.34 and last_on < 0.5 * last_off  # measured 0.17 deg
+    assert last_off > 0.08  # measured 0.16 deg (its second period)
+    assert last_on < 0.1 and last_on < 0.5 * last_off  # measured 0.05 deg
 
 
 def test_the_loop_survives_a_lossy_late_load_link_that_drops_and_comes_back(n5, tmp_path):
@@ -250,8 +251,9 @@ def test_a_new_goal_moves_the_held_load_a_metre_and_holds_it_there(n5):
 
 def test_a_heavier_payload_sags_the_load_as_the_plans_stiffness_says_and_the_loop_lifts_it(n5):
     """The load's mass steps by 20 % in flight. Open loop it sinks by what the plan's stiffness
-    gives for the extra weight (K^-1 dW, averaged over the orbit); the loop lifts it back as far
-    as its moves inside the tracking budget can."""
+    gives for the extra weight (K^-1 dW, averaged over the orbit); the loop lifts it back with
+    moves inside the tracking budget (on 10 N/m lines 0.16 m of the 0.26 m; on 5 N/m the lift
+    took the whole budget)."""
     m, plan = n5
     o = plan.orbit
     t_step = 1.0 * o.period_s
@@ -276,9 +278,9 @@ def test_a_heavier_payload_sags_the_load_as_the_plans_stiffness_says_and_the_loo
     predicted = float(np.mean(np.linalg.solve(K, dW)[:, 2]))
     print(f"sag over the last period: open loop {sag_off:.3f} m (plan: {predicted:.3f} m), closed {sag_on:.3f} m; "
           f"largest move {ctl.move_max_m:.3f} m of {limit} m")
-    assert sag_off == pytest.approx(predicted, rel=0.05)  # measured 0.485 against 0.497 m
-    assert sag_on < 0.5 * sag_off  # measured 0.27 of the open loop's
-    assert ctl.move_max_m == pytest.approx(limit)  # the budget, not the loop, bounds the lift
+    assert sag_off == pytest.approx(predicted, rel=0.05)  # measured 0.317 against 0.322 m
+    assert sag_on < 0.5 * sag_off  # measured 0.086 m, 0.27 of the open loop's
+    assert 0.5 * limit < ctl.move_max_m < limit  # measured 0.163 of 0.26 m
 
 
 # -- the loop's linear model (control/stability.py)

@@ -3,9 +3,8 @@
 Every carrier of missions/n5.yaml in turn, alone (no load), flies its planned orbit with the
 planned cable force applied at its hook: the planned tension, pulling towards its attachment
 point on the held load. Setpoints at the mission's 50 Hz, autopilot at the flight rate.
-Two periods each, judged over the second: the error is periodic from the second period on
-(measured over six periods, the worst RMS, max and along-track RMS of periods 2-6 are those of
-period 2 within 9 mm).
+Two periods each, judged over the second (the first holds the autopilot's settling). Before
+the guidance's design (docs/guidance.md) the worst carrier flew 0.183 m RMS from its orbit.
 """
 
 from pathlib import Path
@@ -53,5 +52,5 @@ def test_every_n5_carrier_tracks_its_planned_orbit_under_the_planned_pull(runs):
     rms = max(s["rms_m"] for s in stats)
     mx = max(s["max_m"] for s in stats)
     along = max(s["along_rms_m"] for s in stats)
-    assert rms <= 0.37 and mx <= 0.58 and along <= 0.26, stats  # measured worst 0.183, 0.283 and 0.130 m (0.185, 0.292, 0.131 over periods 2-6)
+    assert rms <= 0.015 and mx <= 0.03 and along <= 0.008, stats  # measured worst 0.007, 0.014 and 0.004 m
     assert min(s["airspeed_min_mps"] for s in stats) >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s

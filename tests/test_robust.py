@@ -155,7 +155,7 @@ def test_the_flight_is_held_to_its_plans_promise(n5):
     pc = plan_check(n5, log)
     print(pc["flown"], pc["tracking"])
     assert pc["kept"] and pc["carriers_inside_budget"], pc["broken"]
-    # the flown load (measured 0.21 m / 7.8 deg) inside the budget's worst case (0.92 m / 32.7 deg)
+    # the flown load (measured 0.010 m / 0.36 deg) inside the budget's worst case
     assert pc["flown"]["load_tilt_deg_max"] < pc["promised"]["load_tilt_deg_max"]
     strict = dataclasses.replace(n5, mission=dataclasses.replace(m, aircraft=dataclasses.replace(m.aircraft, tension_max_n=9.0)))
     pc2 = plan_check(strict, log)

@@ -308,32 +308,34 @@ def test_n5_with_jsbsim_carriers_holds_the_load(n5_jsbsim, tmp_path):
           f"load {met['load_position_error_m']['max']:.3f} m, {met['load_attitude_error_deg']['max']:.2f} deg; first second "
           f"{pe[log.time_s < 1.0].max():.4f} m, first period {pe[log.time_s < plan.orbit.period_s].max() / met['load_position_error_m']['max']:.3f} of the worst")
     assert met["sim_time_s"] >= 5 * plan.orbit.period_s - 0.01
-    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 16.87 m/s
-    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 4.61 N
-    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 11.35 N
-    # the designed guidance (docs/guidance.md): before it, 0.201 m and 8.53 deg
-    assert met["load_position_error_m"]["max"] < 0.08  # measured 0.041 m
-    assert met["load_attitude_error_deg"]["max"] < 2.0  # measured 1.01 deg
+    assert met["airspeed_mps"]["min"] >= m.aircraft.airspeed_min_mps  # the plan's floor, 14 m/s; measured 17.91 m/s
+    assert met["slack_events"] == 0 and met["tension_n"]["min"] > 0  # measured 4.47 N
+    assert met["tension_n"]["max"] <= m.aircraft.tension_max_n  # the limit, 14 N; measured 11.52 N
+    # the designed guidance (docs/guidance.md): before it, 0.201 m and 8.53 deg (on 5 N/m lines,
+    # with it, 0.041 m and 1.01 deg)
+    assert met["load_position_error_m"]["max"] < 0.025  # measured 0.012 m
+    assert met["load_attitude_error_deg"]["max"] < 0.7  # measured 0.33 deg
     # No start-up jolt: the flight starts in the planned state, so the first second moves the load
-    # by a couple of centimetres, and while the autopilots' integrators settle in the first period
+    # by under a centimetre, and while the autopilots' integrators settle in the first period
     # the load stays within 20 % of its steady-state worst.
-    assert pe[log.time_s < 1.0].max() < 0.04  # measured 0.023 m (0.017 m before the guidance's design)
-    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.2 * met["load_position_error_m"]["max"]  # measured 0.987
+    assert pe[log.time_s < 1.0].max() < 0.016  # measured 0.0081 m (0.023 m on 5 N/m lines)
+    assert pe[log.time_s < plan.orbit.period_s].max() <= 1.2 * met["load_position_error_m"]["max"]  # measured 0.968
     write_csv(log, tmp_path / "flight.csv", decimate=12)
     lines = (tmp_path / "flight.csv").read_text().splitlines()
     assert lines[0].startswith("time_s,load_n_m") and "c4_tension_n" in lines[0]
     assert len(lines) == 1 + len(range(0, len(log.time_s), 12))
 
 
-def test_n5_load_tilt_is_no_longer_the_carriers_errors(n5_jsbsim):
+def test_n5_load_tilt_is_the_plans_stiffness_answering_the_carriers_errors(n5_jsbsim):
     """The static response to the carriers' errors along their cables (the plan's stiffness, fed
-    the flown errors) explains a third of the load's tilt in the laboratory: the carriers are no
-    longer what limits it. Before the guidance's design it explained 0.90 of it (4.501 deg against
-    4.989 deg flown); the rest now is the load's own answer to the orbit, which the quasi-static
-    plan leaves out and the load controller learns."""
+    the flown errors) is the load's tilt in the laboratory: on n5's 10 N/m lines the load's own
+    answer to the orbit, which the quasi-static plan leaves out, is small beside it. (On 5 N/m
+    lines it explained a third: the soft lines' slow modes answered the orbit; before the
+    guidance's design, 0.90 of 4.99 deg RMS.)"""
     m, plan, log, met = n5_jsbsim
     pred = quasi_static_offset(plan.orbit, log.time_s, log.hook_pos_ned_m)
     after = log.time_s > plan.orbit.period_s
     tilt_pred = np.degrees(np.linalg.norm(pred[after, 3:], axis=1))
     ratio = np.sqrt(np.mean(tilt_pred**2)) / met["load_attitude_error_deg"]["rms"]
-    assert ratio < 0.6  # measured 0.33
+    print(f"n5 jsbsim: quasi-static tilt {np.sqrt(np.mean(tilt_pred**2)):.3f} deg RMS, flown {met['load_attitude_error_deg']['rms']:.3f} deg ({ratio:.2f})")
+    assert 0.8 < ratio < 1.25  # measured 1.01

@@ -96,8 +96,8 @@ def test_n5_lockstep_three_periods_with_a_ground_station(n5_plan, tmp_path):
     assert s["sim_time_s"] >= 3 * n5_plan.orbit.period_s - 0.02
     print(f"n5 lockstep over MAVLink: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg, "
           f"airspeed {s['airspeed_mps']}, tension {s['tension_n']}")
-    assert s["load_position_error_m"]["max"] < 0.06  # measured 0.030 m
-    assert s["load_attitude_error_deg"]["max"] < 0.93  # measured 0.467 deg
+    assert s["load_position_error_m"]["max"] < 0.02  # measured 0.0091 m (0.030 m on 5 N/m lines)
+    assert s["load_attitude_error_deg"]["max"] < 0.32  # measured 0.159 deg (0.467 deg on 5 N/m lines)
     assert s["airspeed_mps"]["min"] >= 14.0 and s["slack_events"] == 0
     assert s["final_modes"] == ["OFFBOARD"] * 5 and s["link_losses"] == []
     assert s["malformed_packets"] > 0  # the junk arrived and changed nothing
@@ -149,8 +149,8 @@ def test_the_realistic_world_flies_over_mavlink_and_the_ground_station_sees_the_
     print(f"realistic n5 over MAVLink: {s['status']}, load {wf['load_position_error_m']} m {wf['load_attitude_error_deg']} deg, "
           f"tension {s['tension_n']}, {s['real_time_factor']:.2f}x real time")
     assert s["status"] == "ok", s["status_reasons"]
-    assert wf["load_position_error_m"]["max"] < 0.15  # measured 0.071 m (its first period: the capture)
-    assert wf["load_attitude_error_deg"]["max"] < 3.7  # measured 1.86 deg (RMS 0.95)
+    assert wf["load_position_error_m"]["max"] < 0.15  # measured 0.085 m (its first period: the capture)
+    assert wf["load_attitude_error_deg"]["max"] < 3.7  # measured 2.11 deg (RMS 1.05)
     assert s["slack_events"] == 0
     rows = {round(float(r["time_s"]), 3): r for r in csv.DictReader((tmp_path / "flight.csv").open())}
     log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
@@ -216,8 +216,9 @@ def test_lost_link_companion_flies_the_plan_and_is_reported(n5_plan, tmp_path):
     assert sysid == 3 and mode == "HOLD" and 4.0 < t_hold <= 4.0 + 0.5 + 0.25 + 0.02  # measured 4.65 s
     (loss,) = s["link_losses"]
     assert loss["carrier"] == 2 and 4.0 + 5.0 <= loss["lost_at_s"] <= 4.0 + 5.0 + 1.0
-    # the load as in a flight without a fault (0.206 m, 8.15 deg over three periods): measured 0.247 m, 8.66 deg
-    assert s["load_position_error_m"]["max"] < 0.42 and s["load_attitude_error_deg"]["max"] < 16.0
+    print(f"carrier 2 on its companion from {t_hold:.2f} s: load {s['load_position_error_m']} m, {s['load_attitude_error_deg']} deg")
+    # the load held (16 s, the first period's capture in it): measured 0.022 m, 0.60 deg
+    assert s["load_position_error_m"]["max"] < 0.045 and s["load_attitude_error_deg"]["max"] < 1.2
     assert s["slack_events"] == 0 and s["airspeed_mps"]["min"] > 14.0
     log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
     texts = []

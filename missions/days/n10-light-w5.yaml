@@ -44,16 +44,15 @@ aircraft:
   tension_min_n: 2
   separation_min_m: 10
   altitude_min_agl_m: 30
-# The day: a light breeze, 3 m/s from the west at the team's height (about 2 m/s at 10 m:
-# Beaufort 2, leaves rustle), and the turbulence that breeze brings over open grass (MIL-F-8785C's
-# profile from the mean wind, physics.air: sigma_u 0.27, sigma_w 0.19 m/s at 90 m). A light
-# severity in calm air is not a day that happens: light is the turbulence of a 15 kt wind at 20 ft.
+# The day: 5 m/s from the west at the team's height, and turbulence named light (air.turbulence
+# below): MIL-F-8785C's light, the turbulence of a 15 kt wind at 20 ft, rougher than the
+# turbulence this mean wind alone would bring over open grass.
 wind: {ned_mps: [0, 5, 0]}
 design: {method: fixed-wing, tilt_sensitivity_max_deg_per_m: 20}
 flight: {duration_s: 120, setpoint_rate_hz: 50}
 # The simulated world (the defaults, written out): RTK GNSS, IMU, baro, pitot, magnetometer and a
 # tow-hook load cell through each autopilot's estimator; each autopilot's airframe model off the
-# plant by a seeded few percent; Dryden turbulence of the day's breeze in one frozen field for the
+# plant by a seeded few percent; Dryden turbulence of the day in one frozen field for the
 # whole team. `world: ideal` (or `fly --world ideal`) gives the laboratory world for comparison.
 world: realistic
 sensors: rtk
