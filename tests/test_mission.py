@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from nonstop_mav.errors import InputError
-from nonstop_mav.mission import TrackingBudget, air_sigma_u_mps, load_mission, parse_mission, planning_height_m
+from nonstop_mav.mission import TrackingBudget, air_sigma_u_mps, air_sigmas_mps, load_mission, parse_mission, planning_height_m
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = yaml.safe_load((ROOT / "missions" / "n5.yaml").read_text())
@@ -167,7 +167,7 @@ def test_thrust_limits_come_from_the_model_over_airspeed():
 def test_the_tracking_budget_key():
     # by default the air's (TrackingBudget.of_air at the planning height), the values given over it
     m = parse_mission(BASE)
-    air = TrackingBudget.of_air(air_sigma_u_mps(m.air, m.wind_ned_mps, planning_height_m(m.load, m.cables)))
+    air = TrackingBudget.of_air(*air_sigmas_mps(m.air, m.wind_ned_mps, planning_height_m(m.load, m.cables)))
     assert m.design.tracking_budget == air and m.design.tracking_budget_source == "air"
     assert air.bank_deg > TrackingBudget().bank_deg and air.gust_mps > 0.0  # the breeze's gusts cost bank and airspeed room
     m = parse_mission(mutate("design.tracking_budget", {"along_cable_m": 0.1, "bank_deg": 0}))

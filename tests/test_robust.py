@@ -11,10 +11,10 @@ from harness import ideal_mission
 
 from nonstop_mav.carriers.factory import make_carriers
 from nonstop_mav.flight.promise import plan_check
-from nonstop_mav.mission import TrackingBudget
+from nonstop_mav.mission import TrackingBudget, load_mission
 from nonstop_mav.physics.cable import tension_n
 from nonstop_mav.physics.rotations import rotvec_to_R
-from nonstop_mav.planner.constraints import check_orbit
+from nonstop_mav.planner.constraints import budgeted, check_orbit
 from nonstop_mav.planner.plan import make_plan
 from nonstop_mav.planner.report import summary
 from nonstop_mav.planner.robust import budget_response, hook_sensitivity
@@ -129,6 +129,31 @@ def test_a_nominal_budget_is_the_orbit_itself(n5):
     np.testing.assert_allclose(r0.margin["tension_max"], m.aircraft.tension_max_n - ex["tension_max_n"], rtol=1e-6)
     assert np.all(rb.margin["tension_max"] < r0.margin["tension_max"]) and np.all(rb.margin["airspeed_min"] < r0.margin["airspeed_min"])
     np.testing.assert_allclose(r0.margin["airspeed_min"] - rb.margin["airspeed_min"], m.design.tracking_budget.airspeed_mps, rtol=1e-6)
+
+
+def test_a_vertical_gust_takes_its_power_from_thrust_and_braking():
+    """A carrier holding its path through a vertical gust w must find g w / V (m/s^2) beyond the
+    plan's demand in its thrust or braking. budgeted lowers the plan's limit to the airframe's
+    whole figure less that where the propulsion reserve does not cover it: the light-turbulence
+    day's 3 sigma_w (2.315 m/s) at 18 m/s leaves the X8 1.75 - 9.807 x 2.315 / 18 = 0.489 m/s^2 of
+    braking (the reserve's limit 0.9625) and 3.55 - 1.261 = 2.289 of excess thrust (the limit
+    1.9525, kept). n5's own day (sigma_w 0.20 m/s) the reserve covers at every airspeed."""
+    m = load_mission(ROOT / "missions" / "n5.yaml")
+    ac, budget = m.aircraft, m.design.tracking_budget
+    print(f"n5's day: updraft budget {budget.updraft_mps} m/s")
+    assert 0.4 < budget.updraft_mps < 0.8  # 3 sigma_w, sigma_w = 0.1 W20 of the breeze's W20
+    same = budgeted(ac, budget)
+    assert same.braking_max_mps2 is ac.braking_max_mps2 and same.excess_thrust_max_mps2 is ac.excess_thrust_max_mps2
+    rough = budgeted(ac, dataclasses.replace(budget, updraft_mps=2.315))
+    v = np.array([14.0, 18.0, 25.0])
+    need = np.array([1.31, 1.75, 3.05]) - 9.80665 * 2.315 / v
+    np.testing.assert_allclose(rough.braking_max_mps2.at(v), np.minimum(0.55 * np.array([1.31, 1.75, 3.05]), need), atol=1e-9)
+    np.testing.assert_allclose(rough.excess_thrust_max_mps2.at(v), np.minimum(0.55 * np.array([4.79, 3.55, 0.88]),
+                                                                              np.array([4.79, 3.55, 0.88]) - 9.80665 * 2.315 / v), atol=1e-9)
+    assert rough.braking_max_mps2.at(18.0) == pytest.approx(0.4887, abs=1e-3)
+    # a limit the mission gives is its own: no whole figure to draw on
+    given = dataclasses.replace(ac, braking_full_mps2=None, excess_thrust_full_mps2=None)
+    assert budgeted(given, dataclasses.replace(budget, updraft_mps=2.315)).braking_max_mps2 is ac.braking_max_mps2
 
 
 def test_the_issues_stiff_12_ring_is_refused_with_advice():

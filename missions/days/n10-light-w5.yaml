@@ -39,7 +39,10 @@ aircraft:
   airspeed_min_mps: 14
   airspeed_max_mps: 25
   bank_max_deg: 35
-  flight_path_angle_max_deg: 10
+  # 5, not n10's 10: on this day the plan must hold a vertical gust of 3 sigma_w (2.3 m/s) in its
+  # thrust and braking (TrackingBudget.updraft_mps), which steep climbs and descents leave no room
+  # for (the designer does not find the flatter orbit by itself from 10 deg)
+  flight_path_angle_max_deg: 5
   tension_max_n: 14
   tension_min_n: 2
   separation_min_m: 10

@@ -202,13 +202,16 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
     keep = 1.0 - (reserve if reserve is not None else 0.0)
     thrust = _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", keep)
     brake = _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", keep)
+    # what a vertical gust draws on: the model's whole figure, where the limit is the model's
+    thrust_full = None if "excess_thrust_max_mps2" in d else _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", 1.0)
+    brake_full = None if "braking_max_mps2" in d else _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", 1.0)
     if len(r.errors) > n_err:
         return None
     return AircraftConfig(model=model, airspeed_min_mps=float(vmin), airspeed_max_mps=float(vmax), bank_max_deg=float(bank),
                           flight_path_angle_max_deg=float(fpa), tension_max_n=float(tmax), separation_min_m=float(sep),
                           altitude_min_agl_m=float(alt), tension_min_n=float(0.1 * tmax if tmin is None else tmin),
                           mass_kg=float(mass), excess_thrust_max_mps2=thrust, braking_max_mps2=brake,
-                          propulsion_reserve=float(reserve),
+                          propulsion_reserve=float(reserve), excess_thrust_full_mps2=thrust_full, braking_full_mps2=brake_full,
                           stall_floor_mps=STALL_MARGIN * figures.stall_speed_mps if figures is not None else 0.0)
 
 

@@ -146,6 +146,10 @@ class AircraftConfig:
     excess_thrust_max_mps2: AirspeedLimit  # (max thrust - drag) / m: climbing and speeding up
     braking_max_mps2: AirspeedLimit  # (drag - lowest thrust) / m: how fast it can shed energy
     propulsion_reserve: float = 0.45
+    # the airframe's whole excess thrust and braking (the model's figures, no reserve kept back),
+    # which a vertical gust draws on (TrackingBudget.updraft_mps); None where the mission gave the limit
+    excess_thrust_full_mps2: AirspeedLimit | None = None
+    braking_full_mps2: AirspeedLimit | None = None
     stall_floor_mps: float = 0.0  # the autopilot's stall margin, 1.15 x the model's stall speed (0: unknown)
 
 
@@ -162,7 +166,9 @@ class TrackingBudget:
     to sigma_u 0.6 m/s); airspeed_mps 0.13 against the mean wind (0.05-0.06 m/s: gusts are the
     air's, not the tracking's, judged against the stall margin instead, GUST_SIGMAS); bank_deg the
     bank the guidance spends beyond the plan on gusts, 3 + 7 sigma_u deg (measured 3.2 deg in calm
-    air, 5.0 at sigma_u 0.29, 6.4 at 0.56, 11.6 at 1.1 m/s).
+    air, 5.0 at sigma_u 0.29, 6.4 at 0.56, 11.6 at 1.1 m/s); updraft_mps the vertical gust, up or
+    down, whose power g w / V (m/s^2 at airspeed V) the airframe's excess thrust and braking must
+    hold beside the plan's own demand (UPDRAFT_SIGMAS sigma_w; planner.constraints.budgeted).
     "nominal" (all zero) is the orbit itself, for comparison. check_orbit holds the plan to it;
     the designer plans for it (a plan it cannot keep is refused, with advice)."""
 
@@ -171,16 +177,19 @@ class TrackingBudget:
     airspeed_mps: float = 0.13
     bank_deg: float = 3.0
     gust_mps: float = 0.0  # the gust (m/s) below the planned airspeed the stall margin must still cover
+    updraft_mps: float = 0.0  # the vertical gust (m/s) whose power the propulsion must still hold
 
     @staticmethod
     def nominal() -> "TrackingBudget":
         return TrackingBudget(0.0, 0.0, 0.0, 0.0)
 
     @staticmethod
-    def of_air(sigma_u_mps: float) -> "TrackingBudget":
-        """The budget in air of horizontal turbulence sigma_u_mps (m/s, at the team's height)."""
+    def of_air(sigma_u_mps: float, sigma_w_mps: float = 0.0) -> "TrackingBudget":
+        """The budget in air of horizontal turbulence sigma_u_mps and vertical sigma_w_mps (m/s, at
+        the team's height)."""
         s = float(sigma_u_mps)
-        return TrackingBudget(bank_deg=round(3.0 + BANK_DEG_PER_SIGMA * s, 2), gust_mps=round(GUST_SIGMAS * s, 3))
+        return TrackingBudget(bank_deg=round(3.0 + BANK_DEG_PER_SIGMA * s, 2), gust_mps=round(GUST_SIGMAS * s, 3),
+                              updraft_mps=round(UPDRAFT_SIGMAS * float(sigma_w_mps), 3))
 
 
 BANK_DEG_PER_SIGMA = 7.0
@@ -192,15 +201,28 @@ autopilot limits)."""
 GUST_SIGMAS = 4.0
 """A gust the plan allows for: this many sigma_u below the planned airspeed, the instantaneous
 airspeed must keep the autopilot's stall margin (1.15 times the stall speed)."""
+UPDRAFT_SIGMAS = 3.0
+"""A vertical gust the plan allows for, this many sigma_w: to hold its path through an updraft w a
+carrier must shed g w / V (m/s^2) more than the plan asks, through a downdraft find it in thrust.
+n10 on the light-turbulence day lost its load when a 2.9 m/s updraft (3.7 sigma_w) met the orbit's
+steepest descent: idle thrust and windmilling could not brake 2.5 m/s^2 and the carrier ran 4 m
+ahead (docs/air.md)."""
 
 
 def air_sigma_u_mps(air: AirConfig, wind_ned_mps, height_m: float) -> float:
     """The air's horizontal turbulence sigma (m/s) at height_m (m above ground): MIL-F-8785C's
     sigma_u of its resolved intensity (0 without turbulence)."""
+    return air_sigmas_mps(air, wind_ned_mps, height_m)[0]
+
+
+def air_sigmas_mps(air: AirConfig, wind_ned_mps, height_m: float) -> tuple[float, float]:
+    """(sigma_u, sigma_w) of the air (m/s) at height_m (m above ground): MIL-F-8785C's of its
+    resolved intensity ((0, 0) without turbulence)."""
     t = air.turbulence
     if t is None or t.model == "none":
-        return 0.0
-    return float(dryden_parameters(height_m, t.resolved(wind_ned_mps, height_m).w20_mps)[0][0])
+        return 0.0, 0.0
+    sig, _ = dryden_parameters(height_m, t.resolved(wind_ned_mps, height_m).w20_mps)
+    return float(sig[0]), float(sig[2])
 
 
 def planning_height_m(load: "LoadConfig", cables: "CableConfig") -> float:

@@ -14,7 +14,7 @@ import numpy as np
 from ..mavlink.dialects import DIALECTS
 from ..physics.air import AirConfig
 from .config import (METHODS, CableConfig, DesignConfig, FailsafeSpec, FlightConfig, LoadConfig, RouteConfig, RouteLeg,
-                     SafetySpec, TrackingBudget, air_sigma_u_mps, planning_height_m)
+                     SafetySpec, TrackingBudget, air_sigmas_mps, planning_height_m)
 from .reader import _kind, _Reader, _udpout
 
 
@@ -69,7 +69,7 @@ def _budget_in_air(design: DesignConfig, budget_overrides: dict[str, float], air
     """The design with the tracking budget of the mission's air and wind (m/s, NED), at the
     planning height of its load and cables; a nominal budget stays as it is."""
     if design.tracking_budget_source != "nominal":  # what the carriers fly in this air (TrackingBudget.of_air), with the mission's own values
-        budget = TrackingBudget.of_air(air_sigma_u_mps(air, wind, planning_height_m(load, cables)))
+        budget = TrackingBudget.of_air(*air_sigmas_mps(air, wind, planning_height_m(load, cables)))
         design = dataclasses.replace(design, tracking_budget=dataclasses.replace(budget, **budget_overrides))
     return design
 

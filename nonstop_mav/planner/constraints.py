@@ -19,8 +19,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..mission import AircraftConfig, LoadConfig, Mission, SafetySpec, TrackingBudget
+from ..mission import AircraftConfig, AirspeedLimit, LoadConfig, Mission, SafetySpec, TrackingBudget
 from ..paper.periodic import certified_min
+from ..physics.constants import GRAVITY_MPS2
 from .kinematics import Orbit, TeamKinematics, pairwise_distance
 from .robust import BudgetResponse, budget_response
 from .stiffness import cable_stiffness_terms, load_stiffness, mode_frequencies_sq, tilt_sensitivity_deg_per_m
@@ -86,11 +87,33 @@ def budgeted(ac: AircraftConfig, budget: TrackingBudget) -> AircraftConfig:
     """The limits left once the tracking budget's constant shifts are set aside: the airspeed
     band narrowed by its airspeed (and its floor raised, if the air's gust allowance needs it, to
     where a gust of budget.gust_mps still leaves the stall margin), the bank limit lowered by its
-    bank (the tension and load margins it takes phase by phase: budget_decrements)."""
+    bank, the excess thrust and braking lowered where the power of a vertical gust of
+    budget.updraft_mps needs more than the propulsion reserve keeps back (the tension and load
+    margins it takes phase by phase: budget_decrements)."""
     floor = max(ac.airspeed_min_mps + budget.airspeed_mps, ac.stall_floor_mps + budget.gust_mps)
     return replace(ac, airspeed_min_mps=floor,
                    airspeed_max_mps=ac.airspeed_max_mps - budget.airspeed_mps,
-                   bank_max_deg=ac.bank_max_deg - budget.bank_deg)
+                   bank_max_deg=ac.bank_max_deg - budget.bank_deg,
+                   excess_thrust_max_mps2=_updraft_limit(ac.excess_thrust_max_mps2, ac.excess_thrust_full_mps2, budget.updraft_mps),
+                   braking_max_mps2=_updraft_limit(ac.braking_max_mps2, ac.braking_full_mps2, budget.updraft_mps))
+
+
+UPDRAFT_GRID_MPS = 0.25  # the airspeed step of the lowered limit's table
+
+
+def _updraft_limit(limit: AirspeedLimit, full: AirspeedLimit | None, updraft_mps: float) -> AirspeedLimit:
+    """min(limit(V), full(V) - g w / V): what the plan may ask of the propulsion when a vertical
+    gust w (m/s) takes g w / V of the airframe's whole figure `full` (m/s^2). The limit itself where
+    the reserve already covers the gust at every airspeed (or the mission gave the limit: full None),
+    so that a calm day's plan is the one it was, bit for bit."""
+    if full is None or updraft_mps <= 0.0:
+        return limit
+    lo, hi = min(full.airspeeds_mps), max(full.airspeeds_mps)
+    v = np.linspace(lo, hi, int(round((hi - lo) / UPDRAFT_GRID_MPS)) + 1)
+    need = full.at(v) - GRAVITY_MPS2 * updraft_mps / v
+    if np.all(need >= limit.at(v)):
+        return limit
+    return AirspeedLimit(tuple(float(x) for x in v), tuple(float(x) for x in np.minimum(limit.at(v), need)))
 
 
 def scales(ac: AircraftConfig, load: LoadModel | None = None) -> dict[str, float]:

@@ -124,6 +124,7 @@ def format_table(plan: Plan, searched: Advice | None = None) -> str:
         f"tracking budget{' (the air' + chr(39) + 's)' if sm['tracking_budget_source'] == 'air' else ''} {tb['along_cable_m']:g} m along / "
         f"{tb['across_cable_m']:g} m across each cable, {tb['airspeed_mps']:g} m/s, {tb['bank_deg']:g} deg"
         + (f", gusts of {tb['gust_mps']:g} m/s inside the stall margin" if tb.get("gust_mps") else "")
+        + (f", vertical gusts of {tb['updraft_mps']:g} m/s inside thrust and braking" if tb.get("updraft_mps") else "")
         + f": tension {ib['tension_n']['min']:.2f} to {ib['tension_n']['max']:.2f} N "
         f"(changes up to {ib['tension_change_n_max']:.2f} N); load {ib['load_tilt_deg_independent']:.1f} deg and "
         f"{ib['load_shift_m_independent']:.2f} m for independent carrier errors, at most {ib['load_tilt_deg_max']:.1f} deg and "
