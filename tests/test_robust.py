@@ -10,6 +10,7 @@ from scipy.optimize import root
 from harness import ideal_mission
 
 from nonstop_mav.carriers.factory import make_carriers
+from nonstop_mav.cli import _promise_lines
 from nonstop_mav.flight.promise import plan_check
 from nonstop_mav.mission import TrackingBudget, load_mission
 from nonstop_mav.physics.cable import tension_n
@@ -154,6 +155,19 @@ def test_a_vertical_gust_takes_its_power_from_thrust_and_braking():
     # a limit the mission gives is its own: no whole figure to draw on
     given = dataclasses.replace(ac, braking_full_mps2=None, excess_thrust_full_mps2=None)
     assert budgeted(given, dataclasses.replace(budget, updraft_mps=2.315)).braking_max_mps2 is ac.braking_max_mps2
+
+
+def test_the_summary_says_when_the_carriers_left_the_budget_the_promise_covers():
+    """A promise is kept when no limit breaks with the carriers inside the budget. Carriers outside
+    it (the px4 dialect on n5: 0.72 m along against 0.26) with no limit broken: kept, and the
+    summary line says the carriers were outside; inside it, the plain line."""
+    budget = {"along_cable_m": 0.26, "across_cable_m": 0.45, "airspeed_mps": 0.13, "bank_deg": 3.0}
+    outside = {"kept": True, "broken": [], "carriers_inside_budget": False, "budget": budget,
+               "tracking": {"along_cable_m": 0.722, "across_cable_m": 1.446, "airspeed_mps": 1.02, "bank_deg": 8.8}}
+    (line,) = _promise_lines(outside)
+    assert line.startswith("  plan's promise kept, though the carriers flew outside the budget it covers; tracking 0.722/0.26 m along")
+    inside = {**outside, "carriers_inside_budget": True, "tracking": dict(budget, along_cable_m=0.12)}
+    assert _promise_lines(inside)[0].startswith("  plan's promise kept; tracking 0.120/0.26 m along")
 
 
 def test_the_issues_stiff_12_ring_is_refused_with_advice():
