@@ -3,7 +3,7 @@
 # acceptance (docs/air.md). Everything else is missions/n10.yaml.
 # Ten Skywalker X8 carriers hold a 4 kg load on a 1.2 m attachment ring (the paper's n = 10
 # case: cables attached uniformly around the centre of mass, in its horizontal plane), 40 m
-# above the ground. Cables have a compliant section (5 N/m) like missions/n5.yaml.
+# above the ground. Cables have a compliant section (5 N/m; missions/n5.yaml flies 10 N/m).
 name: n10-light-w5
 seed: 10
 origin: {lat_deg: 47.3977, lon_deg: 8.5456, alt_m: 488.0}
