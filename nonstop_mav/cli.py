@@ -366,7 +366,7 @@ def _promise_lines(pc: dict | None) -> list[str]:
              f"across, {t['airspeed_mps']:.2f}/{b['airspeed_mps']:g} m/s, +{t['bank_deg']:.1f}/{b['bank_deg']:g} deg bank")
     if pc["kept"] is None:
         return [f"  no promise to keep: the plan is not flyable; {track} (flown/budget)"]
-    if pc["kept"] and not pc.get("carriers_inside_budget", True):
+    if pc["kept"] and not pc["carriers_inside_budget"]:
         # the promise holds for carriers inside the budget: no limit broke, but they were not inside it
         return [f"  plan's promise kept, though the carriers flew outside the budget it covers; {track} (flown/budget)"]
     return [f"  plan's promise {'kept' if pc['kept'] else 'BROKEN'}; {track} (flown/budget)"]

@@ -8,7 +8,7 @@ Two tiers, both run by CI (.ci/run) and named in README.md:
 The wallclock group's tests (marked `realtime` here) hold what happens on the wall clock and
 mostly wait for it: alone they take 4 min 19 s to 4 min 42 s and 2.5 CPU minutes; beside the
 other tests the whole suite in one run used 1.5 of two cores and took 8 min 38 s to 8 min 46 s,
-the 527 others alone 5 min 34 s to 5 min 55 s (2026-12-25, this 2-core machine). `python -m pytest -q
+the 528 others alone 5 min 34 s to 5 min 55 s (2026-12-25, this 2-core machine). `python -m pytest -q
 -n 2` still runs everything at once (pytest-xdist, `--dist loadgroup --no-loadscope-reorder` in
 pyproject.toml): the worker that takes the wallclock group runs it first at normal priority,
 every other test runs at nice 10 (pytest_runtest_setup below). A test marked

@@ -164,6 +164,18 @@ def test_thrust_limits_come_from_the_model_over_airspeed():
     assert ac.braking_max_mps2.at(20.0) == pytest.approx(1.5)
 
 
+def test_a_model_without_a_braking_figure_is_said_once(monkeypatch):
+    """A model whose figures.yaml states no braking, with none in the mission: one line naming the
+    key (the limit and the whole figure a vertical gust draws on come from one reading)."""
+    import nonstop_mav.mission.bodies as bodies
+    real = bodies.model_figures
+    monkeypatch.setattr(bodies, "model_figures", lambda model: dataclasses.replace(real(model), braking_by_airspeed_mps2=()))
+    with pytest.raises(InputError) as e:
+        parse_mission(BASE)
+    assert e.value.lines == ["aircraft.braking_max_mps2: missing, and the aircraft model states no braking_by_airspeed_mps2 "
+                             "in its figures.yaml"]
+
+
 def test_the_tracking_budget_key():
     # by default the air's (TrackingBudget.of_air at the planning height), the values given over it
     m = parse_mission(BASE)

@@ -142,7 +142,7 @@ def test_a_vertical_gust_takes_its_power_from_thrust_and_braking():
     m = load_mission(ROOT / "missions" / "n5.yaml")
     ac, budget = m.aircraft, m.design.tracking_budget
     print(f"n5's day: updraft budget {budget.updraft_mps} m/s")
-    assert 0.4 < budget.updraft_mps < 0.8  # 3 sigma_w, sigma_w = 0.1 W20 of the breeze's W20
+    assert 0.4 < budget.updraft_mps < 0.8  # 3 sigma_w, sigma_w = 0.1 W20 of the breeze's W20: 0.585 m/s
     same = budgeted(ac, budget)
     assert same.braking_max_mps2 is ac.braking_max_mps2 and same.excess_thrust_max_mps2 is ac.excess_thrust_max_mps2
     rough = budgeted(ac, dataclasses.replace(budget, updraft_mps=2.315))

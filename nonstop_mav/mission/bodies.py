@@ -200,11 +200,8 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
         r.err("aircraft.airspeed_max_mps", f"must not exceed the model's top level speed, {figures.max_level_speed_mps:g} m/s (figures.yaml), got {vmax:g}")
     reserve = r.number(d, "propulsion_reserve", "aircraft", default=AircraftConfig.propulsion_reserve, ge=0, lt=1)
     keep = 1.0 - (reserve if reserve is not None else 0.0)
-    thrust = _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", keep)
-    brake = _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", keep)
-    # what a vertical gust draws on: the model's whole figure, where the limit is the model's
-    thrust_full = None if "excess_thrust_max_mps2" in d else _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", 1.0)
-    brake_full = None if "braking_max_mps2" in d else _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", 1.0)
+    thrust, thrust_full = _airspeed_limit(r, d, "excess_thrust_max_mps2", figures, "excess_thrust_by_airspeed_mps2", keep)
+    brake, brake_full = _airspeed_limit(r, d, "braking_max_mps2", figures, "braking_by_airspeed_mps2", keep)
     if len(r.errors) > n_err:
         return None
     return AircraftConfig(model=model, airspeed_min_mps=float(vmin), airspeed_max_mps=float(vmax), bank_max_deg=float(bank),
@@ -215,15 +212,26 @@ def _parse_aircraft(r: _Reader, d: Any) -> AircraftConfig | None:
                           stall_floor_mps=STALL_MARGIN * figures.stall_speed_mps if figures is not None else 0.0)
 
 
-def _airspeed_limit(r: _Reader, d: dict, key: str, figures, figure: str, keep: float) -> AirspeedLimit | None:
-    """A number (flat), a mapping {airspeed_mps: value}, or, when absent, the model's figure
-    times `keep` (1 - the propulsion reserve)."""
+def _airspeed_limit(r: _Reader, d: dict, key: str, figures, figure: str,
+                    keep: float) -> tuple[AirspeedLimit | None, AirspeedLimit | None]:
+    """(the limit, the model's whole figure): a number (flat) or a mapping {airspeed_mps: value},
+    with no whole figure (the mission's limit is its own), or, when absent, the model's figure
+    times `keep` (1 - the propulsion reserve) beside the figure itself (what a vertical gust draws
+    on: TrackingBudget.updraft_mps)."""
     p = f"aircraft.{key}"
     if key not in d:
         pairs = getattr(figures, figure, ()) if figures is not None else ()
         if figures is not None and not pairs:
             r.err(p, f"missing, and the aircraft model states no {figure} in its figures.yaml")
-        return AirspeedLimit(tuple(v for v, _ in pairs), tuple(keep * x for _, x in pairs)) if pairs else None
+        if not pairs:
+            return None, None
+        v = tuple(a for a, _ in pairs)
+        return AirspeedLimit(v, tuple(keep * x for _, x in pairs)), AirspeedLimit(v, tuple(x for _, x in pairs))
+    return _given_limit(r, d, key, p), None
+
+
+def _given_limit(r: _Reader, d: dict, key: str, p: str) -> AirspeedLimit | None:
+    """The mission's own limit at aircraft.<key> (p): a number (flat) or a mapping {airspeed_mps: value}."""
     v = d[key]
     if isinstance(v, dict):
         pairs = []
